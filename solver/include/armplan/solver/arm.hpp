@@ -1,0 +1,37 @@
+#pragma once
+// Arm models: a kinematic chain together with its joint-angle and joint-velocity limits.
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "armplan/solver/kinematics.hpp"
+
+namespace armplan {
+
+struct Arm {
+  std::string name;  // preset name or "custom"
+  KinematicChain chain;
+  std::vector<double> joint_min_rad, joint_max_rad;
+  std::vector<double> velocity_min_rad_s, velocity_max_rad_s;
+  int joint_count() const { return chain.joint_count; }
+};
+
+// PUMA 560 reduced to its first three joints, the seed's Eq. 1:
+// T(q) = Tz(L1) Rz(q1) Ty(-L2) Ry(-q2) Tz(L3) Tx(L4) Ty(L5) Ry(-q3) Tz(L6).
+// q = 0 points the arm straight up.
+inline constexpr std::array<double, 6> kPuma560LinkLengthsM = {0.672, 0.2337, 0.4318, 0.0203, 0.0837, 0.4318};
+KinematicChain puma560_chain(const std::array<double, 6>& link_lengths_m = kPuma560LinkLengthsM);
+// Limits: q1 in [-160, 160] deg, q2, q3 in [-135, 135] deg; velocities +-1 rad/s.
+Arm puma560_arm(const std::array<double, 6>& link_lengths_m = kPuma560LinkLengthsM);
+
+// Names of the presets that arm_preset() knows.
+std::vector<std::string> arm_preset_names();
+std::optional<Arm> arm_preset(const std::string& name);
+
+// Empty when the arm is consistent (chain valid, limit vectors of size n, finite, min <= max,
+// velocity_min <= 0 <= velocity_max so that standing still is possible); otherwise what is wrong.
+std::string validate_arm(const Arm& arm);
+
+}  // namespace armplan

@@ -1,0 +1,62 @@
+#pragma once
+// Forward kinematics of a serial chain of elementary transforms, with analytic first and second
+// derivatives. Pure functions: no allocation beyond the fixed-size Eigen objects they return.
+//
+// Units: metres and radians throughout.
+
+#include <Eigen/Core>
+#include <array>
+#include <string>
+#include <vector>
+
+namespace armplan {
+
+inline constexpr int kMaxJoints = 7;
+
+enum class Axis { x, y, z };
+
+// One factor of the chain. A translation moves by `value_m` along `axis`; a rotation turns about
+// `axis` by `offset_rad + sign * q[joint]` (or by `offset_rad` alone when `joint` is -1).
+// Joints drive rotations only (the arms we plan for are revolute).
+struct ElementaryTransform {
+  enum class Kind { translation, rotation };
+  Kind kind = Kind::translation;
+  Axis axis = Axis::z;
+  double value_m = 0.0;     // translation length; unused for rotations
+  double offset_rad = 0.0;  // constant part of a rotation angle
+  int joint = -1;           // index into q, or -1 for a constant factor
+  double sign = 1.0;        // +1 or -1; multiplies q[joint]
+};
+
+struct KinematicChain {
+  std::vector<ElementaryTransform> transforms;
+  int joint_count = 0;
+};
+
+using JointVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxJoints, 1>;
+using Jacobian = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxJoints>;
+using JointMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxJoints, kMaxJoints>;
+
+// Empty string when `chain` is usable: 1..kMaxJoints joints, every joint drives at least one rotation,
+// joint indices in range, signs +-1, finite values. Otherwise a sentence naming what is wrong.
+std::string validate_chain(const KinematicChain& chain);
+
+// End-effector position T(q). Precondition: validate_chain(chain) is empty and q.size() == joint_count.
+Eigen::Vector3d end_effector_position(const KinematicChain& chain, const JointVector& q);
+
+// Position, Jacobian dT/dq (3 x n) and, on request, the weighted second derivative.
+struct KinematicsWithDerivatives {
+  Eigen::Vector3d position;
+  Jacobian jacobian;
+};
+KinematicsWithDerivatives end_effector_derivatives(const KinematicChain& chain, const JointVector& q);
+
+// The n x n matrix sum_m w[m] * d^2 T_m / dq dq' (symmetric). This is the contraction an exact
+// Hessian of the Lagrangian needs: for f = g(T(q)), d^2 f = J' g'' J + sum_m g'_m d^2 T_m.
+JointMatrix end_effector_hessian_contracted(const KinematicChain& chain, const JointVector& q,
+                                            const Eigen::Vector3d& w);
+
+// The three Hessians d^2 T_m / dq dq', m = x, y, z (for tests and tools).
+std::array<JointMatrix, 3> end_effector_hessians(const KinematicChain& chain, const JointVector& q);
+
+}  // namespace armplan

@@ -1,0 +1,64 @@
+#pragma once
+// The planning problem and the settings of the two methods, as plain structs. Units in names.
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "armplan/solver/arm.hpp"
+
+namespace armplan {
+
+struct Obstacle {
+  Eigen::Vector3d center_m = Eigen::Vector3d::Zero();
+  double radius_m = 0.0;  // > 0
+};
+
+// Diagonals of the weight matrices of Eqs. 10-12.
+struct Weights {
+  std::vector<double> Q = {1.0, 1.0, 1.0};           // 3, on the end-effector error of every stage
+  std::vector<double> R;                             // n, on the joint velocities (empty = all 1)
+  std::vector<double> Q_terminal = {10.0, 10.0, 10.0};  // 3, on the terminal error (direct)
+};
+
+struct Problem {
+  Arm arm;
+  std::vector<double> start_rad;     // n joint angles X_0
+  Eigen::Vector3d target_m = Eigen::Vector3d::Zero();
+  std::vector<Obstacle> obstacles;   // the end effector stays out of each sphere at X_1..X_K
+  double dt_s = 0.2;
+  Weights weights;
+};
+
+enum class StartingStrategy {
+  zero_controls,  // every control 0, every state the start (what a CasADi user writes)
+  multi_start,    // zero controls plus straight joint paths to inverse-kinematics solutions; best wins
+};
+
+struct SolverSettings {
+  double tolerance = 1e-8;        // Ipopt's tol
+  int max_iterations = 3000;      // per Ipopt solve
+  double time_limit_ms = 10000;   // wall clock for the whole plan (all starts, all MPC steps)
+  StartingStrategy starting_strategy = StartingStrategy::multi_start;
+  int max_starts = 4;             // multi_start: at most this many initial guesses (>= 1)
+  // Squared-distance constraints are ||T - c||^2 >= (r + margin)^2; a small margin absorbs the
+  // solver's tolerance so that the reported clearance is never negative.
+  double obstacle_margin_m = 1e-6;
+};
+
+struct DirectSettings {
+  double terminal_time_s = 5.0;  // K = floor(T/dt + 1e-9) + 1 controls
+};
+
+struct MpcSettings {
+  int horizon = 10;                // H predicted controls per step
+  double stop_distance_m = 1e-3;   // stop once ||T(X_k) - P|| < stop_distance
+  int max_steps = 500;             // at most this many applied controls
+  // Terminal cost terminal_weight * e_H' Q_terminal e_H on the horizon's last state; 0 is the seed's V = 0.
+  double terminal_weight = 0.0;
+  bool warm_start_duals = true;    // shift multipliers as well as primal values between steps
+};
+
+// K of Eq. 8, robust to 3/0.1 = 29.999... in floating point.
+int direct_horizon_steps(double terminal_time_s, double dt_s);
+
+}  // namespace armplan

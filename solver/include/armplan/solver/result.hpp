@@ -1,0 +1,81 @@
+#pragma once
+// What a plan returns: an explicit status, the trajectory, its figures (all recomputed from the
+// trajectory itself), and solver statistics. No exceptions cross the library boundary.
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace armplan {
+
+enum class Method { direct, mpc };
+
+enum class PlanStatus {
+  optimal,              // direct: Ipopt converged to tolerance
+  acceptable,           // direct: Ipopt stopped at its acceptable level
+  reached,              // mpc: ||T(X_k) - P|| < stop_distance
+  step_limit,           // mpc: max_steps controls applied without reaching (the method, not a fault)
+  invalid_problem,      // preconditions broken (see message); nothing was solved
+  start_out_of_limits,  // start outside the joint limits
+  start_in_collision,   // start's end effector inside an obstacle (violation.index names it)
+  target_in_collision,  // target inside an obstacle: it can never be reached
+  infeasible,           // Ipopt found no feasible point; violation says where
+  iteration_limit,      // Ipopt's max_iterations reached
+  time_limit,           // the wall-clock time limit passed
+  numerical_failure,    // Ipopt failed otherwise (restoration failure, NaN, internal error ...)
+};
+
+const char* to_string(PlanStatus status);
+const char* to_string(Method method);
+// True for the statuses that come with a usable plan.
+bool is_plan(PlanStatus status);
+
+// The most violated constraint of an iterate, for infeasible and failed solves.
+struct ConstraintViolation {
+  std::string kind;  // "dynamics" | "obstacle" | "joint_limit" | "velocity_limit"
+  int step = -1;     // state index k (1..K) for state constraints, control index for velocities
+  int index = -1;    // joint index, or obstacle index for "obstacle"
+  double amount = 0.0;  // rad, rad/s or m (for obstacles: penetration depth r - ||T - c||)
+};
+
+// One initial guess of the multi-start strategy and how its solve ended.
+struct StartReport {
+  std::string name;  // "zero_controls", "ik_path_0", ...
+  PlanStatus status = PlanStatus::numerical_failure;
+  std::string ipopt_status;
+  int iterations = 0;
+  double cost = 0.0;  // meaningful when is_plan(status)
+  double solve_ms = 0.0;
+};
+
+struct PlanResult {
+  Method method = Method::direct;
+  PlanStatus status = PlanStatus::numerical_failure;
+  std::string message;       // human-readable, for errors and non-optimal outcomes
+  std::string ipopt_status;  // Ipopt's own name for the final (or failing) solve
+
+  int steps = 0;  // number of controls
+  double dt_s = 0.0;
+  std::vector<std::vector<double>> controls_rad_s;  // steps x n
+  std::vector<std::vector<double>> joints_rad;      // (steps + 1) x n, joints[0] = start
+  std::vector<Eigen::Vector3d> end_effector_m;      // steps + 1
+  std::vector<double> distance_to_target_m;         // steps + 1
+  double final_distance_m = 0.0;
+  std::optional<double> min_clearance_m;  // min over k >= 1 and obstacles of ||T(X_k) - c|| - r; none without obstacles
+  double cost = 0.0;   // direct: Eq. 9 including the terminal term; mpc: executed stage costs
+  bool reached = false;  // mpc: final distance < stop_distance
+
+  int iterations = 0;               // total Ipopt iterations (all starts, all steps)
+  std::vector<int> step_iterations;  // mpc: per applied step
+  double solve_ms = 0.0;             // time inside Ipopt
+  double total_ms = 0.0;             // whole plan including setup and checks
+  std::vector<double> step_solve_ms;  // mpc: per applied step
+
+  std::optional<ConstraintViolation> violation;  // infeasible / failed outcomes
+  int failed_step = -1;  // mpc: index of the step whose solve failed
+  std::vector<StartReport> starts;  // direct (and mpc's first step): every initial guess tried
+  int chosen_start = -1;            // index into starts of the plan returned
+};
+
+}  // namespace armplan

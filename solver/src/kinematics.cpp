@@ -1,0 +1,156 @@
+#include "armplan/solver/kinematics.hpp"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <sstream>
+
+namespace armplan {
+namespace {
+
+Eigen::Vector3d unit(Axis axis) {
+  switch (axis) {
+    case Axis::x: return Eigen::Vector3d::UnitX();
+    case Axis::y: return Eigen::Vector3d::UnitY();
+    case Axis::z: break;
+  }
+  return Eigen::Vector3d::UnitZ();
+}
+
+// A joint-driven rotation as seen in the world frame: every derivative of the end-effector
+// position is a cross product with these (the chain is revolute-only in its joints).
+struct JointAxis {
+  Eigen::Vector3d axis_world;
+  Eigen::Vector3d origin_world;
+  int joint;
+  double sign;
+};
+
+struct ChainPose {
+  Eigen::Vector3d position;
+  std::array<JointAxis, 4 * kMaxJoints> axes;  // a joint may drive several rotations
+  int axis_count = 0;
+};
+
+ChainPose walk_chain(const KinematicChain& chain, const JointVector& q, bool record_axes) {
+  ChainPose pose;
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  for (const ElementaryTransform& t : chain.transforms) {
+    const Eigen::Vector3d local_axis = unit(t.axis);
+    if (t.kind == ElementaryTransform::Kind::translation) {
+      origin += rotation * (local_axis * t.value_m);
+      continue;
+    }
+    double angle = t.offset_rad;
+    if (t.joint >= 0) {
+      angle += t.sign * q[t.joint];
+      if (record_axes && pose.axis_count < static_cast<int>(pose.axes.size())) {
+        pose.axes[static_cast<size_t>(pose.axis_count++)] = {rotation * local_axis, origin, t.joint, t.sign};
+      }
+    }
+    rotation = rotation * Eigen::AngleAxisd(angle, local_axis).toRotationMatrix();
+  }
+  pose.position = origin;
+  return pose;
+}
+
+}  // namespace
+
+std::string validate_chain(const KinematicChain& chain) {
+  std::ostringstream why;
+  if (chain.joint_count < 1 || chain.joint_count > kMaxJoints) {
+    why << "joint count " << chain.joint_count << " is outside 1.." << kMaxJoints;
+    return why.str();
+  }
+  std::array<int, kMaxJoints> uses{};
+  int driven = 0;
+  for (size_t i = 0; i < chain.transforms.size(); ++i) {
+    const ElementaryTransform& t = chain.transforms[i];
+    if (!std::isfinite(t.value_m) || !std::isfinite(t.offset_rad)) {
+      why << "transform " << i << " has a non-finite value";
+      return why.str();
+    }
+    if (t.joint < -1 || t.joint >= chain.joint_count) {
+      why << "transform " << i << " names joint " << t.joint << " of a " << chain.joint_count << "-joint chain";
+      return why.str();
+    }
+    if (t.joint >= 0) {
+      if (t.kind != ElementaryTransform::Kind::rotation) {
+        why << "transform " << i << " is a translation driven by a joint; joints must be revolute";
+        return why.str();
+      }
+      if (t.sign != 1.0 && t.sign != -1.0) {
+        why << "transform " << i << " has sign " << t.sign << "; it must be +1 or -1";
+        return why.str();
+      }
+      ++uses[static_cast<size_t>(t.joint)];
+      ++driven;
+    }
+  }
+  if (driven > 4 * kMaxJoints) return "more than 4 rotations per joint on average";
+  for (int j = 0; j < chain.joint_count; ++j) {
+    if (uses[static_cast<size_t>(j)] == 0) {
+      why << "joint " << j << " drives no rotation";
+      return why.str();
+    }
+  }
+  return {};
+}
+
+Eigen::Vector3d end_effector_position(const KinematicChain& chain, const JointVector& q) {
+  return walk_chain(chain, q, false).position;
+}
+
+KinematicsWithDerivatives end_effector_derivatives(const KinematicChain& chain, const JointVector& q) {
+  const ChainPose pose = walk_chain(chain, q, true);
+  KinematicsWithDerivatives out;
+  out.position = pose.position;
+  out.jacobian = Jacobian::Zero(3, chain.joint_count);
+  for (int a = 0; a < pose.axis_count; ++a) {
+    const JointAxis& ax = pose.axes[static_cast<size_t>(a)];
+    out.jacobian.col(ax.joint) += ax.sign * ax.axis_world.cross(pose.position - ax.origin_world);
+  }
+  return out;
+}
+
+// For rotations t before u in the chain, d2p / dphi_t dphi_u = w_t x (w_u x (p - o_u)):
+// turning t rotates w_u, p and o_u together, and the Jacobi identity folds the two terms into one.
+std::array<JointMatrix, 3> end_effector_hessians(const KinematicChain& chain, const JointVector& q) {
+  const ChainPose pose = walk_chain(chain, q, true);
+  const int n = chain.joint_count;
+  std::array<JointMatrix, 3> h;
+  for (auto& m : h) m = JointMatrix::Zero(n, n);
+  for (int u = 0; u < pose.axis_count; ++u) {
+    const JointAxis& later = pose.axes[static_cast<size_t>(u)];
+    const Eigen::Vector3d lever = later.axis_world.cross(pose.position - later.origin_world);
+    for (int t = 0; t <= u; ++t) {
+      const JointAxis& earlier = pose.axes[static_cast<size_t>(t)];
+      const Eigen::Vector3d d2 = earlier.sign * later.sign * earlier.axis_world.cross(lever);
+      for (int m = 0; m < 3; ++m) {
+        h[static_cast<size_t>(m)](earlier.joint, later.joint) += d2[m];
+        if (t != u) h[static_cast<size_t>(m)](later.joint, earlier.joint) += d2[m];
+      }
+    }
+  }
+  return h;
+}
+
+JointMatrix end_effector_hessian_contracted(const KinematicChain& chain, const JointVector& q,
+                                            const Eigen::Vector3d& w) {
+  const ChainPose pose = walk_chain(chain, q, true);
+  const int n = chain.joint_count;
+  JointMatrix h = JointMatrix::Zero(n, n);
+  for (int u = 0; u < pose.axis_count; ++u) {
+    const JointAxis& later = pose.axes[static_cast<size_t>(u)];
+    const Eigen::Vector3d lever = later.axis_world.cross(pose.position - later.origin_world);
+    for (int t = 0; t <= u; ++t) {
+      const JointAxis& earlier = pose.axes[static_cast<size_t>(t)];
+      const double v = earlier.sign * later.sign * w.dot(earlier.axis_world.cross(lever));
+      h(earlier.joint, later.joint) += v;
+      if (t != u) h(later.joint, earlier.joint) += v;
+    }
+  }
+  return h;
+}
+
+}  // namespace armplan

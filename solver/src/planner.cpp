@@ -1,0 +1,399 @@
+#include "armplan/solver/planner.hpp"
+
+#include <IpIpoptApplication.hpp>
+#include <IpSolveStatistics.hpp>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "initial_guess.hpp"
+#include "shooting_nlp.hpp"
+#include "trajectory.hpp"
+
+namespace armplan {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+const char* ipopt_status_name(Ipopt::ApplicationReturnStatus s) {
+  switch (s) {
+    case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
+    case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
+    case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
+    case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
+    case Ipopt::Diverging_Iterates: return "Diverging_Iterates";
+    case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
+    case Ipopt::Feasible_Point_Found: return "Feasible_Point_Found";
+    case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
+    case Ipopt::Restoration_Failed: return "Restoration_Failed";
+    case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
+    case Ipopt::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
+    case Ipopt::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
+    case Ipopt::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
+    case Ipopt::Invalid_Option: return "Invalid_Option";
+    case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
+    case Ipopt::Unrecoverable_Exception: return "Unrecoverable_Exception";
+    case Ipopt::NonIpopt_Exception_Thrown: return "NonIpopt_Exception_Thrown";
+    case Ipopt::Insufficient_Memory: return "Insufficient_Memory";
+    case Ipopt::Internal_Error: return "Internal_Error";
+  }
+  return "Internal_Error";
+}
+
+PlanStatus plan_status_of(Ipopt::ApplicationReturnStatus s, bool deadline_passed) {
+  if (deadline_passed) return PlanStatus::time_limit;
+  switch (s) {
+    case Ipopt::Solve_Succeeded: return PlanStatus::optimal;
+    case Ipopt::Solved_To_Acceptable_Level: return PlanStatus::acceptable;
+    case Ipopt::Infeasible_Problem_Detected: return PlanStatus::infeasible;
+    case Ipopt::Maximum_Iterations_Exceeded: return PlanStatus::iteration_limit;
+    case Ipopt::Maximum_CpuTime_Exceeded: return PlanStatus::time_limit;
+    default: return PlanStatus::numerical_failure;
+  }
+}
+
+// Tolerance for the post-solve check of the returned trajectory: Ipopt stops with constraint
+// violations near its tolerance, and anything far above it is not a plan whatever Ipopt says.
+constexpr double kFeasibilityTolerance = 1e-6;
+
+struct SolveOutcome {
+  Ipopt::ApplicationReturnStatus ipopt = Ipopt::Internal_Error;
+  PlanStatus status = PlanStatus::numerical_failure;
+  int iterations = 0;
+  double solve_ms = 0.0;
+  std::optional<ConstraintViolation> violation;
+};
+
+std::vector<std::vector<double>> controls_of(const std::vector<double>& z, int n, int steps) {
+  std::vector<std::vector<double>> controls(static_cast<size_t>(steps));
+  for (int k = 0; k < steps; ++k)
+    controls[static_cast<size_t>(k)].assign(z.begin() + 2 * n * k, z.begin() + 2 * n * k + n);
+  return controls;
+}
+
+// Moves a stage-stacked vector one stage earlier, repeating the last stage: the previous MPC
+// solution seen from the next step.
+std::vector<double> shifted(const std::vector<double>& v, size_t stage_size) {
+  std::vector<double> out(v.size());
+  if (v.size() < stage_size) return v;
+  std::copy(v.begin() + static_cast<std::ptrdiff_t>(stage_size), v.end(), out.begin());
+  std::copy(v.end() - static_cast<std::ptrdiff_t>(stage_size), v.end(),
+            out.end() - static_cast<std::ptrdiff_t>(stage_size));
+  return out;
+}
+
+}  // namespace
+
+struct Planner::Impl {
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
+  Ipopt::SmartPtr<detail::ShootingNlp> nlp;
+  bool ipopt_ready = false;
+
+  Impl() {
+    // No console journal: Ipopt must never print to a server's or the CLI's stdout.
+    app = new Ipopt::IpoptApplication(false);
+    // An empty name: never read ./ipopt.opt from whatever directory we were started in.
+    ipopt_ready = app->Initialize("") == Ipopt::Solve_Succeeded;
+    nlp = new detail::ShootingNlp();
+  }
+
+  void set_options(const SolverSettings& s, bool warm) {
+    // Options persist in a reused application: every solve sets all that it relies on.
+    Ipopt::SmartPtr<Ipopt::OptionsList> o = app->Options();
+    o->SetNumericValue("tol", s.tolerance);
+    o->SetIntegerValue("max_iter", s.max_iterations);
+    o->SetIntegerValue("print_level", 0);
+    o->SetStringValue("sb", "yes");
+    o->SetStringValue("hessian_approximation", "exact");
+    o->SetStringValue("linear_solver", "mumps");
+    o->SetStringValue("mu_strategy", "monotone");
+    if (warm) {
+      o->SetStringValue("warm_start_init_point", "yes");
+      o->SetNumericValue("warm_start_bound_push", 1e-6);
+      o->SetNumericValue("warm_start_bound_frac", 1e-6);
+      o->SetNumericValue("warm_start_slack_bound_push", 1e-6);
+      o->SetNumericValue("warm_start_slack_bound_frac", 1e-6);
+      o->SetNumericValue("warm_start_mult_bound_push", 1e-6);
+      o->SetNumericValue("mu_init", 1e-4);
+    } else {
+      o->SetStringValue("warm_start_init_point", "no");
+      o->SetNumericValue("mu_init", 0.1);
+    }
+  }
+
+  SolveOutcome solve(const Problem& problem, const std::vector<double>& start, const SolverSettings& settings,
+                     Clock::time_point deadline, bool warm, bool reoptimize) {
+    SolveOutcome out;
+    nlp->set_start(start);
+    nlp->set_deadline(deadline);
+    set_options(settings, warm);
+    const Clock::time_point t0 = Clock::now();
+    out.ipopt = reoptimize ? app->ReOptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)))
+                           : app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
+    out.solve_ms = ms_since(t0);
+    Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
+    out.iterations = IsValid(stats) ? stats->IterationCount() : 0;
+    out.status = plan_status_of(out.ipopt, nlp->deadline_passed() || Clock::now() >= deadline);
+    if (nlp->solution().size() == static_cast<size_t>(nlp->variable_count())) {
+      out.violation = detail::worst_violation(problem, start, nlp->solution().data(), nlp->steps(),
+                                              0.0, kFeasibilityTolerance);
+      // A solve that claims success but hands back a trajectory breaking the constraints is a failure.
+      if (out.violation && is_plan(out.status)) out.status = PlanStatus::numerical_failure;
+    } else {
+      out.status = out.status == PlanStatus::time_limit ? out.status : PlanStatus::numerical_failure;
+    }
+    return out;
+  }
+
+  PlanResult plan_direct(const PlanRequest& request, Clock::time_point t_begin, Clock::time_point deadline);
+  PlanResult plan_mpc(const PlanRequest& request, Clock::time_point t_begin, Clock::time_point deadline);
+};
+
+Planner::Planner() : impl_(std::make_unique<Impl>()) {}
+Planner::~Planner() = default;
+
+namespace {
+
+void describe_failure(PlanResult& r, const char* ipopt_status) {
+  std::ostringstream msg;
+  switch (r.status) {
+    case PlanStatus::infeasible: msg << "no feasible plan: Ipopt reports the problem locally infeasible"; break;
+    case PlanStatus::iteration_limit: msg << "Ipopt did not converge within max_iterations"; break;
+    case PlanStatus::time_limit: msg << "the time limit passed before a plan was found"; break;
+    default: msg << "the solver failed (" << ipopt_status << ")"; break;
+  }
+  if (r.violation) {
+    msg << "; most violated constraint: " << r.violation->kind << " at step " << r.violation->step << ", index "
+        << r.violation->index << ", by " << r.violation->amount;
+  }
+  r.message = msg.str();
+}
+
+}  // namespace
+
+PlanResult Planner::Impl::plan_direct(const PlanRequest& request, Clock::time_point t_begin,
+                                      Clock::time_point deadline) {
+  const Problem& problem = request.problem;
+  const int n = problem.arm.joint_count();
+  const int steps = direct_horizon_steps(request.direct.terminal_time_s, problem.dt_s);
+  const Eigen::Vector3d terminal = Eigen::Map<const Eigen::Vector3d>(problem.weights.Q_terminal.data());
+  PlanResult best;
+  best.method = Method::direct;
+  best.dt_s = problem.dt_s;
+  bool have_plan = false;
+  SolveOutcome first_failure;
+  std::string first_failure_ipopt;
+  bool have_failure = false;
+  int total_iterations = 0;
+  double total_solve_ms = 0.0;
+  std::vector<StartReport> reports;
+
+  const std::vector<detail::InitialGuess> guesses = detail::initial_guesses(
+      problem, problem.start_rad, steps, request.solver.starting_strategy, request.solver.max_starts);
+  for (size_t g = 0; g < guesses.size(); ++g) {
+    nlp->configure(problem, steps, terminal, request.solver.obstacle_margin_m);
+    nlp->set_initial_guess(guesses[g].z);
+    const SolveOutcome out = solve(problem, problem.start_rad, request.solver, deadline, false, false);
+    total_iterations += out.iterations;
+    total_solve_ms += out.solve_ms;
+    StartReport report{guesses[g].name, out.status, ipopt_status_name(out.ipopt), out.iterations, 0.0, out.solve_ms};
+    if (out.status == PlanStatus::time_limit) {
+      reports.push_back(report);
+      PlanResult r;
+      r.method = Method::direct;
+      r.status = PlanStatus::time_limit;
+      r.ipopt_status = report.ipopt_status;
+      r.dt_s = problem.dt_s;
+      r.iterations = total_iterations;
+      r.solve_ms = total_solve_ms;
+      r.starts = reports;
+      describe_failure(r, r.ipopt_status.c_str());
+      r.total_ms = ms_since(t_begin);
+      return r;
+    }
+    if (is_plan(out.status)) {
+      PlanResult candidate;
+      detail::fill_trajectory(candidate, problem, controls_of(nlp->solution(), n, steps), terminal);
+      report.cost = candidate.cost;
+      if (!have_plan || candidate.cost < best.cost) {
+        candidate.method = Method::direct;
+        candidate.status = out.status;
+        candidate.ipopt_status = report.ipopt_status;
+        candidate.chosen_start = static_cast<int>(g);
+        best = std::move(candidate);
+        have_plan = true;
+      }
+    } else if (!have_failure || (out.status == PlanStatus::infeasible && first_failure.status != PlanStatus::infeasible)) {
+      // Report infeasibility over other failures: it says the most about the request.
+      first_failure = out;
+      first_failure_ipopt = report.ipopt_status;
+      have_failure = true;
+    }
+    reports.push_back(report);
+  }
+  if (!have_plan) {
+    best.status = first_failure.status;
+    best.ipopt_status = first_failure_ipopt;
+    best.violation = first_failure.violation;
+    describe_failure(best, best.ipopt_status.c_str());
+  }
+  best.iterations = total_iterations;
+  best.solve_ms = total_solve_ms;
+  best.starts = std::move(reports);
+  best.total_ms = ms_since(t_begin);
+  return best;
+}
+
+PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point t_begin, Clock::time_point deadline) {
+  const Problem& problem = request.problem;
+  const MpcSettings& mpc = request.mpc;
+  const int n = problem.arm.joint_count();
+  const int horizon = mpc.horizon;
+  const Eigen::Vector3d terminal =
+      mpc.terminal_weight * Eigen::Map<const Eigen::Vector3d>(problem.weights.Q_terminal.data());
+  PlanResult result;
+  result.method = Method::mpc;
+  result.dt_s = problem.dt_s;
+
+  std::vector<std::vector<double>> executed;
+  std::vector<double> state = problem.start_rad;
+  auto distance_of = [&](const std::vector<double>& q) {
+    JointVector v = Eigen::Map<const Eigen::VectorXd>(q.data(), n);
+    return (end_effector_position(problem.arm.chain, v) - problem.target_m).norm();
+  };
+  bool reached = distance_of(state) < mpc.stop_distance_m;
+  // The adopted solution of the last step, primal and dual, to warm-start the next.
+  std::vector<double> previous_z, previous_zl, previous_zu, previous_lambda;
+  auto adopt = [&]() {
+    previous_z = nlp->solution();
+    previous_zl = nlp->z_lower();
+    previous_zu = nlp->z_upper();
+    previous_lambda = nlp->lambda();
+  };
+  const size_t stage_vars = static_cast<size_t>(2 * n);
+  const size_t stage_rows = static_cast<size_t>(n) + problem.obstacles.size();
+  bool failed = false;
+  SolveOutcome failure;
+
+  for (int step = 0; !reached && step < mpc.max_steps; ++step) {
+    SolveOutcome out;
+    if (step == 0) {
+      // The first step has no previous solution: it gets the starting strategy, best cost wins.
+      const std::vector<detail::InitialGuess> guesses = detail::initial_guesses(
+          problem, state, horizon, request.solver.starting_strategy, request.solver.max_starts);
+      double best_cost = 0.0;
+      std::vector<double> best_z;
+      int step_iterations = 0;
+      double step_ms = 0.0;
+      for (size_t g = 0; g < guesses.size(); ++g) {
+        nlp->configure(problem, horizon, terminal, request.solver.obstacle_margin_m);
+        nlp->set_initial_guess(guesses[g].z);
+        SolveOutcome o = solve(problem, state, request.solver, deadline, false, false);
+        step_iterations += o.iterations;
+        step_ms += o.solve_ms;
+        double cost = 0.0;
+        if (is_plan(o.status)) {
+          PlanResult candidate;
+          detail::fill_trajectory(candidate, problem, controls_of(nlp->solution(), n, horizon), terminal);
+          cost = candidate.cost;
+        }
+        result.starts.push_back({guesses[g].name, o.status, ipopt_status_name(o.ipopt), o.iterations, cost, o.solve_ms});
+        if (is_plan(o.status) && (best_z.empty() || cost < best_cost)) {
+          best_cost = cost;
+          best_z = nlp->solution();
+          adopt();
+          result.chosen_start = static_cast<int>(g);
+          out = o;
+        } else if (best_z.empty() && (g == 0 || o.status == PlanStatus::time_limit)) {
+          out = o;
+        }
+        if (o.status == PlanStatus::time_limit) break;
+      }
+      out.iterations = step_iterations;
+      out.solve_ms = step_ms;
+    } else {
+      nlp->set_initial_guess(shifted(previous_z, stage_vars));
+      const bool duals = mpc.warm_start_duals && !previous_lambda.empty();
+      if (duals) {
+        nlp->set_initial_duals(shifted(previous_zl, stage_vars), shifted(previous_zu, stage_vars),
+                               shifted(previous_lambda, stage_rows));
+      }
+      out = solve(problem, state, request.solver, deadline, duals, true);
+      if (!is_plan(out.status) && out.status != PlanStatus::time_limit) {
+        // A warm start that lost its way is retried once from scratch before the step is given up.
+        nlp->configure(problem, horizon, terminal, request.solver.obstacle_margin_m);
+        nlp->set_initial_guess(detail::zero_controls_guess(state, horizon).z);
+        const SolveOutcome cold = solve(problem, state, request.solver, deadline, false, false);
+        const int iterations = out.iterations + cold.iterations;
+        const double ms = out.solve_ms + cold.solve_ms;
+        out = cold;
+        out.iterations = iterations;
+        out.solve_ms = ms;
+      }
+      if (is_plan(out.status)) adopt();
+    }
+    result.iterations += out.iterations;
+    result.solve_ms += out.solve_ms;
+    if (!is_plan(out.status)) {
+      failed = true;
+      failure = out;
+      result.failed_step = step;
+      result.ipopt_status = ipopt_status_name(out.ipopt);
+      break;
+    }
+    result.step_iterations.push_back(out.iterations);
+    result.step_solve_ms.push_back(out.solve_ms);
+    result.ipopt_status = ipopt_status_name(out.ipopt);
+    std::vector<double> control(previous_z.begin(), previous_z.begin() + n);
+    for (int j = 0; j < n; ++j) state[static_cast<size_t>(j)] += problem.dt_s * control[static_cast<size_t>(j)];
+    executed.push_back(std::move(control));
+    reached = distance_of(state) < mpc.stop_distance_m;
+    if (Clock::now() >= deadline && !reached && step + 1 < mpc.max_steps) {
+      failed = true;
+      failure = SolveOutcome{};
+      failure.status = PlanStatus::time_limit;
+      result.failed_step = step + 1;
+      break;
+    }
+  }
+  detail::fill_trajectory(result, problem, executed, Eigen::Vector3d::Zero());
+  if (failed) {
+    result.status = failure.status == PlanStatus::optimal ? PlanStatus::numerical_failure : failure.status;
+    result.violation = failure.violation;
+    describe_failure(result, result.ipopt_status.c_str());
+    std::ostringstream msg;
+    msg << "mpc step " << result.failed_step << ": " << result.message;
+    result.message = msg.str();
+  } else {
+    result.reached = reached;
+    result.status = reached ? PlanStatus::reached : PlanStatus::step_limit;
+  }
+  result.total_ms = ms_since(t_begin);
+  return result;
+}
+
+PlanResult Planner::plan(const PlanRequest& request) {
+  const Clock::time_point t_begin = Clock::now();
+  if (std::optional<PlanResult> refused = check_request(request)) {
+    refused->total_ms = ms_since(t_begin);
+    return *refused;
+  }
+  if (!impl_->ipopt_ready) {
+    PlanResult r;
+    r.method = request.method;
+    r.status = PlanStatus::numerical_failure;
+    r.message = "Ipopt could not be initialised";
+    return r;
+  }
+  const auto limit = std::chrono::duration<double, std::milli>(request.solver.time_limit_ms);
+  const Clock::time_point deadline = t_begin + std::chrono::duration_cast<Clock::duration>(limit);
+  PlanResult r = request.method == Method::direct ? impl_->plan_direct(request, t_begin, deadline)
+                                                  : impl_->plan_mpc(request, t_begin, deadline);
+  return r;
+}
+
+}  // namespace armplan

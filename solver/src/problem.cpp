@@ -1,0 +1,133 @@
+#include <cmath>
+#include <sstream>
+
+#include "armplan/solver/planner.hpp"
+#include "armplan/solver/problem.hpp"
+#include "armplan/solver/result.hpp"
+
+namespace armplan {
+
+int direct_horizon_steps(double terminal_time_s, double dt_s) {
+  // 3 / 0.1 is 29.999...96 in binary floating point; the seed means 30.
+  return static_cast<int>(std::floor(terminal_time_s / dt_s + 1e-9)) + 1;
+}
+
+const char* to_string(Method method) { return method == Method::direct ? "direct" : "mpc"; }
+
+const char* to_string(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::optimal: return "optimal";
+    case PlanStatus::acceptable: return "acceptable";
+    case PlanStatus::reached: return "reached";
+    case PlanStatus::step_limit: return "step_limit";
+    case PlanStatus::invalid_problem: return "invalid_problem";
+    case PlanStatus::start_out_of_limits: return "start_out_of_limits";
+    case PlanStatus::start_in_collision: return "start_in_collision";
+    case PlanStatus::target_in_collision: return "target_in_collision";
+    case PlanStatus::infeasible: return "infeasible";
+    case PlanStatus::iteration_limit: return "iteration_limit";
+    case PlanStatus::time_limit: return "time_limit";
+    case PlanStatus::numerical_failure: return "numerical_failure";
+  }
+  return "numerical_failure";
+}
+
+bool is_plan(PlanStatus status) {
+  return status == PlanStatus::optimal || status == PlanStatus::acceptable || status == PlanStatus::reached ||
+         status == PlanStatus::step_limit;
+}
+
+namespace {
+
+PlanResult refusal(const PlanRequest& request, PlanStatus status, std::string message, int index = -1) {
+  PlanResult r;
+  r.method = request.method;
+  r.status = status;
+  r.message = std::move(message);
+  r.dt_s = request.problem.dt_s;
+  if (index >= 0) {
+    ConstraintViolation v;
+    v.index = index;
+    v.kind = status == PlanStatus::start_out_of_limits ? "joint_limit" : "obstacle";
+    r.violation = v;
+  }
+  return r;
+}
+
+bool all_finite(const std::vector<double>& v) {
+  for (double x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+
+bool all_non_negative(const std::vector<double>& v) {
+  for (double x : v)
+    if (!(x >= 0.0) || !std::isfinite(x)) return false;
+  return true;
+}
+
+}  // namespace
+
+std::optional<PlanResult> check_request(const PlanRequest& request) {
+  const Problem& p = request.problem;
+  auto invalid = [&](const std::string& why) { return refusal(request, PlanStatus::invalid_problem, why); };
+  if (std::string why = validate_arm(p.arm); !why.empty()) return invalid("arm: " + why);
+  const size_t n = static_cast<size_t>(p.arm.joint_count());
+  if (p.start_rad.size() != n) return invalid("start must have one angle per joint");
+  if (!all_finite(p.start_rad)) return invalid("start must be finite");
+  if (!p.target_m.allFinite()) return invalid("target must be finite");
+  if (!(p.dt_s > 0.0) || !std::isfinite(p.dt_s)) return invalid("dt must be positive");
+  const Weights& w = p.weights;
+  if (w.Q.size() != 3 || w.Q_terminal.size() != 3) return invalid("Q and Q_terminal must have 3 entries");
+  if (!w.R.empty() && w.R.size() != n) return invalid("R must have one entry per joint");
+  if (!all_non_negative(w.Q) || !all_non_negative(w.R) || !all_non_negative(w.Q_terminal))
+    return invalid("weights must be finite and non-negative");
+  for (const Obstacle& o : p.obstacles) {
+    if (!o.center_m.allFinite() || !(o.radius_m > 0.0) || !std::isfinite(o.radius_m))
+      return invalid("obstacles need a finite centre and a positive radius");
+  }
+  const SolverSettings& s = request.solver;
+  if (!(s.tolerance > 0.0) || !(s.time_limit_ms > 0.0) || s.max_iterations < 1 || s.max_starts < 1 ||
+      !(s.obstacle_margin_m >= 0.0) || !std::isfinite(s.time_limit_ms))
+    return invalid("solver settings out of range");
+  if (request.method == Method::direct) {
+    if (!(request.direct.terminal_time_s > 0.0) || !std::isfinite(request.direct.terminal_time_s) ||
+        direct_horizon_steps(request.direct.terminal_time_s, p.dt_s) < 1)
+      return invalid("terminal_time must be positive");
+  } else {
+    const MpcSettings& m = request.mpc;
+    if (m.horizon < 1 || m.max_steps < 1 || !(m.stop_distance_m > 0.0) || !(m.terminal_weight >= 0.0) ||
+        !std::isfinite(m.terminal_weight))
+      return invalid("mpc settings out of range");
+  }
+
+  for (size_t j = 0; j < n; ++j) {
+    if (p.start_rad[j] < p.arm.joint_min_rad[j] || p.start_rad[j] > p.arm.joint_max_rad[j]) {
+      std::ostringstream why;
+      why << "start angle of joint " << j << " (" << p.start_rad[j] << " rad) is outside ["
+          << p.arm.joint_min_rad[j] << ", " << p.arm.joint_max_rad[j] << "]";
+      return refusal(request, PlanStatus::start_out_of_limits, why.str(), static_cast<int>(j));
+    }
+  }
+  JointVector q0 = Eigen::Map<const Eigen::VectorXd>(p.start_rad.data(), static_cast<Eigen::Index>(n));
+  const Eigen::Vector3d start_position = end_effector_position(p.arm.chain, q0);
+  for (size_t i = 0; i < p.obstacles.size(); ++i) {
+    const Obstacle& o = p.obstacles[i];
+    const double start_gap = (start_position - o.center_m).norm() - o.radius_m;
+    if (start_gap < 0.0) {
+      std::ostringstream why;
+      why << "the start's end effector is " << -start_gap << " m inside obstacle " << i;
+      return refusal(request, PlanStatus::start_in_collision, why.str(), static_cast<int>(i));
+    }
+    const double target_gap = (p.target_m - o.center_m).norm() - o.radius_m - s.obstacle_margin_m;
+    if (target_gap < 0.0) {
+      std::ostringstream why;
+      why << "the target is inside obstacle " << i << " (by " << -target_gap
+          << " m, margin included): it can never be reached";
+      return refusal(request, PlanStatus::target_in_collision, why.str(), static_cast<int>(i));
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace armplan

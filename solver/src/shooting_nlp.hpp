@@ -1,0 +1,99 @@
+#pragma once
+// The multiple-shooting NLP of Eq. 13 (direct, N = K) and Eq. 14 (one MPC step, N = H) for Ipopt.
+//
+// Variables, stage by stage: z = [a_0, X_1, a_1, X_2, ..., a_{N-1}, X_N] (2n per stage), so the
+// KKT matrix is block-banded in time. Constraints, stage by stage: n dynamics rows
+// X_{k+1} - X_k - dt a_k = 0 (X_0 is data: for k = 0 the row is X_1 - dt a_0 with bounds X_0, so a
+// new start changes bounds only), then one row ||T(X_{k+1}) - c_i||^2 >= (r_i + margin)^2 per obstacle.
+// The sparsity pattern depends on (n, N, obstacle count) alone; it is computed once per shape and
+// values are filled in place.
+
+#include <IpTNLP.hpp>
+#include <chrono>
+#include <vector>
+
+#include "armplan/solver/problem.hpp"
+
+namespace armplan::detail {
+
+class ShootingNlp : public Ipopt::TNLP {
+ public:
+  using Clock = std::chrono::steady_clock;
+
+  // The problem must outlive the solves. `terminal_diagonal` weighs e_N (Q_terminal for direct,
+  // terminal_weight * Q_terminal for mpc). Returns true when the shape (and so the sparsity) is
+  // unchanged from the previous configuration.
+  bool configure(const Problem& problem, int steps, const Eigen::Vector3d& terminal_diagonal, double margin_m);
+  // X_0 of this solve. Precondition: configure() was called.
+  void set_start(const std::vector<double>& start_rad);
+  void set_initial_guess(const std::vector<double>& z) { guess_z_ = z; }
+  // Multipliers for a warm start (sizes: 2nN, 2nN, rows); empty vectors disable.
+  void set_initial_duals(std::vector<double> z_lower, std::vector<double> z_upper, std::vector<double> lambda);
+  void set_deadline(Clock::time_point deadline) {
+    deadline_ = deadline;
+    deadline_hit_ = false;
+  }
+
+  int variable_count() const { return 2 * n_ * steps_; }
+  int row_count() const { return steps_ * (n_ + obstacle_count_); }
+  int joints() const { return n_; }
+  int steps() const { return steps_; }
+  bool deadline_passed() const { return deadline_hit_; }
+
+  // Final iterate of the last solve (also set when Ipopt fails).
+  const std::vector<double>& solution() const { return x_; }
+  const std::vector<double>& z_lower() const { return z_lower_; }
+  const std::vector<double>& z_upper() const { return z_upper_; }
+  const std::vector<double>& lambda() const { return lambda_; }
+  Ipopt::SolverReturn solver_return() const { return solver_return_; }
+
+  // TNLP
+  bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
+                    IndexStyleEnum& index_style) override;
+  bool get_bounds_info(Ipopt::Index n, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index m, Ipopt::Number* g_l,
+                       Ipopt::Number* g_u) override;
+  bool get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number* x, bool init_z, Ipopt::Number* z_L,
+                          Ipopt::Number* z_U, Ipopt::Index m, bool init_lambda, Ipopt::Number* lambda) override;
+  bool eval_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number& obj_value) override;
+  bool eval_grad_f(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number* grad_f) override;
+  bool eval_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Index m, Ipopt::Number* g) override;
+  bool eval_jac_g(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Index m, Ipopt::Index nele_jac,
+                  Ipopt::Index* iRow, Ipopt::Index* jCol, Ipopt::Number* values) override;
+  bool eval_h(Ipopt::Index n, const Ipopt::Number* x, bool new_x, Ipopt::Number obj_factor, Ipopt::Index m,
+              const Ipopt::Number* lambda, bool new_lambda, Ipopt::Index nele_hess, Ipopt::Index* iRow,
+              Ipopt::Index* jCol, Ipopt::Number* values) override;
+  void finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x, const Ipopt::Number* z_L,
+                         const Ipopt::Number* z_U, Ipopt::Index m, const Ipopt::Number* g,
+                         const Ipopt::Number* lambda, Ipopt::Number obj_value, const Ipopt::IpoptData* ip_data,
+                         Ipopt::IpoptCalculatedQuantities* ip_cq) override;
+  bool intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index iter, Ipopt::Number obj_value,
+                             Ipopt::Number inf_pr, Ipopt::Number inf_du, Ipopt::Number mu, Ipopt::Number d_norm,
+                             Ipopt::Number regularization_size, Ipopt::Number alpha_du, Ipopt::Number alpha_pr,
+                             Ipopt::Index ls_trials, const Ipopt::IpoptData* ip_data,
+                             Ipopt::IpoptCalculatedQuantities* ip_cq) override;
+
+ private:
+  void update_kinematics(const Ipopt::Number* x);
+  const Eigen::Vector3d& stage_weight(int k) const;  // weight diagonal on X_{k+1}
+
+  const Problem* problem_ = nullptr;
+  int n_ = 0, steps_ = 0, obstacle_count_ = 0;
+  Eigen::Vector3d running_weight_, terminal_weight_;  // dt * Q, and the terminal diagonal
+  std::vector<double> velocity_cost_;                 // dt * R
+  std::vector<double> obstacle_bound_;                // (r + margin)^2
+  std::vector<double> start_;
+  std::vector<double> guess_z_, guess_z_lower_, guess_z_upper_, guess_lambda_;
+  double constant_cost_ = 0.0;  // dt * e_0' Q e_0: X_0 is data
+
+  // Per-state kinematics at the current x, computed once per new x.
+  std::vector<Eigen::Vector3d> position_;
+  std::vector<Jacobian> jacobian_;
+
+  Clock::time_point deadline_ = Clock::time_point::max();
+  bool deadline_hit_ = false;
+
+  std::vector<double> x_, z_lower_, z_upper_, lambda_;
+  Ipopt::SolverReturn solver_return_ = Ipopt::INTERNAL_ERROR;
+};
+
+}  // namespace armplan::detail

@@ -1,0 +1,90 @@
+#include "trajectory.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace armplan::detail {
+namespace {
+
+JointVector as_joint_vector(const std::vector<double>& v) {
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+double r_weight(const Problem& problem, size_t j) { return problem.weights.R.empty() ? 1.0 : problem.weights.R[j]; }
+
+}  // namespace
+
+double stage_cost(const Problem& problem, const Eigen::Vector3d& position, const std::vector<double>& control) {
+  const Eigen::Vector3d e = position - problem.target_m;
+  double c = 0.0;
+  for (int m = 0; m < 3; ++m) c += problem.weights.Q[static_cast<size_t>(m)] * e[m] * e[m];
+  for (size_t j = 0; j < control.size(); ++j) c += r_weight(problem, j) * control[j] * control[j];
+  return problem.dt_s * c;
+}
+
+void fill_trajectory(PlanResult& result, const Problem& problem, const std::vector<std::vector<double>>& controls,
+                     const Eigen::Vector3d& terminal_diagonal) {
+  const size_t n = problem.start_rad.size();
+  result.steps = static_cast<int>(controls.size());
+  result.dt_s = problem.dt_s;
+  result.controls_rad_s = controls;
+  result.joints_rad.assign(1, problem.start_rad);
+  result.joints_rad.reserve(controls.size() + 1);
+  for (const std::vector<double>& a : controls) {
+    std::vector<double> next = result.joints_rad.back();
+    for (size_t j = 0; j < n; ++j) next[j] += problem.dt_s * a[j];
+    result.joints_rad.push_back(std::move(next));
+  }
+  result.end_effector_m.clear();
+  result.distance_to_target_m.clear();
+  double clearance = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < result.joints_rad.size(); ++k) {
+    const Eigen::Vector3d p = end_effector_position(problem.arm.chain, as_joint_vector(result.joints_rad[k]));
+    result.end_effector_m.push_back(p);
+    result.distance_to_target_m.push_back((p - problem.target_m).norm());
+    if (k >= 1) {
+      for (const Obstacle& o : problem.obstacles) clearance = std::min(clearance, (p - o.center_m).norm() - o.radius_m);
+    }
+  }
+  result.final_distance_m = result.distance_to_target_m.back();
+  result.min_clearance_m.reset();
+  if (!problem.obstacles.empty() && !controls.empty()) result.min_clearance_m = clearance;
+  double cost = 0.0;
+  for (size_t k = 0; k < controls.size(); ++k) cost += stage_cost(problem, result.end_effector_m[k], controls[k]);
+  const Eigen::Vector3d e = result.end_effector_m.back() - problem.target_m;
+  cost += e.dot(terminal_diagonal.cwiseProduct(e));
+  result.cost = cost;
+}
+
+std::optional<ConstraintViolation> worst_violation(const Problem& problem, const std::vector<double>& start,
+                                                   const double* z, int steps, double margin_m, double tolerance) {
+  const int n = static_cast<int>(start.size());
+  ConstraintViolation worst;
+  worst.amount = tolerance;
+  auto consider = [&](const char* kind, int step, int index, double amount) {
+    if (amount > worst.amount) worst = {kind, step, index, amount};
+  };
+  const Arm& arm = problem.arm;
+  for (int k = 0; k < steps; ++k) {
+    const double* a = z + 2 * n * k;
+    const double* x = a + n;
+    const double* x_prev = k == 0 ? start.data() : z + 2 * n * (k - 1) + n;
+    for (int j = 0; j < n; ++j) {
+      const size_t uj = static_cast<size_t>(j);
+      consider("dynamics", k + 1, j, std::abs(x[j] - x_prev[j] - problem.dt_s * a[j]));
+      consider("velocity_limit", k, j, std::max(a[j] - arm.velocity_max_rad_s[uj], arm.velocity_min_rad_s[uj] - a[j]));
+      consider("joint_limit", k + 1, j, std::max(x[j] - arm.joint_max_rad[uj], arm.joint_min_rad[uj] - x[j]));
+    }
+    JointVector q = Eigen::Map<const Eigen::VectorXd>(x, n);
+    const Eigen::Vector3d p = end_effector_position(arm.chain, q);
+    for (size_t i = 0; i < problem.obstacles.size(); ++i) {
+      const Obstacle& o = problem.obstacles[i];
+      consider("obstacle", k + 1, static_cast<int>(i), o.radius_m + margin_m - (p - o.center_m).norm());
+    }
+  }
+  if (worst.step < 0) return std::nullopt;
+  return worst;
+}
+
+}  // namespace armplan::detail

@@ -1,0 +1,30 @@
+#pragma once
+// Turning a control sequence into the reported trajectory and figures. Everything a result
+// reports is recomputed here from the controls, so it holds by construction, not by trust in
+// the solver's internal variables.
+
+#include <vector>
+
+#include "armplan/solver/problem.hpp"
+#include "armplan/solver/result.hpp"
+
+namespace armplan::detail {
+
+using Eigen3 = Eigen::Vector3d;
+
+// Fills steps, controls, joints (simulated by Eq. 4 from the start), end effector, distances,
+// final distance, min clearance and cost. The cost sums the stage costs of every applied
+// control and adds e_N' terminal e_N with the given diagonal (zeros for mpc's reported cost).
+void fill_trajectory(PlanResult& result, const Problem& problem, const std::vector<std::vector<double>>& controls,
+                     const Eigen::Vector3d& terminal_diagonal);
+
+// Stage cost dt * (e'Qe + a'Ra) of one state and control.
+double stage_cost(const Problem& problem, const Eigen::Vector3d& position, const std::vector<double>& control);
+
+// Largest violation of the problem's constraints by a stated trajectory of states X_1..X_N and
+// controls (stacked as the NLP's variables), or nullopt if all hold within `tolerance`.
+std::optional<ConstraintViolation> worst_violation(const Problem& problem, const std::vector<double>& start,
+                                                   const double* variables, int steps, double margin_m,
+                                                   double tolerance);
+
+}  // namespace armplan::detail

@@ -1,0 +1,114 @@
+#include "common/catalogue.hpp"
+
+#include <cmath>
+
+namespace armplan::testing {
+namespace {
+
+ElementaryTransform tr(Axis axis, double m) {
+  ElementaryTransform t;
+  t.kind = ElementaryTransform::Kind::translation;
+  t.axis = axis;
+  t.value_m = m;
+  return t;
+}
+ElementaryTransform rot(Axis axis, int joint, double sign = 1.0) {
+  ElementaryTransform t;
+  t.kind = ElementaryTransform::Kind::rotation;
+  t.axis = axis;
+  t.joint = joint;
+  t.sign = sign;
+  return t;
+}
+
+Arm limits(KinematicChain chain, double joint_limit, double velocity_limit) {
+  Arm arm;
+  arm.name = "custom";
+  const size_t n = static_cast<size_t>(chain.joint_count);
+  arm.chain = std::move(chain);
+  arm.joint_min_rad.assign(n, -joint_limit);
+  arm.joint_max_rad.assign(n, joint_limit);
+  arm.velocity_min_rad_s.assign(n, -velocity_limit);
+  arm.velocity_max_rad_s.assign(n, velocity_limit);
+  return arm;
+}
+
+PlanRequest puma(std::vector<double> start, Eigen::Vector3d target, std::vector<Obstacle> obstacles = {}) {
+  PlanRequest r;
+  r.problem.arm = puma560_arm();
+  r.problem.start_rad = std::move(start);
+  r.problem.target_m = target;
+  r.problem.obstacles = std::move(obstacles);
+  r.mpc.max_steps = 400;
+  return r;
+}
+
+}  // namespace
+
+Arm planar_two_link_arm() {
+  KinematicChain c;
+  c.joint_count = 2;
+  c.transforms = {rot(Axis::y, 0), tr(Axis::z, 0.5), rot(Axis::y, 1), tr(Axis::z, 0.4)};
+  return limits(c, 2.5, 1.5);
+}
+
+Arm seven_joint_arm() {
+  KinematicChain c;
+  c.joint_count = 7;
+  c.transforms = {tr(Axis::z, 0.3), rot(Axis::z, 0), rot(Axis::y, 1),  tr(Axis::z, 0.3), rot(Axis::z, 2),
+                  rot(Axis::y, 3, -1.0), tr(Axis::z, 0.3), rot(Axis::z, 4), rot(Axis::y, 5), tr(Axis::x, 0.1),
+                  rot(Axis::x, 6), tr(Axis::z, 0.15)};
+  return limits(c, 2.9, 1.0);
+}
+
+PlanRequest seed_request(Method method) {
+  PlanRequest r = puma({-0.785398, -0.785398, -1.047198}, {0.6270, 0.4149, 0.8512},
+                       {{{0.55, -0.29, 0.86}, 0.10}, {{0.60, 0.06, 0.86}, 0.10}});
+  r.method = method;
+  r.mpc.max_steps = 500;
+  return r;
+}
+
+std::vector<CatalogueEntry> problem_catalogue() {
+  std::vector<CatalogueEntry> c;
+  c.push_back({"seed", seed_request(Method::direct), true, true, 0.0075});
+  c.push_back({"seed_no_obstacles", puma({-0.785398, -0.785398, -1.047198}, {0.6270, 0.4149, 0.8512}), true, true, 0.0075});
+  c.push_back({"sphere_in_the_way",
+               puma({0.3, -0.6, -0.9}, {0.35, 0.55, 0.7}, {{{0.62, 0.2, 0.75}, 0.12}}), true, true, 0.03});
+  c.push_back({"short_hop", puma({0.0, -0.5, -1.0}, {0.55, 0.05, 1.0}), true, true, 0.035});
+  {
+    // A target beyond reach (> 0.9 m from the shoulder): no plan gets there, the direct plan
+    // gets as close as it can and the MPC runs into its step limit.
+    CatalogueEntry e{"unreachable_target", puma({0.0, -0.5, -1.0}, {1.5, 0.0, 0.7}), false, false, 0.63};
+    e.request.mpc.max_steps = 60;
+    c.push_back(e);
+  }
+  {
+    PlanRequest r;
+    r.problem.arm = planar_two_link_arm();
+    r.problem.start_rad = {0.2, 0.4};
+    r.problem.target_m = {-0.5, 0.0, 0.55};
+    r.problem.obstacles = {{{-0.05, 0.0, 0.95}, 0.1}};
+    r.direct.terminal_time_s = 6.0;
+    r.mpc.max_steps = 400;
+    c.push_back({"planar_two_link", r, false, true, 0.075});
+  }
+  {
+    PlanRequest r;
+    r.problem.arm = seven_joint_arm();
+    r.problem.start_rad = {0.1, 0.3, -0.2, 0.5, 0.1, -0.4, 0.2};
+    r.problem.target_m = {0.35, 0.3, 0.7};
+    r.mpc.max_steps = 400;
+    c.push_back({"seven_joints", r, false, true, 0.09});
+  }
+  {
+    CatalogueEntry e{"heavy_velocity_weight", seed_request(Method::direct), false, true, 0.22};
+    e.request.problem.weights.R = {5.0, 5.0, 5.0};
+    e.request.problem.dt_s = 0.1;
+    e.request.direct.terminal_time_s = 3.0;  // K = 31: the floating-point floor of Eq. 8
+    c.push_back(e);
+  }
+  return c;
+}
+
+}  // namespace armplan::testing

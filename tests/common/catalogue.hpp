@@ -1,0 +1,32 @@
+#pragma once
+// One catalogue of planning problems, run through both methods by every layer's tests.
+
+#include <string>
+#include <vector>
+
+#include "armplan/solver/planner.hpp"
+
+namespace armplan::testing {
+
+struct CatalogueEntry {
+  std::string name;
+  PlanRequest request;       // method is set by the test
+  // Whether the MPC reaches stop_distance within max_steps without a terminal cost (the seed's
+  // V = 0 stalls short of the target on some problems: that is the method) and with terminal_weight 1.
+  bool mpc_reaches = true;
+  bool mpc_reaches_with_terminal_weight = true;
+  // The direct optimum's final distance (Eq. 9 trades it against effort), with a little room.
+  double direct_final_distance_below_m = 0.05;
+};
+
+std::vector<CatalogueEntry> problem_catalogue();
+
+// The seed scenario of ../shared/examples (start (-45, -45, -60) deg, two spheres of 0.1 m).
+PlanRequest seed_request(Method method);
+
+// A planar arm of two links in the x-z plane (joints about y), for chains other than the preset.
+Arm planar_two_link_arm();
+// A 7-joint chain with alternating axes, to exercise the largest joint count.
+Arm seven_joint_arm();
+
+}  // namespace armplan::testing

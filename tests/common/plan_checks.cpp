@@ -1,0 +1,109 @@
+#include "common/plan_checks.hpp"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <sstream>
+
+namespace armplan::testing {
+namespace {
+
+constexpr double kTol = 1e-6;
+
+Eigen::Vector3d axis_vector(Axis a) {
+  return a == Axis::x ? Eigen::Vector3d::UnitX() : a == Axis::y ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
+}
+
+template <typename... Args>
+std::string say(Args&&... args) {
+  std::ostringstream s;
+  (s << ... << args);
+  return s.str();
+}
+
+}  // namespace
+
+Eigen::Vector3d reference_position(const KinematicChain& chain, const std::vector<double>& q) {
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  for (const ElementaryTransform& t : chain.transforms) {
+    Eigen::Matrix4d f = Eigen::Matrix4d::Identity();
+    if (t.kind == ElementaryTransform::Kind::translation) {
+      f.block<3, 1>(0, 3) = axis_vector(t.axis) * t.value_m;
+    } else {
+      const double angle = t.offset_rad + (t.joint >= 0 ? t.sign * q[static_cast<size_t>(t.joint)] : 0.0);
+      f.block<3, 3>(0, 0) = Eigen::AngleAxisd(angle, axis_vector(t.axis)).toRotationMatrix();
+    }
+    m = m * f;
+  }
+  return m.block<3, 1>(0, 3);
+}
+
+std::vector<std::string> plan_violations(const PlanRequest& request, const PlanResult& r) {
+  std::vector<std::string> bad;
+  const Problem& p = request.problem;
+  const size_t n = p.start_rad.size();
+  const size_t steps = r.controls_rad_s.size();
+  if (!is_plan(r.status)) bad.push_back(say("status ", to_string(r.status), " is not a plan"));
+  if (r.steps != static_cast<int>(steps)) bad.push_back(say("steps ", r.steps, " but ", steps, " controls"));
+  if (r.joints_rad.size() != steps + 1 || r.end_effector_m.size() != steps + 1 ||
+      r.distance_to_target_m.size() != steps + 1)
+    return bad.push_back("trajectory arrays have the wrong length"), bad;
+  if (request.method == Method::direct &&
+      static_cast<int>(steps) != direct_horizon_steps(request.direct.terminal_time_s, p.dt_s))
+    bad.push_back(say("direct plan has ", steps, " controls"));
+  if (request.method == Method::mpc && static_cast<int>(steps) > request.mpc.max_steps)
+    bad.push_back("mpc applied more than max_steps controls");
+  for (size_t j = 0; j < n; ++j)
+    if (r.joints_rad[0][j] != p.start_rad[j]) bad.push_back("joints[0] is not the start");
+  double cost = 0.0, clearance = INFINITY;
+  const auto& Q = p.weights.Q;
+  for (size_t k = 0; k <= steps; ++k) {
+    const std::vector<double>& x = r.joints_rad[k];
+    if (x.size() != n) return bad.push_back("joint row of the wrong size"), bad;
+    for (size_t j = 0; j < n; ++j) {
+      if (x[j] > p.arm.joint_max_rad[j] + kTol || x[j] < p.arm.joint_min_rad[j] - kTol)
+        bad.push_back(say("joint ", j, " leaves its limits at state ", k, ": ", x[j]));
+    }
+    const Eigen::Vector3d t = reference_position(p.arm.chain, x);
+    if ((t - r.end_effector_m[k]).norm() > kTol) bad.push_back(say("end_effector[", k, "] is not FK(joints)"));
+    const Eigen::Vector3d e = t - p.target_m;
+    if (std::abs(e.norm() - r.distance_to_target_m[k]) > kTol) bad.push_back(say("distance_to_target[", k, "] wrong"));
+    if (k >= 1)
+      for (size_t i = 0; i < p.obstacles.size(); ++i) {
+        const double c = (t - p.obstacles[i].center_m).norm() - p.obstacles[i].radius_m;
+        clearance = std::min(clearance, c);
+        if (c < -1e-7) bad.push_back(say("state ", k, " is inside obstacle ", i, " by ", -c, " m"));
+      }
+    if (k < steps) {
+      const std::vector<double>& a = r.controls_rad_s[k];
+      double stage = 0.0;
+      for (int m = 0; m < 3; ++m) stage += Q[static_cast<size_t>(m)] * e[m] * e[m];
+      for (size_t j = 0; j < n; ++j) {
+        if (a[j] > p.arm.velocity_max_rad_s[j] + kTol || a[j] < p.arm.velocity_min_rad_s[j] - kTol)
+          bad.push_back(say("velocity of joint ", j, " out of limits at step ", k));
+        if (std::abs(r.joints_rad[k + 1][j] - x[j] - p.dt_s * a[j]) > 1e-12)
+          bad.push_back(say("dynamics broken at step ", k));
+        stage += (p.weights.R.empty() ? 1.0 : p.weights.R[j]) * a[j] * a[j];
+      }
+      cost += p.dt_s * stage;
+    } else if (request.method == Method::direct) {
+      for (int m = 0; m < 3; ++m) cost += p.weights.Q_terminal[static_cast<size_t>(m)] * e[m] * e[m];
+    }
+  }
+  if (std::abs(r.final_distance_m - r.distance_to_target_m.back()) > 0) bad.push_back("final_distance is not the last distance");
+  if (std::abs(cost - r.cost) > 1e-9 * std::max(1.0, std::abs(cost))) bad.push_back(say("cost ", r.cost, " recomputes to ", cost));
+  if (p.obstacles.empty() || steps == 0) {
+    if (r.min_clearance_m) bad.push_back("min_clearance reported without obstacles");
+  } else if (!r.min_clearance_m || std::abs(*r.min_clearance_m - clearance) > kTol) {
+    bad.push_back(say("min_clearance does not recompute (", clearance, ")"));
+  }
+  if (request.method == Method::mpc) {
+    const bool reached = r.final_distance_m < request.mpc.stop_distance_m;
+    if (reached != r.reached) bad.push_back("reached disagrees with the final distance");
+    if (r.status != (reached ? PlanStatus::reached : PlanStatus::step_limit)) bad.push_back("mpc status disagrees with reached");
+    if (!reached && static_cast<int>(steps) != request.mpc.max_steps) bad.push_back("mpc stopped early without reaching");
+    if (r.step_iterations.size() != steps || r.step_solve_ms.size() != steps) bad.push_back("per-step statistics missing");
+  }
+  return bad;
+}
+
+}  // namespace armplan::testing

@@ -1,0 +1,8 @@
+add_executable(solver_tests
+  kinematics_test.cpp
+  catalogue_test.cpp
+  planner_test.cpp
+  property_test.cpp)
+target_link_libraries(solver_tests PRIVATE armplan_solver armplan_test_support GTest::gtest_main)
+armplan_warnings(solver_tests)
+gtest_discover_tests(solver_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -1,0 +1,153 @@
+// Outcomes other than success, determinism, the time limit, and the starting strategy.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "common/catalogue.hpp"
+#include "common/plan_checks.hpp"
+
+namespace armplan {
+namespace {
+
+bool bitwise_equal(const std::vector<std::vector<double>>& a, const std::vector<std::vector<double>>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (a[i].size() != b[i].size() || std::memcmp(a[i].data(), b[i].data(), a[i].size() * sizeof(double)) != 0)
+      return false;
+  return true;
+}
+
+TEST(Planner, SameRequestSamePlanBitForBit) {
+  for (Method m : {Method::direct, Method::mpc}) {
+    const PlanRequest request = testing::seed_request(m);
+    Planner reused;
+    const PlanResult first = reused.plan(request);
+    // Another problem in between must leave nothing behind in the reused planner.
+    reused.plan(testing::problem_catalogue()[2].request);
+    const PlanResult second = reused.plan(request);
+    Planner fresh;
+    const PlanResult third = fresh.plan(request);
+    ASSERT_TRUE(is_plan(first.status));
+    EXPECT_TRUE(bitwise_equal(first.controls_rad_s, second.controls_rad_s)) << to_string(m);
+    EXPECT_TRUE(bitwise_equal(first.controls_rad_s, third.controls_rad_s)) << to_string(m);
+    EXPECT_EQ(std::memcmp(&first.cost, &second.cost, sizeof(double)), 0);
+    EXPECT_EQ(first.iterations, third.iterations);
+  }
+}
+
+TEST(Planner, RefusesStartOutsideLimits) {
+  PlanRequest r = testing::seed_request(Method::direct);
+  r.problem.start_rad[1] = 2.5;
+  const PlanResult result = Planner().plan(r);
+  EXPECT_EQ(result.status, PlanStatus::start_out_of_limits);
+  ASSERT_TRUE(result.violation);
+  EXPECT_EQ(result.violation->index, 1);
+  EXPECT_TRUE(result.controls_rad_s.empty());
+}
+
+TEST(Planner, RefusesStartAndTargetInCollision) {
+  PlanRequest r = testing::seed_request(Method::mpc);
+  r.problem.obstacles.push_back({r.problem.target_m + Eigen::Vector3d(0.01, 0, 0), 0.05});
+  PlanResult result = Planner().plan(r);
+  EXPECT_EQ(result.status, PlanStatus::target_in_collision);
+  EXPECT_EQ(result.violation->index, 2);
+
+  r = testing::seed_request(Method::direct);
+  r.problem.obstacles.insert(r.problem.obstacles.begin(), Obstacle{{0.42, -0.62, 0.85}, 0.05});
+  result = Planner().plan(r);
+  EXPECT_EQ(result.status, PlanStatus::start_in_collision);
+  EXPECT_EQ(result.violation->index, 0);
+}
+
+TEST(Planner, InfeasibleSaysWhichConstraintAndWhere) {
+  // The arm cannot move, and the start sits inside the safety margin of a sphere: X_1 = X_0 cannot
+  // satisfy the obstacle constraint.
+  PlanRequest r = testing::seed_request(Method::direct);
+  r.problem.arm.velocity_min_rad_s = {0, 0, 0};
+  r.problem.arm.velocity_max_rad_s = {0, 0, 0};
+  const Eigen::Vector3d start = testing::reference_position(r.problem.arm.chain, r.problem.start_rad);
+  r.problem.obstacles = {{start + Eigen::Vector3d(0.0, 0.0, 0.105), 0.1}};
+  r.solver.obstacle_margin_m = 0.01;
+  r.solver.starting_strategy = StartingStrategy::zero_controls;
+  const PlanResult result = Planner().plan(r);
+  EXPECT_FALSE(is_plan(result.status));
+  EXPECT_TRUE(result.status == PlanStatus::infeasible || result.status == PlanStatus::numerical_failure)
+      << to_string(result.status);
+  // Ipopt's last iterate trades the obstacle against the dynamics (the controls are fixed at 0):
+  // whichever it breaks, the result names it, with the step and the amount.
+  ASSERT_TRUE(result.violation);
+  EXPECT_TRUE(result.violation->kind == "obstacle" || result.violation->kind == "dynamics") << result.violation->kind;
+  EXPECT_GE(result.violation->step, 1);
+  EXPECT_GT(result.violation->amount, 1e-4);
+  EXPECT_NE(result.message.find("most violated constraint: " + result.violation->kind), std::string::npos)
+      << result.message;
+}
+
+TEST(Planner, IterationLimitIsNotAPlan) {
+  PlanRequest r = testing::seed_request(Method::direct);
+  r.solver.max_iterations = 2;
+  const PlanResult result = Planner().plan(r);
+  EXPECT_EQ(result.status, PlanStatus::iteration_limit);
+  EXPECT_EQ(result.ipopt_status, "Maximum_Iterations_Exceeded");
+  EXPECT_TRUE(result.controls_rad_s.empty());
+}
+
+TEST(Planner, DirectTimeLimitStopsTheSolve) {
+  PlanRequest r = testing::seed_request(Method::direct);
+  r.direct.terminal_time_s = 150.0;  // K = 751: far longer than 5 ms
+  r.solver.time_limit_ms = 5;
+  const PlanResult result = Planner().plan(r);
+  EXPECT_EQ(result.status, PlanStatus::time_limit);
+  EXPECT_TRUE(result.controls_rad_s.empty());
+  // One Ipopt iteration of this size is a few ms; the stop comes at the next iteration boundary.
+  EXPECT_LT(result.total_ms, 2000.0);
+}
+
+TEST(Planner, MpcTimeLimitCarriesTheExecutedTrajectory) {
+  PlanRequest r = testing::seed_request(Method::mpc);
+  r.solver.time_limit_ms = 60;
+  r.solver.starting_strategy = StartingStrategy::zero_controls;
+  const PlanResult result = Planner().plan(r);
+  EXPECT_EQ(result.status, PlanStatus::time_limit);
+  EXPECT_GT(result.failed_step, 0);
+  EXPECT_EQ(result.steps, static_cast<int>(result.controls_rad_s.size()));
+  EXPECT_EQ(result.joints_rad.size(), result.controls_rad_s.size() + 1);
+  EXPECT_NE(result.message.find("mpc step"), std::string::npos);
+}
+
+TEST(Planner, MpcFirstStepFailureNamesTheStep) {
+  PlanRequest r = testing::seed_request(Method::mpc);
+  r.solver.max_iterations = 1;
+  r.solver.starting_strategy = StartingStrategy::zero_controls;
+  const PlanResult result = Planner().plan(r);
+  EXPECT_EQ(result.status, PlanStatus::iteration_limit);
+  EXPECT_EQ(result.failed_step, 0);
+  EXPECT_EQ(result.steps, 0);
+  EXPECT_NE(result.message.find("mpc step 0"), std::string::npos);
+}
+
+TEST(Planner, MpcAlreadyThereAppliesNoControl) {
+  PlanRequest r = testing::seed_request(Method::mpc);
+  r.problem.target_m = testing::reference_position(r.problem.arm.chain, r.problem.start_rad);
+  const PlanResult result = Planner().plan(r);
+  EXPECT_EQ(result.status, PlanStatus::reached);
+  EXPECT_EQ(result.steps, 0);
+  for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << why;
+}
+
+TEST(Planner, MultiStartNeverWorseThanZeroControls) {
+  for (const auto& entry : testing::problem_catalogue()) {
+    PlanRequest r = entry.request;
+    r.method = Method::direct;
+    Planner planner;
+    const PlanResult best = planner.plan(r);
+    r.solver.starting_strategy = StartingStrategy::zero_controls;
+    const PlanResult zero = planner.plan(r);
+    ASSERT_TRUE(is_plan(best.status) && is_plan(zero.status)) << entry.name;
+    EXPECT_LE(best.cost, zero.cost + 1e-12) << entry.name;
+    EXPECT_EQ(zero.starts.size(), 1u);
+  }
+}
+
+}  // namespace
+}  // namespace armplan
