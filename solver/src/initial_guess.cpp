@@ -112,12 +112,15 @@ InitialGuess straight_path_guess(const Arm& arm, const std::vector<double>& star
 
 std::vector<InitialGuess> initial_guesses(const Problem& problem, const std::vector<double>& start, int steps,
                                           StartingStrategy strategy, int max_starts) {
-  std::vector<InitialGuess> guesses{zero_controls_guess(start, steps)};
-  if (strategy == StartingStrategy::zero_controls || max_starts <= 1) return guesses;
+  if (strategy == StartingStrategy::zero_controls) return {zero_controls_guess(start, steps)};
+  // Deliberate starts first (nearest inverse-kinematics solution first), so that max_starts = 1
+  // means the most promising single start; zero controls close the list as the baseline.
+  std::vector<InitialGuess> guesses;
   const std::vector<JointVector> goals =
-      inverse_kinematics_solutions(problem.arm, problem.target_m, start, max_starts - 1);
+      inverse_kinematics_solutions(problem.arm, problem.target_m, start, std::max(1, max_starts - 1));
   for (size_t i = 0; i < goals.size(); ++i)
     guesses.push_back(straight_path_guess(problem.arm, start, goals[i], problem.dt_s, steps, "ik_path_" + std::to_string(i)));
+  if (static_cast<int>(guesses.size()) < max_starts || guesses.empty()) guesses.push_back(zero_controls_guess(start, steps));
   return guesses;
 }
 

@@ -26,8 +26,10 @@ std::vector<JointVector> inverse_kinematics_solutions(const Arm& arm, const Eige
 InitialGuess straight_path_guess(const Arm& arm, const std::vector<double>& start, const JointVector& goal,
                                  double dt_s, int steps, std::string name);
 
-// The guesses of a strategy: zero_controls alone, or zero controls then up to max_starts - 1
-// straight paths to inverse-kinematics solutions of the target.
+// The guesses of a strategy: zero_controls alone; or for multi_start up to max_starts guesses:
+// straight paths to inverse-kinematics solutions of the target (nearest first), then zero
+// controls (with max_starts = 1: the nearest path alone, or zero controls if the target has no
+// inverse-kinematics solution).
 std::vector<InitialGuess> initial_guesses(const Problem& problem, const std::vector<double>& start, int steps,
                                           StartingStrategy strategy, int max_starts);
 

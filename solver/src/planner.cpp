@@ -110,6 +110,11 @@ struct Planner::Impl {
     o->SetStringValue("sb", "yes");
     o->SetStringValue("hessian_approximation", "exact");
     o->SetStringValue("linear_solver", "mumps");
+    // Measured with callgrind (README, "Performance"): PORD ordering and no forced refinement
+    // step take a third off the instructions per solve, with the same iterates and optimum. The
+    // adaptive barrier update saved iterations on the seed but lost its way on long horizons.
+    o->SetIntegerValue("mumps_pivot_order", 4);
+    o->SetIntegerValue("min_refinement_steps", 0);
     o->SetStringValue("mu_strategy", "monotone");
     if (warm) {
       o->SetStringValue("warm_start_init_point", "yes");

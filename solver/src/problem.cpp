@@ -9,7 +9,11 @@ namespace armplan {
 
 int direct_horizon_steps(double terminal_time_s, double dt_s) {
   // 3 / 0.1 is 29.999...96 in binary floating point; the seed means 30.
-  return static_cast<int>(std::floor(terminal_time_s / dt_s + 1e-9)) + 1;
+  const double ratio = std::floor(terminal_time_s / dt_s + 1e-9);
+  // Out of int's range (or NaN) the conversion would be undefined: saturate instead.
+  if (!(ratio >= 0.0)) return 0;
+  if (ratio >= 1e9) return 1000000000;
+  return static_cast<int>(ratio) + 1;
 }
 
 const char* to_string(Method method) { return method == Method::direct ? "direct" : "mpc"; }

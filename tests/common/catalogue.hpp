@@ -1,6 +1,7 @@
 #pragma once
 // One catalogue of planning problems, run through both methods by every layer's tests.
 
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,7 @@ struct CatalogueEntry {
 };
 
 std::vector<CatalogueEntry> problem_catalogue();
+inline void PrintTo(const CatalogueEntry& e, std::ostream* os) { *os << e.name; }
 
 // The seed scenario of ../shared/examples (start (-45, -45, -60) deg, two spheres of 0.1 m).
 PlanRequest seed_request(Method method);

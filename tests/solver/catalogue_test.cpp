@@ -47,11 +47,17 @@ TEST_P(CatalogueTest, PlanHoldsAndGetsThere) {
   }
 }
 
+INSTANTIATE_TEST_SUITE_P(BothMethods, CatalogueTest, ::testing::ValuesIn(cases()),
+                         [](const ::testing::TestParamInfo<Case>& param_info) {
+                           return param_info.param.entry.name + "_" + to_string(param_info.param.method);
+                         });
+
 // mpc.terminal_weight pulls the horizon's last state to the target: where the seed's V = 0 stalls,
 // it reaches, and where both reach it does so in fewer steps.
-TEST_P(CatalogueTest, MpcTerminalWeightReachesWhereItCan) {
-  if (GetParam().method != Method::mpc) GTEST_SKIP() << "mpc only";
-  PlanRequest request = GetParam().entry.request;
+class TerminalWeightTest : public ::testing::TestWithParam<testing::CatalogueEntry> {};
+
+TEST_P(TerminalWeightTest, MpcReachesWhereItCan) {
+  PlanRequest request = GetParam().request;
   request.method = Method::mpc;
   Planner planner;
   const PlanResult plain = planner.plan(request);
@@ -59,15 +65,15 @@ TEST_P(CatalogueTest, MpcTerminalWeightReachesWhereItCan) {
   const PlanResult weighted = planner.plan(request);
   ASSERT_TRUE(is_plan(weighted.status)) << weighted.message;
   for (const std::string& why : testing::plan_violations(request, weighted)) ADD_FAILURE() << why;
-  EXPECT_EQ(weighted.reached, GetParam().entry.mpc_reaches_with_terminal_weight);
+  EXPECT_EQ(weighted.reached, GetParam().mpc_reaches_with_terminal_weight);
   if (plain.reached && weighted.reached) {
     EXPECT_LT(weighted.steps, plain.steps);
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(BothMethods, CatalogueTest, ::testing::ValuesIn(cases()),
-                         [](const ::testing::TestParamInfo<Case>& param_info) {
-                           return param_info.param.entry.name + "_" + to_string(param_info.param.method);
+INSTANTIATE_TEST_SUITE_P(Catalogue, TerminalWeightTest, ::testing::ValuesIn(testing::problem_catalogue()),
+                         [](const ::testing::TestParamInfo<testing::CatalogueEntry>& param_info) {
+                           return param_info.param.name;
                          });
 
 }  // namespace

@@ -104,8 +104,11 @@ TEST(Planner, DirectTimeLimitStopsTheSolve) {
 }
 
 TEST(Planner, MpcTimeLimitCarriesTheExecutedTrajectory) {
+  // A stop distance no rollout reaches and many steps: only the time limit can end this one.
   PlanRequest r = testing::seed_request(Method::mpc);
-  r.solver.time_limit_ms = 60;
+  r.mpc.stop_distance_m = 1e-12;
+  r.mpc.max_steps = 10000;
+  r.solver.time_limit_ms = 300;
   r.solver.starting_strategy = StartingStrategy::zero_controls;
   const PlanResult result = Planner().plan(r);
   EXPECT_EQ(result.status, PlanStatus::time_limit);
@@ -113,6 +116,7 @@ TEST(Planner, MpcTimeLimitCarriesTheExecutedTrajectory) {
   EXPECT_EQ(result.steps, static_cast<int>(result.controls_rad_s.size()));
   EXPECT_EQ(result.joints_rad.size(), result.controls_rad_s.size() + 1);
   EXPECT_NE(result.message.find("mpc step"), std::string::npos);
+  EXPECT_LT(result.total_ms, 300.0 + 1000.0);
 }
 
 TEST(Planner, MpcFirstStepFailureNamesTheStep) {

@@ -58,7 +58,8 @@ struct MpcSettings {
   bool warm_start_duals = true;    // shift multipliers as well as primal values between steps
 };
 
-// K of Eq. 8, robust to 3/0.1 = 29.999... in floating point.
+// K of Eq. 8, robust to 3/0.1 = 29.999... in floating point. Saturates at 1e9 (and gives 0 for
+// a negative or NaN ratio), so any input is safe; callers bound K far below that.
 int direct_horizon_steps(double terminal_time_s, double dt_s);
 
 }  // namespace armplan

@@ -1,0 +1,51 @@
+#pragma once
+// Every bound the request contract enforces, in one place. openapi.yaml (minimum / maximum /
+// maxItems) and api/README.md document the same numbers; tests/api checks that the schema and the
+// parser agree. Bounds exist so that a request can never make the service allocate or compute
+// without limit: anything sized by a request number is checked here before it is allocated.
+
+#include <cstddef>
+
+#include "armplan/solver/kinematics.hpp"
+
+namespace armplan::api::limits {
+
+// Transport. The CLI applies the same cap to files and stdin.
+inline constexpr std::size_t kMaxBodyBytes = 1 << 20;  // 1 MiB; a 100-obstacle request is ~10 KiB
+inline constexpr int kMaxJsonDepth = 32;               // the schema itself needs 5 levels
+
+// Arm.
+inline constexpr int kMinJoints = 1;
+inline constexpr int kMaxJoints = armplan::kMaxJoints;  // 7
+inline constexpr std::size_t kMaxChainTransforms = 64;
+inline constexpr std::size_t kPuma560LinkCount = 6;
+inline constexpr double kMaxAngleRad = 100.0;        // |start|, |joint limits|, |chain offsets|
+inline constexpr double kMaxVelocityRadS = 100.0;    // |velocity limits|
+inline constexpr double kMaxLengthM = 100.0;         // |coordinates|, |link lengths|, |chain translations|
+
+// Scene.
+inline constexpr std::size_t kMaxObstacles = 100;
+inline constexpr double kMaxRadiusM = 100.0;  // radius in (0, kMaxRadiusM]
+
+// Discretisation and weights.
+inline constexpr double kMaxDtS = 10.0;                // dt in (0, kMaxDtS]
+inline constexpr double kMaxWeight = 1e6;              // Q, R, Q_terminal entries in [0, kMaxWeight]
+inline constexpr double kMaxTerminalTimeS = 600.0;     // terminal_time in (0, kMaxTerminalTimeS]
+inline constexpr int kMaxDirectSteps = 1000;           // K = direct_horizon_steps(T, dt) in [1, kMaxDirectSteps]
+
+// MPC.
+inline constexpr int kMaxHorizon = 200;                // horizon in [1, kMaxHorizon]
+inline constexpr int kMaxMpcSteps = 10000;             // max_steps in [1, kMaxMpcSteps]
+inline constexpr double kMaxStopDistanceM = 10.0;      // stop_distance in (0, kMaxStopDistanceM]
+inline constexpr double kMaxTerminalWeight = 1e6;      // terminal_weight in [0, kMaxTerminalWeight]
+
+// Solver.
+inline constexpr double kMinTolerance = 1e-12;         // tolerance in [kMinTolerance, kMaxTolerance]
+inline constexpr double kMaxTolerance = 1e-1;
+inline constexpr int kMaxIterations = 100000;          // max_iterations in [1, kMaxIterations]
+inline constexpr double kMinTimeLimitMs = 1.0;         // time_limit_ms in [kMinTimeLimitMs, kMaxTimeLimitMs]
+inline constexpr double kMaxTimeLimitMs = 60000.0;
+inline constexpr int kMaxStarts = 16;                  // max_starts in [1, kMaxStarts]
+inline constexpr double kMaxObstacleMarginM = 0.1;     // obstacle_margin in [0, kMaxObstacleMarginM]
+
+}  // namespace armplan::api::limits

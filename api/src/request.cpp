@@ -1,0 +1,388 @@
+#include "armplan/api/request.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "armplan/api/limits.hpp"
+#include "armplan/api/response.hpp"
+#include "json_read.hpp"
+
+namespace armplan::api {
+namespace {
+
+using namespace detail;
+namespace lim = limits;
+
+constexpr Range kAngle = closed(-lim::kMaxAngleRad, lim::kMaxAngleRad);
+constexpr Range kLength = closed(-lim::kMaxLengthM, lim::kMaxLengthM);
+constexpr Range kWeight = closed(0.0, lim::kMaxWeight);
+
+// ---------------------------------------------------------------------------------------------
+// Text -> JSON. nlohmann's parser callback lets us follow where in the document the parser is, so
+// that a number too large for a double (1e400) is blamed on its member, duplicate members are refused
+// (the last one would otherwise silently win) and nesting is bounded.
+
+struct DocumentError {
+  ApiError error;
+};
+
+class DocumentTracker {
+ public:
+  bool operator()(int depth, json::parse_event_t event, json& parsed) {
+    switch (event) {
+      case json::parse_event_t::object_start:
+      case json::parse_event_t::array_start:
+        if (depth >= lim::kMaxJsonDepth) {
+          throw_error(pointer(), "maxDepth",
+                      "nesting deeper than " + std::to_string(lim::kMaxJsonDepth) + " levels",
+                      {{"limit", lim::kMaxJsonDepth}});
+        }
+        frames_.push_back(Frame{event == json::parse_event_t::array_start, 0, {}, {}});
+        break;
+      case json::parse_event_t::key: {
+        Frame& top = frames_.back();
+        top.key = parsed.get<std::string>();
+        if (!top.keys.insert(top.key).second) {
+          throw_error(pointer(), "duplicate member", "appears more than once in its object");
+        }
+        break;
+      }
+      case json::parse_event_t::value:
+        element_done();
+        break;
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end:
+        frames_.pop_back();
+        element_done();
+        break;
+    }
+    return true;
+  }
+
+  // Pointer of the value being parsed now.
+  std::string pointer() const {
+    std::string out;
+    for (const Frame& f : frames_) out = f.is_array ? child(out, f.index) : child(out, f.key);
+    return out;
+  }
+
+ private:
+  struct Frame {
+    bool is_array;
+    std::size_t index;  // arrays: index of the element being parsed
+    std::string key;    // objects: key of the member being parsed
+    std::set<std::string> keys;
+  };
+
+  void element_done() {
+    if (!frames_.empty() && frames_.back().is_array) ++frames_.back().index;
+  }
+
+  [[noreturn]] static void throw_error(const std::string& field, const char* rule, const std::string& what,
+                                       json extra = json::object()) {
+    try {
+      fail(field, rule, what, std::move(extra));
+    } catch (ReadError& e) {
+      throw DocumentError{std::move(e.error)};
+    }
+  }
+
+  std::vector<Frame> frames_;
+};
+
+json parse_document(std::string_view body) {
+  if (body.size() > lim::kMaxBodyBytes) {
+    throw ReadError{make_error(ErrorCode::body_too_large,
+                               "request body is " + std::to_string(body.size()) + " bytes, more than the " +
+                                   std::to_string(lim::kMaxBodyBytes) + " accepted",
+                               {}, {{"limit_bytes", lim::kMaxBodyBytes}, {"actual_bytes", body.size()}})};
+  }
+  DocumentTracker tracker;
+  try {
+    return json::parse(body.begin(), body.end(), std::ref(tracker));
+  } catch (DocumentError& e) {
+    throw ReadError{std::move(e.error)};
+  } catch (const json::parse_error& e) {
+    // e.what() is "[json.exception.parse_error.101] parse error at line 1, column 2: ..."; keep the sentence.
+    std::string what = e.what();
+    const auto bracket = what.find("] ");
+    if (bracket != std::string::npos) what.erase(0, bracket + 2);
+    throw ReadError{make_error(ErrorCode::invalid_json, "body is not valid JSON: " + what, {}, {{"byte", e.byte}})};
+  } catch (const json::out_of_range&) {
+    // The only out_of_range the parser raises is a number literal beyond a double's range.
+    fail(tracker.pointer(), "finite", "number is too large to represent (beyond +-1.8e308)");
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// JSON -> PlanRequest.
+
+std::vector<std::string> known_presets() {
+  std::vector<std::string> names = arm_preset_names();
+  names.emplace_back("custom");
+  return names;
+}
+
+KinematicChain read_chain(const json& value, const std::string& ptr) {
+  require_items(value, ptr, 1, lim::kMaxChainTransforms);
+  KinematicChain chain;
+  chain.transforms.reserve(value.size());
+  int max_joint = -1;
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    const std::string p = child(ptr, i);
+    const json& item = value[i];
+    require_object(item, p);
+    ElementaryTransform t;
+    const bool rotation = read_enum(required_member(item, p, "type"), child(p, "type"), {"translation", "rotation"}) == 1;
+    // Members depend on the kind (the schema's oneOf): a translation has no joint, a rotation no value.
+    if (rotation) {
+      require_members(item, p, {"type", "axis", "offset", "joint", "sign"});
+    } else {
+      require_members(item, p, {"type", "axis", "value"});
+    }
+    t.kind = rotation ? ElementaryTransform::Kind::rotation : ElementaryTransform::Kind::translation;
+    t.axis = static_cast<Axis>(read_enum(required_member(item, p, "axis"), child(p, "axis"), {"x", "y", "z"}));
+    if (!rotation) {
+      t.value_m = read_number(required_member(item, p, "value"), child(p, "value"), kLength);
+    } else {
+      if (const json* v = find_member(item, "offset")) t.offset_rad = read_number(*v, child(p, "offset"), kAngle);
+      if (const json* v = find_member(item, "joint")) {
+        t.joint = read_integer(*v, child(p, "joint"), 0, lim::kMaxJoints - 1);
+        max_joint = std::max(max_joint, t.joint);
+      }
+      if (const json* v = find_member(item, "sign")) {
+        t.sign = read_number(*v, child(p, "sign"), closed(-1.0, 1.0));
+        if (t.sign != 1.0 && t.sign != -1.0) {
+          fail(child(p, "sign"), "enum", "must be 1 or -1, got " + number_text(t.sign), {{"allowed", {1, -1}}});
+        }
+      }
+    }
+    chain.transforms.push_back(t);
+  }
+  chain.joint_count = max_joint + 1;
+  if (const std::string why = validate_chain(chain); !why.empty()) {
+    fail(ptr, "chain", why);
+  }
+  return chain;
+}
+
+Arm read_arm(const json* value) {
+  if (value == nullptr) return *arm_preset("puma560");
+  const std::string ptr = "/arm";
+  expect_object(*value, ptr,
+                {"preset", "link_lengths", "joint_min", "joint_max", "velocity_min", "velocity_max", "chain"});
+  const json* chain = find_member(*value, "chain");
+  const json* link_lengths = find_member(*value, "link_lengths");
+  const json* preset_value = find_member(*value, "preset");
+  const std::vector<std::string> presets = known_presets();
+  const std::string preset = preset_value != nullptr ? presets[read_enum(*preset_value, "/arm/preset", presets)]
+                             : chain != nullptr     ? "custom"
+                                                    : "puma560";
+
+  Arm arm;
+  if (chain != nullptr) {
+    if (preset != "custom") {
+      fail("/arm/preset", "enum", "must be absent or \"custom\" together with /arm/chain", {{"allowed", {"custom"}}});
+    }
+    if (link_lengths != nullptr) fail("/arm/link_lengths", "not with chain", "is not allowed together with /arm/chain");
+    arm.name = "custom";
+    arm.chain = read_chain(*chain, "/arm/chain");
+    // A custom chain has no limits to inherit, except the velocity default of 1 rad/s.
+    required_member(*value, ptr, "joint_min");
+    required_member(*value, ptr, "joint_max");
+    const auto n = static_cast<std::size_t>(arm.chain.joint_count);
+    arm.velocity_min_rad_s.assign(n, -1.0);
+    arm.velocity_max_rad_s.assign(n, 1.0);
+  } else if (preset == "custom") {
+    fail("/arm/chain", "required", "is required when /arm/preset is \"custom\"");
+  } else if (link_lengths != nullptr) {
+    if (preset != "puma560") {
+      fail("/arm/link_lengths", "puma560 only", "applies only to the puma560 preset, not \"" + preset + "\"");
+    }
+    const std::vector<double> l = read_numbers(*link_lengths, "/arm/link_lengths", lim::kPuma560LinkCount, kLength);
+    arm = puma560_arm({l[0], l[1], l[2], l[3], l[4], l[5]});
+  } else {
+    arm = *arm_preset(preset);
+  }
+
+  const auto n = static_cast<std::size_t>(arm.joint_count());
+  const auto read_override = [&](const char* key, std::vector<double>& into, const Range& range) {
+    if (const json* v = find_member(*value, key)) into = read_numbers(*v, child(ptr, key), n, range);
+  };
+  read_override("joint_min", arm.joint_min_rad, kAngle);
+  read_override("joint_max", arm.joint_max_rad, kAngle);
+  // Standing still must stay possible: velocity_min <= 0 <= velocity_max (the schema says the same).
+  read_override("velocity_min", arm.velocity_min_rad_s, closed(-lim::kMaxVelocityRadS, 0.0));
+  read_override("velocity_max", arm.velocity_max_rad_s, closed(0.0, lim::kMaxVelocityRadS));
+  // validate_arm() would refuse min > max as well, but could not say which joint; name it here.
+  for (std::size_t j = 0; j < n; ++j) {
+    if (!(arm.joint_min_rad[j] <= arm.joint_max_rad[j])) {
+      const char* key = find_member(*value, "joint_max") != nullptr ? "joint_max" : "joint_min";
+      fail(child(child(ptr, key), j), "joint_min <= joint_max",
+           "joint " + std::to_string(j) + " has joint_min " + number_text(arm.joint_min_rad[j]) + " > joint_max " +
+               number_text(arm.joint_max_rad[j]),
+           {{"joint", j}, {"joint_min", arm.joint_min_rad[j]}, {"joint_max", arm.joint_max_rad[j]}});
+    }
+  }
+  if (const std::string why = validate_arm(arm); !why.empty()) fail(ptr, "arm", why);
+  return arm;
+}
+
+std::vector<Obstacle> read_obstacles(const json* value) {
+  std::vector<Obstacle> out;
+  if (value == nullptr) return out;
+  const std::string ptr = "/obstacles";
+  require_items(*value, ptr, 0, lim::kMaxObstacles);
+  out.reserve(value->size());
+  for (std::size_t i = 0; i < value->size(); ++i) {
+    const std::string p = child(ptr, i);
+    const json& item = (*value)[i];
+    expect_object(item, p, {"center", "radius"});
+    Obstacle o;
+    const std::vector<double> c = read_numbers(required_member(item, p, "center"), child(p, "center"), 3, kLength);
+    o.center_m = Eigen::Vector3d(c[0], c[1], c[2]);
+    o.radius_m = read_number(required_member(item, p, "radius"), child(p, "radius"), left_open(0.0, lim::kMaxRadiusM));
+    out.push_back(o);
+  }
+  return out;
+}
+
+Weights read_weights(const json* value, std::size_t n) {
+  Weights w;
+  w.R.assign(n, 1.0);  // spelled out so that an omitted R equals an explicit [1, ..., 1]
+  if (value == nullptr) return w;
+  const std::string ptr = "/weights";
+  expect_object(*value, ptr, {"Q", "R", "Q_terminal"});
+  if (const json* v = find_member(*value, "Q")) w.Q = read_numbers(*v, "/weights/Q", 3, kWeight);
+  if (const json* v = find_member(*value, "R")) w.R = read_numbers(*v, "/weights/R", n, kWeight);
+  if (const json* v = find_member(*value, "Q_terminal")) w.Q_terminal = read_numbers(*v, "/weights/Q_terminal", 3, kWeight);
+  return w;
+}
+
+DirectSettings read_direct(const json* value, double dt_s, bool check_steps) {
+  DirectSettings d;
+  const json* t = nullptr;
+  if (value != nullptr) {
+    expect_object(*value, "/direct", {"terminal_time"});
+    t = find_member(*value, "terminal_time");
+    if (t != nullptr) d.terminal_time_s = read_number(*t, "/direct/terminal_time", left_open(0.0, lim::kMaxTerminalTimeS));
+  }
+  if (!check_steps) return d;
+  // K sizes the whole NLP: bound it before anything is built. The ratio test first keeps the integer
+  // conversion inside direct_horizon_steps() safe for a tiny dt.
+  const std::string field = t != nullptr ? "/direct/terminal_time" : "/dt";
+  const double ratio = d.terminal_time_s / dt_s;
+  const std::string what = "terminal_time / dt gives more than " + std::to_string(lim::kMaxDirectSteps) + " steps";
+  if (!(ratio <= lim::kMaxDirectSteps + 1.0)) {
+    fail(field, "horizon_steps", what, {{"limit", lim::kMaxDirectSteps}, {"terminal_time", d.terminal_time_s}, {"dt", dt_s}});
+  }
+  const int k = direct_horizon_steps(d.terminal_time_s, dt_s);
+  if (k < 1 || k > lim::kMaxDirectSteps) {
+    fail(field, "horizon_steps", what + " (K = " + std::to_string(k) + ")",
+         {{"limit", lim::kMaxDirectSteps}, {"steps", k}, {"terminal_time", d.terminal_time_s}, {"dt", dt_s}});
+  }
+  return d;
+}
+
+MpcSettings read_mpc(const json* value) {
+  MpcSettings m;
+  if (value == nullptr) return m;
+  const std::string ptr = "/mpc";
+  expect_object(*value, ptr, {"horizon", "stop_distance", "max_steps", "terminal_weight", "warm_start_duals"});
+  if (const json* v = find_member(*value, "horizon")) m.horizon = read_integer(*v, "/mpc/horizon", 1, lim::kMaxHorizon);
+  if (const json* v = find_member(*value, "stop_distance")) {
+    m.stop_distance_m = read_number(*v, "/mpc/stop_distance", left_open(0.0, lim::kMaxStopDistanceM));
+  }
+  if (const json* v = find_member(*value, "max_steps")) m.max_steps = read_integer(*v, "/mpc/max_steps", 1, lim::kMaxMpcSteps);
+  if (const json* v = find_member(*value, "terminal_weight")) {
+    m.terminal_weight = read_number(*v, "/mpc/terminal_weight", closed(0.0, lim::kMaxTerminalWeight));
+  }
+  if (const json* v = find_member(*value, "warm_start_duals")) m.warm_start_duals = read_bool(*v, "/mpc/warm_start_duals");
+  return m;
+}
+
+SolverSettings read_solver(const json* value) {
+  SolverSettings s;
+  if (value == nullptr) return s;
+  const std::string ptr = "/solver";
+  expect_object(*value, ptr,
+                {"tolerance", "max_iterations", "time_limit_ms", "starting_strategy", "max_starts", "obstacle_margin"});
+  if (const json* v = find_member(*value, "tolerance")) {
+    s.tolerance = read_number(*v, "/solver/tolerance", closed(lim::kMinTolerance, lim::kMaxTolerance));
+  }
+  if (const json* v = find_member(*value, "max_iterations")) {
+    s.max_iterations = read_integer(*v, "/solver/max_iterations", 1, lim::kMaxIterations);
+  }
+  if (const json* v = find_member(*value, "time_limit_ms")) {
+    s.time_limit_ms = read_number(*v, "/solver/time_limit_ms", closed(lim::kMinTimeLimitMs, lim::kMaxTimeLimitMs));
+  }
+  if (const json* v = find_member(*value, "starting_strategy")) {
+    s.starting_strategy = read_enum(*v, "/solver/starting_strategy", {"multi_start", "zero_controls"}) == 0
+                              ? StartingStrategy::multi_start
+                              : StartingStrategy::zero_controls;
+  }
+  if (const json* v = find_member(*value, "max_starts")) s.max_starts = read_integer(*v, "/solver/max_starts", 1, lim::kMaxStarts);
+  if (const json* v = find_member(*value, "obstacle_margin")) {
+    s.obstacle_margin_m = read_number(*v, "/solver/obstacle_margin", closed(0.0, lim::kMaxObstacleMarginM));
+  }
+  return s;
+}
+
+PlanRequest read_request(const json& body) {
+  expect_object(body, "", {"method", "start", "target", "obstacles", "dt", "arm", "weights", "direct", "mpc", "solver"});
+  PlanRequest r;
+  r.method = read_enum(required_member(body, "", "method"), "/method", {"direct", "mpc"}) == 0 ? Method::direct : Method::mpc;
+  r.problem.arm = read_arm(find_member(body, "arm"));
+  const auto n = static_cast<std::size_t>(r.problem.arm.joint_count());
+  r.problem.start_rad = read_numbers(required_member(body, "", "start"), "/start", n, kAngle);
+  const std::vector<double> target = read_numbers(required_member(body, "", "target"), "/target", 3, kLength);
+  r.problem.target_m = Eigen::Vector3d(target[0], target[1], target[2]);
+  r.problem.obstacles = read_obstacles(find_member(body, "obstacles"));
+  if (const json* v = find_member(body, "dt")) r.problem.dt_s = read_number(*v, "/dt", left_open(0.0, lim::kMaxDtS));
+  r.problem.weights = read_weights(find_member(body, "weights"), n);
+  // K only matters (and is only bounded) for the direct method: MPC with a small dt is legitimate.
+  r.direct = read_direct(find_member(body, "direct"), r.problem.dt_s, r.method == Method::direct);
+  r.mpc = read_mpc(find_member(body, "mpc"));
+  r.solver = read_solver(find_member(body, "solver"));
+  return r;
+}
+
+Expected<PlanRequest> checked(PlanRequest request) {
+  if (std::optional<PlanResult> refused = check_request(request)) return error_from_result(*refused, request);
+  return request;
+}
+
+ApiError unexpected(const char* what) {
+  return make_error(ErrorCode::internal_error, std::string("unexpected failure while reading the request: ") + what);
+}
+
+}  // namespace
+
+Expected<PlanRequest> plan_request_from_json(const nlohmann::json& body) noexcept {
+  try {
+    return checked(read_request(body));
+  } catch (ReadError& e) {
+    return std::move(e.error);
+  } catch (const std::exception& e) {
+    return unexpected(e.what());
+  } catch (...) {
+    return unexpected("unknown exception");
+  }
+}
+
+Expected<PlanRequest> parse_plan_request(std::string_view body) noexcept {
+  try {
+    return checked(read_request(parse_document(body)));
+  } catch (ReadError& e) {
+    return std::move(e.error);
+  } catch (const std::exception& e) {
+    return unexpected(e.what());
+  } catch (...) {
+    return unexpected("unknown exception");
+  }
+}
+
+}  // namespace armplan::api

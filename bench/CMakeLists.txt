@@ -1,0 +1,3 @@
+add_executable(armplan_bench planner_bench.cpp)
+target_link_libraries(armplan_bench PRIVATE armplan_solver armplan_test_support benchmark::benchmark)
+armplan_warnings(armplan_bench)
