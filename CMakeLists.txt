@@ -16,6 +16,8 @@ endif()
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+# Debian's cpp-httplib is a compiled library with a pkg-config file (no CMake package).
+pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Threads REQUIRED)
@@ -31,7 +33,9 @@ endfunction()
 
 add_subdirectory(solver)
 add_subdirectory(api)
+add_subdirectory(clients/cpp)
 add_subdirectory(clients/cli)
+add_subdirectory(server)
 
 if(ARMPLAN_BUILD_TESTS OR ARMPLAN_BUILD_BENCH)
   add_subdirectory(tests/common)

@@ -4,8 +4,12 @@ info:
   version: 0.1.0
   summary: Robot-arm motion planning by optimal control (direct multiple shooting and MPC, Ipopt).
   description: |
-    One operation, `POST /v1/plan`: a problem (arm, start, target, obstacles) and the method's settings
-    in, a joint-velocity plan out. Units are SI and radians throughout.
+    `POST /v1/plan`: a problem (arm, start, target, obstacles) and the method's settings in, a
+    joint-velocity plan out. Units are SI and radians throughout. Around it, `GET /v1/presets` (the arm
+    presets), `GET /openapi.yaml` (this document, as compiled into the server), and the operational
+    endpoints `GET /healthz`, `GET /readyz` and `GET /metrics`. The `armplan` command-line program
+    prints the same plan (`Plan`) and error (`ErrorBody`) bodies, without the service's `request_id`
+    and `timing.queue_ms`.
 
     Every bound below is enforced by the service (api/include/armplan/api/limits.hpp is the source;
     this document and api/README.md repeat it). Unknown members are refused at every level
@@ -15,6 +19,9 @@ info:
     arm's joint count n (3 for puma560; for a chain, the highest `joint` index + 1); for the direct
     method K = floor(terminal_time / dt + 1e-9) + 1 must lie in [1, 1000]; `joint_min <= joint_max` per joint;
     in a chain every joint 0..n-1 must drive at least one rotation; duplicate members are refused.
+    A server may be configured with a smaller body limit (`--max-body-bytes`) and a smaller largest
+    `solver.time_limit_ms` (`--max-time-limit-ms`) than the contract's; requests above them are refused
+    as if the contract said so (413 body_too_large; 400 invalid_request on `/solver/time_limit_ms`).
 
     Errors have one body shape (`ErrorBody`). The first problem found is reported, in schema order;
     `error.field` is the JSON Pointer (RFC 6901) of the one member to blame, absent when no single
@@ -22,14 +29,28 @@ info:
     start_in_collision, target_in_collision, infeasible, not_converged, solver_failed 422;
     time_limit_exceeded 504; body_too_large 413; unsupported_media_type 415; not_found 404;
     method_not_allowed 405; overloaded 429; shutting_down 503; internal_error 500.
+    Every answer of `POST /v1/plan` (plan or error) carries the request's id, as the `X-Request-Id`
+    header and as the body's top-level `request_id` (`PlanResponse`, `PlanErrorBody`).
+
+    Any path not listed here answers 404 not_found (`components.responses.NotFound`); a listed path
+    asked with a method it does not serve answers 405 method_not_allowed with an `Allow` header
+    (`components.responses.MethodNotAllowed`). Neither carries a request id. A request whose
+    Content-Length exceeds the body limit is answered 413 body_too_large on every path, before routing.
 paths:
   /v1/plan:
     post:
       operationId: plan
       summary: Plan a point-to-point motion.
+      description: |
+        The request is validated before it waits for a worker (a refused request costs no queue
+        slot). An accepted plan waits in a bounded queue for one of the server's worker processes;
+        `solver.time_limit_ms` (or the server's `--default-time-limit-ms` when the request sets
+        none) counts from arrival, the wait included.
+      parameters:
+        - $ref: '#/components/parameters/RequestId'
       requestBody:
         required: true
-        description: At most 1 MiB, at most 32 levels of nesting.
+        description: At most 1 MiB (or the server's smaller --max-body-bytes), at most 32 levels of nesting.
         content:
           application/json:
             schema:
@@ -47,73 +68,240 @@ paths:
       responses:
         '200':
           description: A plan (status optimal or acceptable for direct, reached or step_limit for mpc).
+          headers:
+            X-Request-Id:
+              $ref: '#/components/headers/X-Request-Id'
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/PlanResponse'
         '400':
-          description: invalid_json or invalid_request (details.rule names the broken rule).
+          description: |
+            invalid_json (details.byte) or invalid_request (error.field, details.rule names the broken
+            rule); also a solver.time_limit_ms above the server's --max-time-limit-ms (field
+            /solver/time_limit_ms, rule maximum).
+          headers:
+            X-Request-Id:
+              $ref: '#/components/headers/X-Request-Id'
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/ErrorBody'
-        '404':
-          description: not_found.
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorBody'
-        '405':
-          description: method_not_allowed.
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorBody'
+                $ref: '#/components/schemas/PlanErrorBody'
         '413':
-          description: body_too_large (more than 1 MiB).
+          description: |
+            body_too_large: more than the server's --max-body-bytes (default 1 MiB; never more than 1 MiB),
+            refused by Content-Length before the body is read, or once a chunked body is read.
+          headers:
+            X-Request-Id:
+              $ref: '#/components/headers/X-Request-Id'
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/ErrorBody'
+                $ref: '#/components/schemas/PlanErrorBody'
         '415':
-          description: unsupported_media_type (the body must be application/json).
+          description: unsupported_media_type (the body must be application/json; parameters such as charset are allowed).
+          headers:
+            X-Request-Id:
+              $ref: '#/components/headers/X-Request-Id'
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/ErrorBody'
+                $ref: '#/components/schemas/PlanErrorBody'
         '422':
           description: |
             The request is well formed but cannot be planned (start_out_of_limits, start_in_collision,
             target_in_collision) or planning failed (infeasible, not_converged, solver_failed).
+          headers:
+            X-Request-Id:
+              $ref: '#/components/headers/X-Request-Id'
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/ErrorBody'
+                $ref: '#/components/schemas/PlanErrorBody'
         '429':
-          description: overloaded (the queue is full; retry later).
+          description: |
+            overloaded: every worker is busy and the queue is full (details.queue, details.workers).
+            Refused at once, never queued; retry after Retry-After seconds.
+          headers:
+            X-Request-Id:
+              $ref: '#/components/headers/X-Request-Id'
+            Retry-After:
+              $ref: '#/components/headers/Retry-After'
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/ErrorBody'
+                $ref: '#/components/schemas/PlanErrorBody'
         '500':
-          description: internal_error.
+          description: |
+            internal_error: the worker process planning this request died (details.worker_exit says how,
+            e.g. "killed by signal 9 (Killed)"); the server replaces it and answers only this request so.
+            Also when no worker process could be started (no details.worker_exit).
+          headers:
+            X-Request-Id:
+              $ref: '#/components/headers/X-Request-Id'
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/ErrorBody'
+                $ref: '#/components/schemas/PlanErrorBody'
         '503':
-          description: shutting_down.
+          description: |
+            shutting_down: the server is draining after SIGTERM/SIGINT (plans already admitted are still
+            answered); retry on another replica, or after Retry-After seconds.
+          headers:
+            X-Request-Id:
+              $ref: '#/components/headers/X-Request-Id'
+            Retry-After:
+              $ref: '#/components/headers/Retry-After'
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/ErrorBody'
+                $ref: '#/components/schemas/PlanErrorBody'
         '504':
-          description: time_limit_exceeded (solver.time_limit_ms passed before a plan was found).
+          description: |
+            time_limit_exceeded: the time limit passed before a plan was found. In the queue (never
+            solved): details.queue_ms only. In the solve: the planner's details (ipopt_status,
+            time_limit_ms; for mpc failed_step and trajectory, the steps executed). A worker that does
+            not answer by the deadline (plus a grace period) is killed and replaced: details.queue_ms.
+          headers:
+            X-Request-Id:
+              $ref: '#/components/headers/X-Request-Id'
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/ErrorBody'
+                $ref: '#/components/schemas/PlanErrorBody'
+  /v1/presets:
+    get:
+      operationId: listPresets
+      summary: The arm presets, their geometry (as a chain in the request's format) and limits.
+      responses:
+        '200':
+          description: Every preset a request's `arm.preset` may name (besides custom).
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PresetList'
+        default:
+          $ref: '#/components/responses/Error'
+  /openapi.yaml:
+    get:
+      operationId: getOpenApi
+      summary: This document, exactly as compiled into the server.
+      responses:
+        '200':
+          description: The OpenAPI 3.1 document (YAML).
+          content:
+            application/yaml:
+              schema:
+                type: string
+        default:
+          $ref: '#/components/responses/Error'
+  /healthz:
+    get:
+      operationId: health
+      summary: Liveness. 200 whenever the HTTP server answers at all.
+      responses:
+        '200':
+          description: Alive.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+        default:
+          $ref: '#/components/responses/Error'
+  /readyz:
+    get:
+      operationId: ready
+      summary: Readiness. Ready when at least one worker process is alive and the server is not draining.
+      responses:
+        '200':
+          description: Ready (status ready).
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Readiness'
+        '503':
+          description: Not ready (status not_ready) - no worker alive, or draining after SIGTERM/SIGINT.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Readiness'
+        default:
+          $ref: '#/components/responses/Error'
+  /metrics:
+    get:
+      operationId: metrics
+      summary: Prometheus metrics, text exposition format 0.0.4.
+      description: |
+        Families: armplan_http_requests_total{route,status} (counter; route is the path, or other),
+        armplan_plans_total{method,outcome} (counter; plans a worker answered, outcome the plan status
+        or the error code), armplan_plan_queue_seconds{method}, armplan_plan_solve_seconds{method} and
+        armplan_ipopt_iterations{method} (histograms), armplan_queue_timeouts_total,
+        armplan_overloaded_total, armplan_worker_restarts_total{reason} (counters; reason crashed, hung,
+        spawn_failed), armplan_queue_depth, armplan_workers_busy, armplan_workers_alive, armplan_workers
+        and armplan_draining (gauges).
+      responses:
+        '200':
+          description: 'The metrics (Content-Type: text/plain; version=0.0.4; charset=utf-8).'
+          content:
+            text/plain; version=0.0.4:
+              schema:
+                type: string
+        default:
+          $ref: '#/components/responses/Error'
 components:
+  parameters:
+    RequestId:
+      name: X-Request-Id
+      in: header
+      required: false
+      description: |
+        The caller's id for this request, echoed in the response's X-Request-Id header, its body's
+        `request_id` and the server's log line. Used when it is 1..128 printable ASCII characters other
+        than space, '"' and '\'; otherwise (or when absent) the server makes one up (16 hex digits).
+      schema:
+        type: string
+  headers:
+    X-Request-Id:
+      description: The request's id (the caller's X-Request-Id when usable, else 16 hex digits); equals the body's request_id.
+      required: true
+      schema:
+        $ref: '#/components/schemas/RequestId'
+    Retry-After:
+      description: Seconds to wait before retrying.
+      required: true
+      schema:
+        type: integer
+        minimum: 0
+    Allow:
+      description: The methods the path serves.
+      required: true
+      schema:
+        type: string
+        enum: [GET, POST]
+  responses:
+    Error:
+      description: |
+        An error of the server itself: 413 body_too_large (a Content-Length over the body limit, on any
+        path), 500 internal_error.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/ErrorBody'
+    NotFound:
+      description: not_found - a path the server does not serve (any method). No request id.
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/ErrorBody'
+    MethodNotAllowed:
+      description: method_not_allowed - a listed path asked with another method. No request id.
+      headers:
+        Allow:
+          $ref: '#/components/headers/Allow'
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/ErrorBody'
   schemas:
     # ------------------------------------------------------------------ request
     PlanRequest:
@@ -409,7 +597,17 @@ components:
           default: 1.0e-6
     # ------------------------------------------------------------------ 200 response
     PlanResponse:
+      description: The 200 body of POST /v1/plan - a `Plan` with the service's `request_id` and `timing.queue_ms`.
+      allOf:
+        - $ref: '#/components/schemas/Plan'
+      required: [request_id]
+      properties:
+        timing:
+          required: [queue_ms]
+    Plan:
       description: |
+        A plan, as the planner makes it (the `armplan` CLI prints exactly this, without `request_id` and
+        `timing.queue_ms`; the service's answer is `PlanResponse`).
         steps controls, steps + 1 states. `reached`, `solver.step_iterations` and `timing.step_solve_ms`
         are present exactly for mpc. Every figure is recomputed from the trajectory itself.
       type: object
@@ -417,6 +615,9 @@ components:
       required: [method, status, steps, dt, controls, joints, end_effector, distance_to_target, final_distance,
                  min_clearance, cost, solver, timing]
       properties:
+        request_id:
+          description: Service only; the request's id (also the X-Request-Id header).
+          $ref: '#/components/schemas/RequestId'
         method:
           type: string
           enum: [direct, mpc]
@@ -494,6 +695,10 @@ components:
             step_solve_ms:
               description: mpc only; per applied step.
               $ref: '#/components/schemas/Numbers'
+            queue_ms:
+              description: Service only; time the request waited for a worker (ms), not part of total_ms.
+              type: number
+              minimum: 0
       if:
         properties:
           method:
@@ -562,10 +767,15 @@ components:
           type: number
     # ------------------------------------------------------------------ errors
     ErrorBody:
+      description: |
+        Every error. `request_id` is present on every answer of POST /v1/plan (`PlanErrorBody`), absent
+        from the CLI's errors and from 404/405.
       type: object
       additionalProperties: false
       required: [error]
       properties:
+        request_id:
+          $ref: '#/components/schemas/RequestId'
         error:
           type: object
           additionalProperties: false
@@ -582,6 +792,15 @@ components:
               pattern: '^(/([^~/]|~[01])*)+$'
             details:
               $ref: '#/components/schemas/ErrorDetails'
+    PlanErrorBody:
+      description: An error answer of POST /v1/plan; always with the request's id.
+      allOf:
+        - $ref: '#/components/schemas/ErrorBody'
+      required: [request_id]
+    RequestId:
+      description: The caller's X-Request-Id when usable (1..128 printable ASCII, no space, '"' or '\'), else 16 hex digits.
+      type: string
+      pattern: '^[!#-\[\]-~]{1,128}$'
     ErrorCode:
       type: string
       enum: [invalid_json, invalid_request, start_out_of_limits, start_in_collision, target_in_collision, infeasible,
@@ -597,7 +816,10 @@ components:
         start_in_collision / target_in_collision: obstacle. infeasible, not_converged, solver_failed,
         time_limit_exceeded: ipopt_status, violation (when known), max_iterations (not_converged),
         time_limit_ms (time_limit_exceeded); for mpc also failed_step and trajectory, the part executed
-        before the failing step. body_too_large: limit_bytes, actual_bytes.
+        before the failing step. body_too_large: limit_bytes, actual_bytes (absent when the server refused
+        a chunked body while reading it). Service only: time_limit_exceeded in the queue (or of a worker
+        that stopped answering): queue_ms; overloaded: queue, workers (the server's capacity);
+        internal_error of a worker that died: worker_exit.
       type: object
       properties:
         rule:
@@ -639,6 +861,18 @@ components:
           type: integer
         actual_bytes:
           type: integer
+        queue_ms:
+          type: number
+          minimum: 0
+        queue:
+          type: integer
+          minimum: 0
+        workers:
+          type: integer
+          minimum: 1
+        worker_exit:
+          description: How the worker process ended, e.g. "killed by signal 9 (Killed)" or "exited with code 1".
+          type: string
     ConstraintViolation:
       description: The most violated constraint of the failing iterate.
       type: object
@@ -675,3 +909,75 @@ components:
           $ref: '#/components/schemas/Points'
         distance_to_target:
           $ref: '#/components/schemas/Numbers'
+    # ------------------------------------------------------------------ other endpoints
+    PresetList:
+      type: object
+      additionalProperties: false
+      required: [presets]
+      properties:
+        presets:
+          type: array
+          minItems: 1
+          items:
+            $ref: '#/components/schemas/Preset'
+    Preset:
+      description: |
+        An arm preset: its chain in the request's `arm.chain` format (a request may send it back as a
+        custom arm), and its default limits. link_lengths only for puma560 (the lengths its chain is built from).
+      type: object
+      additionalProperties: false
+      required: [name, joints, chain, joint_min, joint_max, velocity_min, velocity_max]
+      properties:
+        name:
+          type: string
+        joints:
+          type: integer
+          minimum: 1
+          maximum: 7
+        chain:
+          type: array
+          minItems: 1
+          maxItems: 64
+          items:
+            $ref: '#/components/schemas/ElementaryTransform'
+        joint_min:
+          $ref: '#/components/schemas/JointAngles'
+        joint_max:
+          $ref: '#/components/schemas/JointAngles'
+        velocity_min:
+          $ref: '#/components/schemas/JointAngles'
+        velocity_max:
+          $ref: '#/components/schemas/JointAngles'
+        link_lengths:
+          type: array
+          minItems: 6
+          maxItems: 6
+          items:
+            type: number
+    Health:
+      type: object
+      additionalProperties: false
+      required: [status]
+      properties:
+        status:
+          const: ok
+    Readiness:
+      description: status ready (HTTP 200) or not_ready (HTTP 503).
+      type: object
+      additionalProperties: false
+      required: [status, workers_alive, workers, draining]
+      properties:
+        status:
+          type: string
+          enum: [ready, not_ready]
+        workers_alive:
+          description: Worker processes running now.
+          type: integer
+          minimum: 0
+        workers:
+          description: Worker processes configured (--workers).
+          type: integer
+          minimum: 1
+        draining:
+          description: true from SIGTERM/SIGINT until the server stops.
+          type: boolean

@@ -4,7 +4,9 @@ add_library(armplan_api
   src/error.cpp
   src/json_read.cpp
   src/plan_json.cpp
+  src/presets.cpp
   src/request.cpp
+  src/request_write.cpp
   src/response.cpp)
 target_include_directories(armplan_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(armplan_api PUBLIC armplan_solver nlohmann_json::nlohmann_json)

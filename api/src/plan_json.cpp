@@ -10,16 +10,29 @@ JsonResponse error_response(const ApiError& error) {
 }
 
 JsonResponse plan_json(std::string_view body, Planner& planner) noexcept {
+  return plan_json(body, planner, PlanJsonOptions{}).response;
+}
+
+PlanJsonOutcome plan_json(std::string_view body, Planner& planner, const PlanJsonOptions& options) noexcept {
   // (Should building even the internal_error body throw, i.e. memory is exhausted, noexcept ends the process.)
   const auto internal = [](const std::string& what) {
-    return error_response(make_error(ErrorCode::internal_error, "internal error: " + what));
+    return PlanJsonOutcome{error_response(make_error(ErrorCode::internal_error, "internal error: " + what)), {}, {}};
   };
   try {
     Expected<PlanRequest> request = parse_plan_request(body);
-    if (!request) return error_response(request.error());
-    const PlanResult result = planner.plan(*request);
-    if (is_plan(result.status)) return JsonResponse{200, serialize_plan(result), std::nullopt};
-    return error_response(error_from_result(result, *request));
+    if (!request) return PlanJsonOutcome{error_response(request.error()), std::nullopt, std::nullopt};
+    if (options.time_limit_ms) request->solver.time_limit_ms = *options.time_limit_ms;
+    PlanResult result = planner.plan(*request);
+    PlanJsonOutcome out;
+    out.method = request->method;
+    out.response = is_plan(result.status) ? JsonResponse{200, serialize_plan(result), std::nullopt}
+                                          : error_response(error_from_result(result, *request));
+    result.controls_rad_s.clear();
+    result.joints_rad.clear();
+    result.end_effector_m.clear();
+    result.distance_to_target_m.clear();
+    out.result = std::move(result);
+    return out;
   } catch (const std::exception& e) {
     return internal(e.what());
   } catch (...) {

@@ -1,10 +1,15 @@
 // armplan — command-line client of the planning contract.
 //
-//   armplan plan [--pretty] [FILE|-]   plan one request, print the response JSON
-//   armplan compare FILE...            plan several requests, print a table
+//   armplan plan [--pretty] [--server URL] [FILE|-]   plan one request, print the response JSON
+//   armplan compare [--server URL] FILE...            plan several requests, print a table
 //
 // Output discipline (scripts rely on it): stdout carries only the response; every failure prints
 // its error body as ONE JSON line, the last line on stderr, and exits with the api/ table's code.
+// With --server the request goes to an armplan-server (through armplan_client, with its retries)
+// instead of an in-process planner, and the output and exit codes are the same: the service's body
+// (which adds its request_id) as it came, the exit code from its error code. A failure to reach the
+// service is the client-side code transport_error (exit 3), an answer outside the contract
+// invalid_response (exit 3); both print the same error body shape.
 
 #include <algorithm>
 #include <cerrno>
@@ -13,11 +18,15 @@
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "armplan/api/api.hpp"
+#include "armplan/client/client.hpp"
+#include "armplan/solver/heap.hpp"
 
 namespace {
 
@@ -25,16 +34,21 @@ using armplan::api::ApiError;
 using armplan::api::ErrorCode;
 using armplan::api::Expected;
 using armplan::api::JsonResponse;
+using nlohmann::json;
 
 constexpr const char* kUsage =
     "usage: armplan <command> [options]\n"
     "\n"
     "commands:\n"
-    "  plan [--pretty] [FILE|-]   plan the request in FILE (or stdin for - or no FILE) and print the\n"
+    "  plan [--pretty] [--server URL] [FILE|-]\n"
+    "                             plan the request in FILE (or stdin for - or no FILE) and print the\n"
     "                             response JSON on stdout\n"
-    "  compare FILE...            plan each request file and print a table of the outcomes\n"
+    "  compare [--server URL] FILE...\n"
+    "                             plan each request file and print a table of the outcomes\n"
     "\n"
     "options:\n"
+    "  --server URL               send the requests to the armplan-server at URL (e.g.\n"
+    "                             http://127.0.0.1:8080) instead of planning in-process\n"
     "  -h, --help                 print this help (or a command's: armplan plan --help)\n"
     "  --version                  print the version\n"
     "\n"
@@ -42,17 +56,20 @@ constexpr const char* kUsage =
     "On failure the error body {\"error\": {...}} is the last line on stderr and stdout is empty.\n";
 
 constexpr const char* kPlanUsage =
-    "usage: armplan plan [--pretty] [FILE|-]\n"
+    "usage: armplan plan [--pretty] [--server URL] [FILE|-]\n"
     "\n"
-    "Reads a POST /v1/plan request body from FILE (stdin for - or no FILE), plans it in-process and\n"
+    "Reads a POST /v1/plan request body from FILE (stdin for - or no FILE), plans it in-process (or\n"
+    "sends it to the armplan-server at URL, retrying while it is overloaded or unreachable) and\n"
     "prints the response JSON on stdout (one line; indented with --pretty).\n"
-    "exit codes: 0 planned, 2 invalid request, 3 planning failed, 4 time limit exceeded.\n";
+    "exit codes: 0 planned, 2 invalid request, 3 planning failed (or the server could not be\n"
+    "reached: transport_error), 4 time limit exceeded.\n";
 
 constexpr const char* kCompareUsage =
-    "usage: armplan compare FILE...\n"
+    "usage: armplan compare [--server URL] FILE...\n"
     "\n"
-    "Plans each request file and prints one table row per request: method, status, steps, cost,\n"
-    "final distance (m), min clearance (m), Ipopt iterations, solve time (ms).\n"
+    "Plans each request file (in-process, or on the armplan-server at URL) and prints one table row\n"
+    "per request: method, status, steps, cost, final distance (m), min clearance (m), Ipopt\n"
+    "iterations, solve time (ms).\n"
     "exit code: 0 when every request planned, otherwise the highest exit code of the failures.\n";
 
 // Prints the error body as the last line on stderr; returns the exit code.
@@ -91,15 +108,82 @@ Expected<std::string> read_input(const std::string& path) {
   return body;
 }
 
+// ---------------------------------------------------------------------------------------------
+// --server: one outcome per request, whether planned in-process or by the service
+
+// What a request came to: the body to print (a plan, or an error body) and, for a failure, its code
+// (a wire code of api's table, or the client-side transport_error / invalid_response) and exit code.
+struct Outcome {
+  json body;
+  std::string error_code;  // empty for a plan
+  int exit_code = 0;
+};
+
+Outcome local_outcome(const JsonResponse& response) {
+  if (!response.error) return {response.body, {}, 0};
+  return {response.body, std::string(armplan::api::to_string(*response.error)), armplan::api::exit_code(*response.error)};
+}
+
+Outcome client_failure(const armplan::ClientError& error) {
+  return {armplan::client_error_body(error), error.code, armplan::exit_code(error)};
+}
+
+// The service's answer as it came (parsed only to print it as one line, or indented): a 200 JSON
+// object is the plan; an error body keeps its request_id; anything else is invalid_response.
+Outcome remote_outcome(const armplan::ClientResult<armplan::RawReply>& reply) {
+  if (!reply) return client_failure(reply.error());
+  json body = json::parse(reply->body, nullptr, false);
+  if (reply->http_status == 200 && body.is_object()) return {std::move(body), {}, 0};
+  armplan::ClientError error = armplan::error_from_reply(*reply);
+  if (reply->http_status == 200) {
+    error.code = std::string(armplan::kInvalidResponse);
+    error.message = "HTTP 200 response that is not a JSON object";
+  }
+  if (error.code == armplan::kInvalidResponse) return client_failure(error);
+  return {std::move(body), error.code, armplan::exit_code(error)};
+}
+
+// --server URL or --server=URL at args[i]; advances i past the value. Returns false when args[i] is
+// not that option; sets `error` when it is but has no value.
+bool take_server(const std::vector<std::string>& args, std::size_t& i, std::optional<std::string>& server, bool& error) {
+  const std::string& a = args[i];
+  if (a.rfind("--server=", 0) == 0) {
+    server = a.substr(9);
+    return true;
+  }
+  if (a != "--server") return false;
+  if (i + 1 >= args.size()) {
+    error = true;
+    return true;
+  }
+  server = args[++i];
+  return true;
+}
+
+// A client for --server URL, or the usage error that URL is.
+std::unique_ptr<armplan::Client> make_client(const std::string& url, std::string& why) {
+  armplan::ClientOptions options;
+  options.base_url = url;
+  options.request_id_prefix = "armplan-cli-";
+  why = armplan::validate_options(options);
+  if (!why.empty()) return nullptr;
+  return std::make_unique<armplan::Client>(options);
+}
+
 int run_plan(const std::vector<std::string>& args) {
   bool pretty = false;
+  std::optional<std::string> server;
   std::vector<std::string> files;
-  for (const std::string& a : args) {
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
     if (a == "-h" || a == "--help") {
       std::cout << kPlanUsage;
       return 0;
     }
-    if (a == "--pretty") {
+    bool missing = false;
+    if (take_server(args, i, server, missing)) {
+      if (missing) return usage_error("--server needs a URL", kPlanUsage);
+    } else if (a == "--pretty") {
       pretty = true;
     } else if (a.size() > 1 && a[0] == '-') {
       return usage_error("unknown option " + a + " for plan", kPlanUsage);
@@ -108,16 +192,27 @@ int run_plan(const std::vector<std::string>& args) {
     }
   }
   if (files.size() > 1) return usage_error("plan takes at most one FILE", kPlanUsage);
+  std::unique_ptr<armplan::Client> client;
+  if (server) {
+    std::string why;
+    client = make_client(*server, why);
+    if (!client) return usage_error("--server: " + why, kPlanUsage);
+  }
   const Expected<std::string> body = read_input(files.empty() ? "-" : files[0]);
   if (!body) return report(body.error());
 
-  armplan::Planner planner;
-  const JsonResponse response = armplan::api::plan_json(*body, planner);
-  if (response.error) {
-    std::cerr << armplan::api::dump_json(response.body) << '\n';
-    return armplan::api::exit_code(*response.error);
+  Outcome outcome;
+  if (client) {
+    outcome = remote_outcome(client->plan_body(*body));
+  } else {
+    armplan::Planner planner;
+    outcome = local_outcome(armplan::api::plan_json(*body, planner));
   }
-  std::cout << armplan::api::dump_json(response.body, pretty ? 2 : -1) << '\n' << std::flush;
+  if (!outcome.error_code.empty()) {
+    std::cerr << armplan::api::dump_json(outcome.body) << '\n';
+    return outcome.exit_code;
+  }
+  std::cout << armplan::api::dump_json(outcome.body, pretty ? 2 : -1) << '\n' << std::flush;
   if (!std::cout) {
     return report(armplan::api::make_error(ErrorCode::internal_error, "cannot write the response to stdout"));
   }
@@ -133,11 +228,9 @@ std::string format(const char* spec, double value) {
   return buffer;
 }
 
-std::vector<std::string> row_of(const std::string& file, const JsonResponse& response) {
-  const nlohmann::json& b = response.body;
-  if (response.error) {
-    return {file, "-", std::string(armplan::api::to_string(*response.error)), "-", "-", "-", "-", "-", "-"};
-  }
+std::vector<std::string> row_of(const std::string& file, const Outcome& outcome) {
+  const nlohmann::json& b = outcome.body;
+  if (!outcome.error_code.empty()) return {file, "-", outcome.error_code, "-", "-", "-", "-", "-", "-"};
   const nlohmann::json& clearance = b.at("min_clearance");
   return {file,
           b.at("method").get<std::string>(),
@@ -169,29 +262,45 @@ void print_table(const std::vector<std::vector<std::string>>& rows) {
 }
 
 int run_compare(const std::vector<std::string>& args) {
+  std::optional<std::string> server;
   std::vector<std::string> files;
-  for (const std::string& a : args) {
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
     if (a == "-h" || a == "--help") {
       std::cout << kCompareUsage;
       return 0;
+    }
+    bool missing = false;
+    if (take_server(args, i, server, missing)) {
+      if (missing) return usage_error("--server needs a URL", kCompareUsage);
+      continue;
     }
     if (a.size() > 1 && a[0] == '-') return usage_error("unknown option " + a + " for compare", kCompareUsage);
     files.push_back(a);
   }
   if (files.empty()) return usage_error("compare needs at least one FILE", kCompareUsage);
+  std::unique_ptr<armplan::Client> client;
+  if (server) {
+    std::string why;
+    client = make_client(*server, why);
+    if (!client) return usage_error("--server: " + why, kCompareUsage);
+  }
 
   std::vector<std::vector<std::string>> rows = {{"request", "method", "status", "steps", "cost", "final distance m",
                                                  "min clearance m", "iterations", "solve ms"}};
-  armplan::Planner planner;  // one planner reused across requests, as a server worker does
+  // One planner reused across requests, as a server worker does; none when the server plans.
+  std::unique_ptr<armplan::Planner> planner = client ? nullptr : std::make_unique<armplan::Planner>();
   int exit = 0;
   std::vector<std::string> failures;
   for (const std::string& file : files) {
     const Expected<std::string> body = read_input(file);
-    const JsonResponse response = body ? armplan::api::plan_json(*body, planner) : armplan::api::error_response(body.error());
-    rows.push_back(row_of(file, response));
-    if (response.error) {
-      exit = std::max(exit, armplan::api::exit_code(*response.error));
-      failures.push_back(armplan::api::dump_json(response.body));
+    const Outcome outcome = !body    ? local_outcome(armplan::api::error_response(body.error()))
+                            : client ? remote_outcome(client->plan_body(*body))
+                                     : local_outcome(armplan::api::plan_json(*body, *planner));
+    rows.push_back(row_of(file, outcome));
+    if (!outcome.error_code.empty()) {
+      exit = std::max(exit, outcome.exit_code);
+      failures.push_back(armplan::api::dump_json(outcome.body));
     }
   }
   print_table(rows);
@@ -203,6 +312,7 @@ int run_compare(const std::vector<std::string>& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  armplan::configure_process_heap();
   const std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty()) return usage_error("a command is required", kUsage);
   const std::string& command = args[0];

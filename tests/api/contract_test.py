@@ -4,21 +4,24 @@
   contract_test.py --source-dir DIR --cli PATH/armplan
 
 1. openapi.yaml is a well-formed OpenAPI 3.1 document (structure, every $ref resolves, every schema a
-   valid JSON Schema 2020-12) documenting the responses of the error table.
+   valid JSON Schema 2020-12: tests/contract/openapi_check.py, shared with the HTTP contract test)
+   documenting the responses of the error table.
 2. Every example request validates against the request schema; unknown members are refused.
 3. The schema's bounds equal api/include/armplan/api/limits.hpp; its error codes and HTTP statuses equal
    the table in api/include/armplan/api/error.hpp; its presets equal the service's.
-4. Real CLI responses (seed-direct, seed-mpc, full-request) validate against the 200 schema, and the
-   error bodies the CLI prints for the bad-request corpus validate against the error schema and carry
+4. Real CLI responses (seed-direct, seed-mpc, full-request) validate against the plan schema (`Plan`,
+   the 200 body without the service's request_id and timing.queue_ms), and the error bodies the CLI prints for the bad-request corpus validate against the error schema and carry
    the corpus's code and field; the schema refuses (or accepts) each corpus body as the corpus says.
 Exit 0 when all holds, 1 otherwise, 77 (skipped) without python3-yaml / python3-jsonschema.
 """
 import argparse, copy, json, os, re, subprocess, sys, tempfile
 
+
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+# The OpenAPI 3.1 structure check and the schema validators are shared with tests/contract.
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "contract"))
 try:
-    import yaml
-    import jsonschema
-    from jsonschema import Draft202012Validator
+    from openapi_check import load_openapi, structure_problems, validator, errors
 except ImportError as e:  # pragma: no cover
     print(f"SKIP: {e} (apt-get install python3-yaml python3-jsonschema)")
     sys.exit(77)
@@ -33,72 +36,9 @@ def check(cond, what):
     return cond
 
 
-def load_openapi(path):
-    # The YAML must be plain JSON-compatible data (no YAML-only types such as dates).
-    with open(path) as f:
-        doc = yaml.safe_load(f)
-    json.dumps(doc)
-    return doc
-
-
-def walk(node, path=""):
-    yield path, node
-    if isinstance(node, dict):
-        for k, v in node.items():
-            yield from walk(v, f"{path}/{k}")
-    elif isinstance(node, list):
-        for i, v in enumerate(node):
-            yield from walk(v, f"{path}/{i}")
-
-
-def resolve(doc, ref):
-    node = doc
-    for token in ref[2:].split("/"):
-        token = token.replace("~1", "/").replace("~0", "~")
-        node = node[token]
-    return node
-
-
 def check_structure(doc):
-    check(isinstance(doc.get("openapi"), str) and re.fullmatch(r"3\.1\.\d+", doc["openapi"]), "openapi is 3.1.x")
-    info = doc.get("info", {})
-    check(isinstance(info.get("title"), str) and isinstance(info.get("version"), str), "info.title and info.version")
-    paths = doc.get("paths", {})
-    check(isinstance(paths, dict) and paths, "paths is a non-empty object")
-    for p, item in paths.items():
-        check(p.startswith("/"), f"path {p} starts with /")
-        for method, op in item.items():
-            check(method in {"get", "put", "post", "delete", "options", "head", "patch", "trace"}, f"{p}: {method}")
-            responses = op.get("responses", {})
-            check(responses, f"{p} {method} has responses")
-            for code, resp in responses.items():
-                check(re.fullmatch(r"[1-5]\d\d|default", str(code)), f"{p} {method}: response key {code}")
-                check(isinstance(resp.get("description"), str), f"{p} {method} {code} has a description")
-    for where, node in walk(doc):
-        if isinstance(node, dict) and "$ref" in node:
-            ref = node["$ref"]
-            ok = ref.startswith("#/")
-            if ok:
-                try:
-                    resolve(doc, ref)
-                except (KeyError, IndexError, TypeError):
-                    ok = False
-            check(ok, f"{where}: $ref {ref} resolves")
-    for name, schema in doc.get("components", {}).get("schemas", {}).items():
-        try:
-            Draft202012Validator.check_schema(schema)
-        except jsonschema.SchemaError as e:
-            check(False, f"components.schemas.{name} is a valid 2020-12 schema: {e.message}")
-
-
-def validator(doc, name):
-    # The document is the root resource, so "#/components/..." references resolve inside it.
-    resolver = jsonschema.RefResolver(base_uri="", referrer=doc)
-    return Draft202012Validator({"$ref": f"#/components/schemas/{name}"}, resolver=resolver)
-
-
-def errors(v, instance):
-    return [f"{'/'.join(map(str, e.absolute_path))}: {e.message}" for e in v.iter_errors(instance)]
+    for problem in structure_problems(doc):
+        check(False, problem)
 
 
 def cpp_constants(path):
@@ -153,8 +93,16 @@ def check_error_table(doc, source):
     check(doc["components"]["schemas"]["ErrorCode"]["enum"] == codes,
           f"ErrorCode enum equals error.hpp's table: {codes}")
     responses = doc["paths"]["/v1/plan"]["post"]["responses"]
+    # Routing errors answer any path, so they are documented once, as components.responses.
+    routing = {"not_found": "NotFound", "method_not_allowed": "MethodNotAllowed"}
     for _, name, status in table:
-        check(status in responses, f"HTTP {status} ({name}) is documented")
+        if name in routing:
+            resp = doc.get("components", {}).get("responses", {}).get(routing[name], {})
+            check(name in resp.get("description", "") and status not in responses,
+                  f"HTTP {status} ({name}) is documented as components.responses.{routing[name]}, not on POST /v1/plan")
+        else:
+            check(status in responses and name in responses[status]["description"],
+                  f"HTTP {status} ({name}) is documented on POST /v1/plan")
         check(name in doc["info"]["description"], f"{name} appears in the description's table")
     for status in ["200", "400", "413", "415", "422", "429", "503", "504"]:
         check(status in responses, f"response {status} documented")
@@ -227,7 +175,8 @@ def main():
 
     check_structure(doc)
     request_v = validator(doc, "PlanRequest")
-    response_v = validator(doc, "PlanResponse")
+    # The CLI prints the planner's bodies: Plan and ErrorBody, without the service's request id.
+    response_v = validator(doc, "Plan")
     error_v = validator(doc, "ErrorBody")
     check_bounds(doc, source)
     check_error_table(doc, source)
@@ -265,10 +214,17 @@ def main():
 
     # Real responses.
     for name in ["seed-direct.json", "seed-mpc.json", "full-request.json"]:
-        rc, out, err = run_cli(a.cli, open(os.path.join(source, "examples", name)).read())
+        req = json.load(open(os.path.join(source, "examples", name)))
+        if os.environ.get("ARMPLAN_TEST_SANITIZED"):
+            # The solver is ~30x slower under the sanitizers: give it the contract's largest limit.
+            req.setdefault("solver", {})["time_limit_ms"] = 60000
+        rc, out, err = run_cli(a.cli, json.dumps(req))
         if check(rc == 0, f"CLI plans {name} (exit {rc}: {err.strip()[-300:]})"):
-            e = errors(response_v, json.loads(out))
+            plan = json.loads(out)
+            e = errors(response_v, plan)
             check(not e, f"response to {name} validates: {e[:5]}")
+            check("request_id" not in plan and "queue_ms" not in plan.get("timing", {}),
+                  f"response to {name} has no request_id or timing.queue_ms (service only)")
 
     # Real failures of the solver: not_converged, time_limit_exceeded (direct and mpc, with trajectory).
     failing = [
@@ -295,6 +251,7 @@ def main():
             continue
         e = errors(error_v, body)
         check(not e, f"corpus '{name}': error body validates: {e[:3]}")
+        check("request_id" not in body, f"corpus '{name}': no request_id in the CLI's error")
         check(body["error"]["code"] == case["code"], f"corpus '{name}': code {body['error']['code']} != {case['code']}")
         check(body["error"].get("field", "") == case["field"],
               f"corpus '{name}': field {body['error'].get('field')} != {case['field']!r}")

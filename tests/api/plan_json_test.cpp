@@ -12,7 +12,7 @@ using nlohmann::json;
 
 TEST(PlanJson, SeedDirectPlans) {
   Planner planner;
-  const JsonResponse r = plan_json(example("seed-direct.json"), planner);
+  const JsonResponse r = plan_json(planned_example("seed-direct.json"), planner);
   ASSERT_EQ(r.http_status, 200) << r.body.dump();
   EXPECT_FALSE(r.error.has_value());
   const Expected<PlanResult> result = parse_plan_response(r.body);
@@ -29,7 +29,7 @@ TEST(PlanJson, ErrorsCarryTheirHttpStatus) {
   EXPECT_EQ(bad.error, ErrorCode::invalid_json);
   EXPECT_TRUE(parse_error_body(bad.body).has_value());
 
-  json j = json::parse(example("seed-direct.json"));
+  json j = json::parse(planned_example("seed-direct.json"));
   j["start"][1] = 3.0;
   const JsonResponse limits = plan_json(j.dump(), planner);
   EXPECT_EQ(limits.http_status, 422);
@@ -39,7 +39,7 @@ TEST(PlanJson, ErrorsCarryTheirHttpStatus) {
 
 TEST(PlanJson, IterationLimitIsNotConverged) {
   Planner planner;
-  json j = json::parse(example("seed-direct.json"));
+  json j = json::parse(planned_example("seed-direct.json"));
   j["solver"] = {{"max_iterations", 1}};
   const JsonResponse r = plan_json(j.dump(), planner);
   EXPECT_EQ(r.http_status, 422) << r.body.dump();
@@ -50,7 +50,7 @@ TEST(PlanJson, IterationLimitIsNotConverged) {
 // One planner serves many requests (the server's workers reuse theirs).
 TEST(PlanJson, PlannerIsReusable) {
   Planner planner;
-  const std::string body = example("seed-direct.json");
+  const std::string body = planned_example("seed-direct.json");
   const JsonResponse first = plan_json(body, planner);
   const JsonResponse invalid = plan_json("[]", planner);
   const JsonResponse second = plan_json(body, planner);

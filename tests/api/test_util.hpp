@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -23,6 +24,16 @@ inline std::string read_text(const std::string& path) {
 
 inline std::string example_path(const std::string& name) { return std::string(ARMPLAN_SOURCE_DIR) + "/examples/" + name; }
 inline std::string example(const std::string& name) { return read_text(example_path(name)); }
+
+// An example that is planned for real. Under the sanitizers the solver runs ~30x slower (every
+// MUMPS workspace goes through the sanitizer's large-allocation path), so there it gets the
+// largest time limit the contract allows.
+inline std::string planned_example(const std::string& name) {
+  if (std::getenv("ARMPLAN_TEST_SANITIZED") == nullptr) return example(name);
+  nlohmann::json j = nlohmann::json::parse(example(name));
+  j["solver"]["time_limit_ms"] = 60000;
+  return j.dump();
+}
 
 struct BadCase {
   std::string name;

@@ -1,5 +1,7 @@
 // The CLI from the outside: each test runs the armplan binary through the shell and checks its exit
 // code, that stdout carries only the response and that a failure's error body is stderr's last line.
+// The --server tests run a scripted HTTP server (tests/client/scripted_server.hpp) in this process and
+// point the CLI at its port.
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -12,6 +14,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+
+#include "client/scripted_server.hpp"
 
 namespace {
 
@@ -33,7 +37,20 @@ std::string quote(const std::string& s) {
   return out + "'";
 }
 
-fs::path example(const std::string& name) { return fs::path(ARMPLAN_SOURCE_DIR) / "examples" / name; }
+// Under the sanitizers the solver runs ~30x slower (every MUMPS workspace goes through the
+// sanitizer's large-allocation path), so there a request that plans for real gets the largest time
+// limit the contract allows instead of its own; elsewhere the file is used as it is.
+fs::path timed(const fs::path& request) {
+  if (std::getenv("ARMPLAN_TEST_SANITIZED") == nullptr) return request;
+  json j = json::parse(read_text(request));
+  j["solver"]["time_limit_ms"] = 60000;
+  const fs::path copy = fs::temp_directory_path() /
+                        ("armplan-cli-" + std::to_string(::getpid()) + "-" + request.filename().string());
+  write_text(copy, j.dump());
+  return copy;
+}
+
+fs::path example(const std::string& name) { return timed(fs::path(ARMPLAN_SOURCE_DIR) / "examples" / name); }
 
 struct Outcome {
   int exit_code = -1;
@@ -252,6 +269,160 @@ TEST_F(Cli, CompareReportsFailuresWithoutStopping) {
   EXPECT_EQ(json::parse(last_line(r.err), nullptr, false).at("error").at("code"), "invalid_request");
 }
 
+// ---------------------------------------------------------------------------------------------
+// --server: the same output and exit codes, the service doing the planning
+
+using armplan::testing::Canned;
+using armplan::testing::ScriptedServer;
+
+Canned served(int status, json body, std::map<std::string, std::string> headers = {}) {
+  Canned c;
+  c.status = status;
+  c.body = body.dump();
+  c.headers = std::move(headers);
+  return c;
+}
+
+json service_error(const std::string& code, const std::string& field = {}, json details = json::object()) {
+  json e = {{"code", code}, {"message", "scripted " + code}, {"details", std::move(details)}};
+  if (!field.empty()) e["field"] = field;
+  return {{"error", e}, {"request_id", "srv-" + code}};
+}
+
+class CliServer : public Cli {
+ protected:
+  // A real plan of the seed (in-process), as the service would answer it.
+  json service_plan() {
+    json body = expect_plan(run("plan " + quote(example("seed-direct.json").string())));
+    body["request_id"] = "srv-plan";
+    body["timing"]["queue_ms"] = 0.5;
+    return body;
+  }
+  std::string server_arg(const ScriptedServer& server) const { return "--server " + quote(server.url()) + " "; }
+};
+
+TEST_F(CliServer, PlanPrintsTheServiceBodyAndSendsTheFileAsItIs) {
+  const json body = service_plan();
+  ScriptedServer server({served(200, body)});
+  const fs::path request = example("seed-direct.json");
+  const json printed = expect_plan(run("plan " + server_arg(server) + quote(request.string())));
+  EXPECT_EQ(printed, body);
+  const auto got = server.received();
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].method, "POST");
+  EXPECT_EQ(got[0].path, "/v1/plan");
+  EXPECT_EQ(got[0].body, read_text(request));
+  EXPECT_EQ(got[0].request_id.rfind("armplan-cli-", 0), 0u) << got[0].request_id;
+
+  // stdin, --server=URL, and --pretty.
+  const json from_stdin = expect_plan(run("plan --server=" + quote(server.url()) + " -", request));
+  EXPECT_EQ(from_stdin, body);
+  const Outcome pretty = run("plan --pretty " + server_arg(server) + quote(request.string()));
+  EXPECT_EQ(pretty.exit_code, 0) << pretty.err;
+  EXPECT_GT(std::count(pretty.out.begin(), pretty.out.end(), '\n'), 10);
+  EXPECT_EQ(json::parse(pretty.out), body);
+}
+
+TEST_F(CliServer, ServiceErrorsGiveTheTableExitCodes) {
+  struct Case {
+    int status;
+    const char* code;
+    const char* field;
+    int exit_code;
+  };
+  for (const Case& c : {Case{400, "invalid_request", "/obstacles/1/radius", 2}, Case{400, "invalid_json", "", 2},
+                        Case{422, "start_out_of_limits", "/start/0", 2}, Case{422, "infeasible", "", 3},
+                        Case{504, "time_limit_exceeded", "", 4}, Case{500, "internal_error", "", 3},
+                        Case{413, "body_too_large", "", 3}}) {
+    SCOPED_TRACE(c.code);
+    const json body = service_error(c.code, c.field, {{"rule", "scripted"}});
+    ScriptedServer server({served(c.status, body)});
+    const Outcome r = run("plan " + server_arg(server) + quote(example("seed-direct.json").string()));
+    const json e = expect_failure(r, c.exit_code, c.code);
+    EXPECT_EQ(e.value("field", ""), c.field);
+    // The service's body as it came, request_id included, as stderr's last line.
+    EXPECT_EQ(json::parse(last_line(r.err)), body);
+    EXPECT_EQ(server.count(), 1u) << "not retried";
+  }
+}
+
+TEST_F(CliServer, OverloadIsRetriedThenPlans) {
+  const json body = service_plan();
+  ScriptedServer server({served(429, service_error("overloaded")), served(503, service_error("shutting_down")), served(200, body)});
+  EXPECT_EQ(expect_plan(run("plan " + server_arg(server) + quote(example("seed-direct.json").string()))), body);
+  EXPECT_EQ(server.count(), 3u);
+  const auto got = server.received();
+  EXPECT_EQ(got[0].request_id, got[2].request_id);
+}
+
+TEST_F(CliServer, PersistentOverloadExitsThree) {
+  ScriptedServer server({served(429, service_error("overloaded"))});
+  const Outcome r = run("plan " + server_arg(server) + quote(example("seed-direct.json").string()));
+  expect_failure(r, 3, "overloaded");
+  EXPECT_EQ(server.count(), 4u);  // the client's default max_attempts
+}
+
+TEST_F(CliServer, UnreachableServerIsATransportError) {
+  const std::string url = "http://127.0.0.1:" + std::to_string(armplan::testing::unused_port());
+  const Outcome r = run("plan --server " + quote(url) + " " + quote(example("seed-direct.json").string()));
+  const json e = expect_failure(r, 3, "transport_error");
+  EXPECT_EQ(e.at("details").value("reason", ""), "connection");
+  const json line = json::parse(last_line(r.err));
+  EXPECT_EQ(line.value("request_id", "").rfind("armplan-cli-", 0), 0u) << line.dump();
+}
+
+TEST_F(CliServer, AnAnswerOutsideTheContractIsAnInvalidResponse) {
+  Canned html;
+  html.status = 502;
+  html.body = "<html>Bad Gateway</html>";
+  html.content_type = "text/html";
+  ScriptedServer server({html});
+  const json e = expect_failure(run("plan " + server_arg(server) + quote(example("seed-direct.json").string())), 3,
+                                "invalid_response");
+  EXPECT_EQ(e.at("details").value("http_status", 0), 502);
+  server.set_script({served(200, json::array({1, 2}))});
+  expect_failure(run("plan " + server_arg(server) + quote(example("seed-direct.json").string())), 3, "invalid_response");
+}
+
+TEST_F(CliServer, BadServerOptionsAreUsageErrors) {
+  for (const char* args : {"plan --server", "plan --server 'ftp://host' x.json", "compare --server", "compare --server= a.json"}) {
+    const Outcome r = run(args);
+    const json e = expect_failure(r, 2, "invalid_request");
+    EXPECT_EQ(e.value("details", json::object()).value("rule", ""), "usage") << args;
+  }
+}
+
+TEST_F(CliServer, LocalInputErrorsNeverReachTheServer) {
+  ScriptedServer server;
+  const json e = expect_failure(run("plan " + server_arg(server) + quote(file("missing.json").string())), 2, "invalid_request");
+  EXPECT_EQ(e.at("details").value("rule", ""), "readable");
+  EXPECT_EQ(server.count(), 0u);
+}
+
+TEST_F(CliServer, OversizedInputIsRefusedAsInProcess) {
+  ScriptedServer server;
+  write_text(file("big.json"), std::string((1 << 20) + 1, ' '));
+  const json e = expect_failure(run("plan " + server_arg(server) + quote(file("big.json").string())), 3, "body_too_large");
+  EXPECT_EQ(e.at("details").value("limit_bytes", 0), 1 << 20);
+  EXPECT_EQ(server.count(), 0u);
+}
+
+TEST_F(CliServer, CompareTabulatesWhatTheServiceAnswers) {
+  ScriptedServer server({served(200, service_plan()), served(422, service_error("infeasible", "", {{"ipopt_status", "x"}}))});
+  const Outcome r = run("compare " + server_arg(server) + quote(example("seed-direct.json").string()) + " " +
+                        quote(example("seed-mpc.json").string()));
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  std::istringstream lines(r.out);
+  std::string header, direct, failed;
+  std::getline(lines, header);
+  std::getline(lines, direct);
+  std::getline(lines, failed);
+  EXPECT_NE(direct.find(" direct "), std::string::npos) << direct;
+  EXPECT_NE(failed.find("infeasible"), std::string::npos) << failed;
+  EXPECT_EQ(json::parse(last_line(r.err)).at("error").at("code"), "infeasible");
+  EXPECT_EQ(server.count(), 2u);
+}
+
 // The seed plans hold under the independent checker (its own forward kinematics, figures recomputed).
 class VerifySeed : public Cli, public ::testing::WithParamInterface<const char*> {};
 
@@ -262,7 +433,7 @@ TEST_P(VerifySeed, PassesVerifyPlan) {
   if (std::system("/usr/bin/python3 -c 'import numpy' >/dev/null 2>&1") != 0) {
     GTEST_SKIP() << "/usr/bin/python3 with numpy is required (apt-get install python3-numpy)";
   }
-  const fs::path request = shared / "examples" / (std::string("seed-") + GetParam() + ".json");
+  const fs::path request = timed(shared / "examples" / (std::string("seed-") + GetParam() + ".json"));
   const Outcome r = run("plan " + quote(request.string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   write_text(file("response.json"), r.out);

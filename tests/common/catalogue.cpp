@@ -5,6 +5,10 @@
 namespace armplan::testing {
 namespace {
 
+// The tests check plans, not speed (benchmarks do), and under the sanitizers the solver is ~30x
+// slower: the catalogue's problems get the contract's largest time limit, not its default 10 s.
+constexpr double kCatalogueTimeLimitMs = 60000;
+
 ElementaryTransform tr(Axis axis, double m) {
   ElementaryTransform t;
   t.kind = ElementaryTransform::Kind::translation;
@@ -40,6 +44,7 @@ PlanRequest puma(std::vector<double> start, Eigen::Vector3d target, std::vector<
   r.problem.target_m = target;
   r.problem.obstacles = std::move(obstacles);
   r.mpc.max_steps = 400;
+  r.solver.time_limit_ms = kCatalogueTimeLimitMs;
   return r;
 }
 
@@ -91,6 +96,7 @@ std::vector<CatalogueEntry> problem_catalogue() {
     r.problem.obstacles = {{{-0.05, 0.0, 0.95}, 0.1}};
     r.direct.terminal_time_s = 6.0;
     r.mpc.max_steps = 400;
+    r.solver.time_limit_ms = kCatalogueTimeLimitMs;
     c.push_back({"planar_two_link", r, false, true, 0.075});
   }
   {
@@ -99,6 +105,7 @@ std::vector<CatalogueEntry> problem_catalogue() {
     r.problem.start_rad = {0.1, 0.3, -0.2, 0.5, 0.1, -0.4, 0.2};
     r.problem.target_m = {0.35, 0.3, 0.7};
     r.mpc.max_steps = 400;
+    r.solver.time_limit_ms = kCatalogueTimeLimitMs;
     c.push_back({"seven_joints", r, false, true, 0.09});
   }
   {

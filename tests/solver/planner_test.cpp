@@ -1,6 +1,7 @@
 // Outcomes other than success, determinism, the time limit, and the starting strategy.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <cstring>
 
 #include "common/catalogue.hpp"
@@ -8,6 +9,9 @@
 
 namespace armplan {
 namespace {
+
+// Under the sanitizers the solver runs ~30x slower; bounds on elapsed time scale with it.
+double slowdown() { return std::getenv("ARMPLAN_TEST_SANITIZED") ? 30.0 : 1.0; }
 
 bool bitwise_equal(const std::vector<std::vector<double>>& a, const std::vector<std::vector<double>>& b) {
   if (a.size() != b.size()) return false;
@@ -100,7 +104,7 @@ TEST(Planner, DirectTimeLimitStopsTheSolve) {
   EXPECT_EQ(result.status, PlanStatus::time_limit);
   EXPECT_TRUE(result.controls_rad_s.empty());
   // One Ipopt iteration of this size is a few ms; the stop comes at the next iteration boundary.
-  EXPECT_LT(result.total_ms, 2000.0);
+  EXPECT_LT(result.total_ms, 1000.0 * slowdown());
 }
 
 TEST(Planner, MpcTimeLimitCarriesTheExecutedTrajectory) {
@@ -108,7 +112,7 @@ TEST(Planner, MpcTimeLimitCarriesTheExecutedTrajectory) {
   PlanRequest r = testing::seed_request(Method::mpc);
   r.mpc.stop_distance_m = 1e-12;
   r.mpc.max_steps = 10000;
-  r.solver.time_limit_ms = 300;
+  r.solver.time_limit_ms = 2000;
   r.solver.starting_strategy = StartingStrategy::zero_controls;
   const PlanResult result = Planner().plan(r);
   EXPECT_EQ(result.status, PlanStatus::time_limit);
@@ -116,7 +120,7 @@ TEST(Planner, MpcTimeLimitCarriesTheExecutedTrajectory) {
   EXPECT_EQ(result.steps, static_cast<int>(result.controls_rad_s.size()));
   EXPECT_EQ(result.joints_rad.size(), result.controls_rad_s.size() + 1);
   EXPECT_NE(result.message.find("mpc step"), std::string::npos);
-  EXPECT_LT(result.total_ms, 300.0 + 1000.0);
+  EXPECT_LT(result.total_ms, 2000.0 + 100.0 * slowdown());
 }
 
 TEST(Planner, MpcFirstStepFailureNamesTheStep) {
@@ -151,6 +155,30 @@ TEST(Planner, MultiStartNeverWorseThanZeroControls) {
     EXPECT_LE(best.cost, zero.cost + 1e-12) << entry.name;
     EXPECT_EQ(zero.starts.size(), 1u);
   }
+}
+
+// Scenario 10 of `armplan_starts_study 24 2026`: from zero controls Ipopt settles in a local
+// optimum four times the cost of the one a straight path to an IK solution leads to.
+TEST(Planner, MultiStartFindsTheBetterOptimumWhereZeroControlsDoNot) {
+  PlanRequest r;
+  r.method = Method::direct;
+  r.problem.arm = puma560_arm();
+  r.problem.start_rad = {0.070259501528442403, 0.94238590496307983, -0.98301569059984195};
+  r.problem.target_m = {-0.40743465030260595, 0.28443571038656656, 1.0833400702590787};
+  r.solver.time_limit_ms = 600000;  // not a speed test; the sanitizers are slow
+  r.problem.obstacles = {{{-0.31899751789278907, -0.048959616058827662, 1.2543666743636348}, 0.093774441875768777},
+                         {{-0.38997877187624541, 0.0021906962597769697, 1.2093092543135913}, 0.13515160340551102}};
+  Planner planner;
+  r.solver.starting_strategy = StartingStrategy::zero_controls;
+  const PlanResult zero = planner.plan(r);
+  r.solver.starting_strategy = StartingStrategy::multi_start;
+  const PlanResult multi = planner.plan(r);
+  ASSERT_EQ(zero.status, PlanStatus::optimal);
+  ASSERT_EQ(multi.status, PlanStatus::optimal);
+  for (const std::string& why : testing::plan_violations(r, multi)) ADD_FAILURE() << why;
+  EXPECT_LT(multi.cost, 0.5 * zero.cost) << "zero " << zero.cost << " multi " << multi.cost;
+  ASSERT_GE(multi.chosen_start, 0);
+  EXPECT_NE(multi.starts[static_cast<size_t>(multi.chosen_start)].name, "zero_controls");
 }
 
 }  // namespace

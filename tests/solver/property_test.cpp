@@ -34,6 +34,7 @@ PlanRequest random_request(std::mt19937_64& rng, Method method) {
       r.problem.obstacles.push_back({a + t * (r.problem.target_m - a) + 0.2 * jitter, 0.05 + 0.1 * unit(rng)});
     }
     r.mpc.max_steps = 80;
+    r.solver.time_limit_ms = 600000;  // not a speed test; the sanitizers are slow
     if (!check_request(r)) return r;  // redraw when start or target is inside an obstacle
   }
 }

@@ -22,4 +22,18 @@ JsonResponse error_response(const ApiError& error);
 // Never throws: an unexpected exception becomes internal_error (500).
 JsonResponse plan_json(std::string_view body, Planner& planner) noexcept;
 
+// What a service may impose on a request it has accepted.
+struct PlanJsonOptions {
+  // Replaces solver.time_limit_ms: the time left of the request's budget when a worker takes it.
+  std::optional<double> time_limit_ms;
+};
+
+// The same, with the service's overrides; also reports the result for logs and metrics.
+struct PlanJsonOutcome {
+  JsonResponse response;
+  std::optional<Method> method;  // set once the request parsed
+  std::optional<PlanResult> result;  // set when the planner ran (trajectory arrays cleared)
+};
+PlanJsonOutcome plan_json(std::string_view body, Planner& planner, const PlanJsonOptions& options) noexcept;
+
 }  // namespace armplan::api

@@ -18,4 +18,14 @@ Expected<PlanRequest> parse_plan_request(std::string_view body) noexcept;
 // The same on an already parsed document (no invalid_json / body_too_large then).
 Expected<PlanRequest> plan_request_from_json(const nlohmann::json& body) noexcept;
 
+// The inverse of parse_plan_request, so that a C++ caller never writes a request body by hand. Every
+// member is written, defaults included. The arm is written as its preset (with link_lengths for
+// puma560, and every limit) when arm.name names a preset and the chain is that preset's (link lengths
+// may differ); otherwise as a chain (preset "custom"). Numbers are written exactly, so
+// parse_plan_request(dump(serialize_plan_request(r))) gives r back member for member, for every r the
+// parser could have produced; the parser's own normalisations apply to other requests (an empty
+// weights.R is written as n ones, the parser's spelling of "all 1"; a chain arm is named "custom").
+// Never throws for a request whose vectors have their documented sizes.
+nlohmann::json serialize_plan_request(const PlanRequest& request);
+
 }  // namespace armplan::api

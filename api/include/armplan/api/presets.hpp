@@ -1,0 +1,10 @@
+#pragma once
+// GET /v1/presets: the arm presets with their geometry (as a chain in the request's format) and limits.
+
+#include <nlohmann/json.hpp>
+
+namespace armplan::api {
+
+nlohmann::json presets_json();
+
+}  // namespace armplan::api

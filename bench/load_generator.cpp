@@ -1,0 +1,184 @@
+// armplan_load: a closed-loop load generator for armplan-server.
+//
+//   armplan_load --url http://127.0.0.1:8080 --request examples/seed-direct.json
+//                --concurrency 8 --requests 200 [--warmup 4]
+//
+// C threads each send the request, wait for the answer and send again, until R answers have come
+// back. Reports throughput, client-side latency percentiles, the server's solve_ms and queue_ms
+// percentiles, the HTTP + queue overhead at p50, and the count of each status (a request without
+// an answer counts as lost). One line of JSON on stdout with --json.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <httplib.h>
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Sample {
+  int status = 0;  // 0: no answer
+  double client_ms = 0, solve_ms = 0, queue_ms = 0;
+};
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double rank = p / 100.0 * static_cast<double>(v.size() - 1);
+  const size_t lo = static_cast<size_t>(rank);
+  const size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (v[hi] - v[lo]) * (rank - static_cast<double>(lo));
+}
+
+struct Args {
+  std::string host = "127.0.0.1";
+  int port = 8080;
+  std::string request_path;
+  int concurrency = 1, requests = 100, warmup = 2;
+  bool json = false;
+  std::string row_label;  // --row LABEL: one line of bench/load_table.sh's table
+};
+
+bool parse_url(const std::string& url, Args& a) {
+  const std::string prefix = "http://";
+  if (url.rfind(prefix, 0) != 0) return false;
+  const std::string rest = url.substr(prefix.size());
+  const size_t colon = rest.find(':');
+  if (colon == std::string::npos) {
+    a.host = rest;
+    return true;
+  }
+  a.host = rest.substr(0, colon);
+  a.port = std::atoi(rest.substr(colon + 1).c_str());
+  return a.port > 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
+    if (k == "--url") {
+      if (!parse_url(value(), a)) return std::fprintf(stderr, "armplan_load: --url must be http://HOST:PORT\n"), 2;
+    } else if (k == "--request") {
+      a.request_path = value();
+    } else if (k == "--concurrency") {
+      a.concurrency = std::atoi(value().c_str());
+    } else if (k == "--requests") {
+      a.requests = std::atoi(value().c_str());
+    } else if (k == "--warmup") {
+      a.warmup = std::atoi(value().c_str());
+    } else if (k == "--json") {
+      a.json = true;
+    } else if (k == "--row") {
+      a.row_label = value();
+    } else {
+      std::fprintf(stderr,
+                   "usage: armplan_load --url http://HOST:PORT --request FILE [--concurrency C] [--requests R] "
+                   "[--warmup W] [--json]\n");
+      return k == "--help" ? 0 : 2;
+    }
+  }
+  std::ifstream in(a.request_path);
+  if (!in || a.concurrency < 1 || a.requests < 1) return std::fprintf(stderr, "armplan_load: bad arguments\n"), 2;
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::string body = text.str();
+
+  auto send = [&](httplib::Client& http) {
+    Sample s;
+    const Clock::time_point t0 = Clock::now();
+    const httplib::Result r = http.Post("/v1/plan", body, "application/json");
+    s.client_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    if (!r) return s;
+    s.status = r->status;
+    if (r->status == 200) {
+      const nlohmann::json j = nlohmann::json::parse(r->body, nullptr, false);
+      if (!j.is_discarded() && j.contains("timing")) {
+        s.solve_ms = j["timing"].value("solve_ms", 0.0);
+        s.queue_ms = j["timing"].value("queue_ms", 0.0);
+      }
+    }
+    return s;
+  };
+  {
+    httplib::Client http(a.host, a.port);
+    http.set_read_timeout(120, 0);
+    for (int i = 0; i < a.warmup; ++i) send(http);
+  }
+  std::atomic<int> issued{0};
+  std::mutex mutex;
+  std::vector<Sample> samples;
+  const Clock::time_point start = Clock::now();
+  std::vector<std::thread> threads;
+  for (int t = 0; t < a.concurrency; ++t) {
+    threads.emplace_back([&] {
+      httplib::Client http(a.host, a.port);
+      http.set_read_timeout(120, 0);
+      http.set_keep_alive(true);
+      http.set_tcp_nodelay(true);
+      while (issued.fetch_add(1) < a.requests) {
+        const Sample s = send(http);
+        std::lock_guard<std::mutex> lock(mutex);
+        samples.push_back(s);
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  const double wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+
+  std::map<int, int> by_status;
+  std::vector<double> client, solve, queue, overhead;
+  for (const Sample& s : samples) {
+    ++by_status[s.status];
+    if (s.status != 200) continue;
+    client.push_back(s.client_ms);
+    solve.push_back(s.solve_ms);
+    queue.push_back(s.queue_ms);
+    overhead.push_back(s.client_ms - s.queue_ms - s.solve_ms);
+  }
+  const double p50_solve = percentile(solve, 50);
+  nlohmann::json out = {{"concurrency", a.concurrency},
+                        {"requests", static_cast<int>(samples.size())},
+                        {"ok", by_status[200]},
+                        {"lost", by_status[0]},
+                        {"throughput_rps", static_cast<double>(by_status[200]) / wall_s},
+                        {"client_ms", {{"p50", percentile(client, 50)}, {"p90", percentile(client, 90)}, {"p99", percentile(client, 99)}}},
+                        {"solve_ms_p50", p50_solve},
+                        {"queue_ms_p50", percentile(queue, 50)},
+                        // What HTTP, JSON and the hop to the worker add to one plan, beyond waiting and solving.
+                        {"overhead_ms_p50", percentile(overhead, 50)},
+                        {"overhead_pct_of_solve_p50", p50_solve > 0 ? 100.0 * percentile(overhead, 50) / p50_solve : 0.0}};
+  nlohmann::json statuses = nlohmann::json::object();
+  for (const auto& [status, n] : by_status) statuses[std::to_string(status)] = n;
+  out["statuses"] = statuses;
+  if (!a.row_label.empty()) {
+    std::printf("%-8s %-11d %9.2f %10.1f %10.1f %10.1f %10.1f %10.1f %11.2f %6d %s\n", a.row_label.c_str(), a.concurrency,
+                out["throughput_rps"].get<double>(), percentile(client, 50), percentile(client, 90), percentile(client, 99),
+                p50_solve, percentile(queue, 50), out["overhead_pct_of_solve_p50"].get<double>(), by_status[0],
+                statuses.dump().c_str());
+  } else if (a.json) {
+    std::printf("%s\n", out.dump().c_str());
+  } else {
+    std::printf("concurrency %d: %d answers (%d ok, %d lost) in %.2f s: %.2f plans/s; client p50 %.1f p90 %.1f p99 %.1f ms; "
+                "solve p50 %.1f ms; queue p50 %.1f ms; overhead p50 %.2f ms (%.2f%% of solve)\n",
+                a.concurrency, static_cast<int>(samples.size()), by_status[200], by_status[0], wall_s,
+                out["throughput_rps"].get<double>(), percentile(client, 50), percentile(client, 90),
+                percentile(client, 99), p50_solve, percentile(queue, 50), percentile(overhead, 50),
+                out["overhead_pct_of_solve_p50"].get<double>());
+  }
+  return by_status[0] == 0 ? 0 : 1;
+}

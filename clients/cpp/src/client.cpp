@@ -1,0 +1,382 @@
+#include "armplan/client/client.hpp"
+
+#include <httplib.h>
+#include <pthread.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cstdio>
+#include <regex>
+#include <stdexcept>
+#include <thread>
+
+#include "armplan/api/api.hpp"
+
+#ifndef ARMPLAN_VERSION
+#define ARMPLAN_VERSION "0"
+#endif
+
+namespace armplan {
+namespace {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+constexpr int kMaxRetryAfterS = 86400;  // a Retry-After beyond a day is not a delay we parse
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// scheme://host[:port][/prefix] split into the origin httplib connects to and the path prefix that
+// precedes every request path (for a service mounted below a reverse proxy's path).
+struct ParsedUrl {
+  std::string origin;
+  std::string prefix;
+};
+
+std::optional<ParsedUrl> parse_base_url(const std::string& url) {
+  // A scheme is optional (http by default), as in a browser's address bar; IPv6 hosts in brackets.
+  static const std::regex re(R"(^(?:(http|https)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+)(?::([0-9]{1,5}))?(/[^?#\s]*)?$)");
+  std::smatch m;
+  if (!std::regex_match(url, m, re)) return std::nullopt;
+  const std::string scheme = m[1].matched ? m[1].str() : "http";
+  if (m[3].matched && std::stoi(m[3].str()) > 65535) return std::nullopt;
+  ParsedUrl out;
+  out.origin = scheme + "://" + m[2].str() + (m[3].matched ? ":" + m[3].str() : "");
+  out.prefix = m[4].matched ? m[4].str() : "";
+  while (!out.prefix.empty() && out.prefix.back() == '/') out.prefix.pop_back();
+  return out;
+}
+
+bool is_retriable_status(int status) { return status == 429 || status == 503; }
+
+// The transport failures that mean "no response came, the request may never have been seen": retried.
+// TLS set-up errors, cancellation and the like are configuration problems that a retry cannot fix.
+bool is_retriable_transport(httplib::Error error) {
+  switch (error) {
+    case httplib::Error::Connection:
+    case httplib::Error::ConnectionTimeout:
+    case httplib::Error::Read:
+    case httplib::Error::Write: return true;
+    default: return false;
+  }
+}
+
+const char* transport_reason(httplib::Error error) {
+  switch (error) {
+    case httplib::Error::Connection: return "connection";
+    case httplib::Error::ConnectionTimeout: return "connect_timeout";
+    case httplib::Error::Read: return "read";
+    case httplib::Error::Write: return "write";
+    case httplib::Error::SSLConnection:
+    case httplib::Error::SSLLoadingCerts:
+    case httplib::Error::SSLServerVerification: return "tls";
+    default: return "other";
+  }
+}
+
+ClientError make_client_error(std::string code, std::string message, json details, int attempts) {
+  ClientError e;
+  e.code = std::move(code);
+  e.message = std::move(message);
+  e.details = details.is_object() ? std::move(details) : json::object();
+  e.attempts = attempts;
+  return e;
+}
+
+std::string excerpt(const std::string& body) {
+  constexpr std::size_t kMax = 200;
+  return body.size() <= kMax ? body : body.substr(0, kMax) + "...";
+}
+
+// Blocks SIGPIPE in this thread for its lifetime and discards a SIGPIPE raised meanwhile (a write to
+// a connection the server closed), unless one was already pending before.
+class SigpipeBlock {
+ public:
+  SigpipeBlock() {
+    sigemptyset(&pipe_);
+    sigaddset(&pipe_, SIGPIPE);
+    sigset_t pending;
+    sigemptyset(&pending);
+    sigpending(&pending);
+    was_pending_ = sigismember(&pending, SIGPIPE) == 1;
+    blocked_ = pthread_sigmask(SIG_BLOCK, &pipe_, &old_) == 0;
+  }
+  ~SigpipeBlock() {
+    if (!blocked_) return;
+    if (!was_pending_) {
+      sigset_t pending;
+      sigemptyset(&pending);
+      sigpending(&pending);
+      if (sigismember(&pending, SIGPIPE) == 1) {
+        const timespec zero{0, 0};
+        (void)sigtimedwait(&pipe_, nullptr, &zero);
+      }
+    }
+    pthread_sigmask(SIG_SETMASK, &old_, nullptr);
+  }
+  SigpipeBlock(const SigpipeBlock&) = delete;
+  SigpipeBlock& operator=(const SigpipeBlock&) = delete;
+
+ private:
+  sigset_t pipe_;
+  sigset_t old_;
+  bool was_pending_ = false;
+  bool blocked_ = false;
+};
+
+}  // namespace
+
+struct Client::Endpoint {
+  ParsedUrl url;
+};
+
+std::string validate_options(const ClientOptions& o) {
+  if (!parse_base_url(o.base_url)) {
+    return "base_url \"" + o.base_url + "\" is not scheme://host[:port][/path] with scheme http or https";
+  }
+  if (o.connect_timeout_ms < 1) return "connect_timeout_ms must be at least 1";
+  if (o.read_timeout_ms < 1) return "read_timeout_ms must be at least 1";
+  if (o.max_attempts < 1) return "max_attempts must be at least 1";
+  if (o.backoff_initial_ms < 0) return "backoff_initial_ms must not be negative";
+  if (o.backoff_max_ms < o.backoff_initial_ms) return "backoff_max_ms must be at least backoff_initial_ms";
+  return {};
+}
+
+nlohmann::json client_error_body(const ClientError& error) {
+  json inner = {{"code", error.code}, {"message", error.message}};
+  if (!error.field.empty()) inner["field"] = error.field;
+  inner["details"] = error.details.is_object() ? error.details : json::object();
+  json out = {{"error", std::move(inner)}};
+  if (!error.request_id.empty()) out["request_id"] = error.request_id;
+  return out;
+}
+
+int exit_code(const ClientError& error) {
+  if (const auto code = api::error_code_from_string(error.code)) return api::exit_code(*code);
+  return api::kExitFailed;
+}
+
+ClientError error_from_reply(const RawReply& reply) {
+  json body = json::parse(reply.body, nullptr, false);
+  std::string body_request_id;
+  // The service adds the request id beside "error"; the rest is api's error body, checked strictly.
+  if (body.is_object()) {
+    if (const auto it = body.find("request_id"); it != body.end() && it->is_string()) {
+      body_request_id = it->get<std::string>();
+      body.erase("request_id");
+    }
+  }
+  const std::optional<api::ApiError> parsed =
+      body.is_discarded() || reply.http_status == 200 ? std::nullopt : api::parse_error_body(body);
+  ClientError e;
+  if (parsed) {
+    e.code = std::string(api::to_string(parsed->code));
+    e.message = parsed->message;
+    e.field = parsed->field;
+    e.details = parsed->details;
+  } else {
+    e = make_client_error(std::string(kInvalidResponse),
+                          "HTTP " + std::to_string(reply.http_status) + " response whose body is not " +
+                              (reply.http_status == 200 ? "a plan" : "an error body"),
+                          {{"http_status", reply.http_status}, {"body", excerpt(reply.body)}}, reply.attempts);
+  }
+  e.http_status = reply.http_status;
+  e.request_id = !body_request_id.empty() ? body_request_id : reply.request_id;
+  e.attempts = reply.attempts;
+  e.retriable = parsed && is_retriable_status(reply.http_status);
+  e.retry_after_s = reply.retry_after_s;
+  return e;
+}
+
+int backoff_ceiling_ms(const ClientOptions& options, int retry) {
+  // Doubling in floating point cannot overflow; the cap applies before the conversion back.
+  double ceiling = options.backoff_initial_ms;
+  for (int i = 1; i < retry && ceiling < options.backoff_max_ms; ++i) ceiling *= 2.0;
+  return static_cast<int>(std::min<double>(ceiling, options.backoff_max_ms));
+}
+
+std::optional<int> parse_retry_after(std::string_view value) {
+  while (!value.empty() && (value.front() == ' ' || value.front() == '\t')) value.remove_prefix(1);
+  while (!value.empty() && (value.back() == ' ' || value.back() == '\t')) value.remove_suffix(1);
+  if (value.empty() || value.size() > 9) return std::nullopt;
+  int seconds = 0;
+  for (const char c : value) {
+    if (!std::isdigit(static_cast<unsigned char>(c))) return std::nullopt;
+    seconds = seconds * 10 + (c - '0');
+  }
+  if (seconds > kMaxRetryAfterS) return std::nullopt;
+  return seconds;
+}
+
+Client::Client(ClientOptions options) : options_(std::move(options)) {
+  if (const std::string why = validate_options(options_); !why.empty()) throw std::invalid_argument(why);
+  endpoint_ = std::make_unique<Endpoint>(Endpoint{*parse_base_url(options_.base_url)});
+  const std::uint64_t seed = options_.jitter_seed ? *options_.jitter_seed
+                                                  : (static_cast<std::uint64_t>(std::random_device{}()) << 32) ^
+                                                        std::random_device{}();
+  jitter_.seed(seed);
+  // The id nonce tells the ids of two clients (or two runs) apart; it comes from the same generator,
+  // so a fixed jitter_seed gives fixed ids too.
+  id_nonce_ = jitter_() & 0xffffffffULL;
+}
+
+Client::~Client() = default;
+
+std::string Client::make_request_id() {
+  const std::uint64_t n = id_counter_.fetch_add(1, std::memory_order_relaxed);
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%08llx%08llx", static_cast<unsigned long long>(id_nonce_),
+                static_cast<unsigned long long>(n & 0xffffffffULL));
+  return options_.request_id_prefix + hex;
+}
+
+int Client::jittered_ms(int ceiling_ms) {
+  if (ceiling_ms <= 0) return 0;
+  std::uniform_int_distribution<int> uniform(0, ceiling_ms);
+  const std::lock_guard<std::mutex> lock(jitter_mutex_);
+  return uniform(jitter_);
+}
+
+ClientResult<RawReply> Client::call(bool post, const std::string& path, const std::string& body,
+                                    const std::string& request_id) {
+  const std::string id = request_id.empty() ? make_request_id() : request_id;
+  const std::string full_path = endpoint_->url.prefix + path;
+  const Clock::time_point call_start = Clock::now();
+  const httplib::Headers headers = {{"X-Request-Id", id},
+                                    {"Accept", "application/json"},
+                                    {"User-Agent", std::string("armplan-client/") + ARMPLAN_VERSION}};
+  for (int attempt = 1;; ++attempt) {
+    // A fresh connection per attempt: nothing is shared between threads, and a retry never inherits
+    // a connection the failure may have left half-used.
+    httplib::Client http(endpoint_->url.origin);
+    http.set_keep_alive(false);
+    http.set_follow_location(false);
+    http.set_connection_timeout(std::chrono::milliseconds(options_.connect_timeout_ms));
+    http.set_read_timeout(std::chrono::milliseconds(options_.read_timeout_ms));
+    // Sending at most 1 MiB never takes long unless the server stopped reading; bound it as the read.
+    http.set_write_timeout(std::chrono::milliseconds(options_.read_timeout_ms));
+
+    const Clock::time_point attempt_start = Clock::now();
+    const httplib::Result result = [&] {
+      const SigpipeBlock no_sigpipe;
+      return post ? http.Post(full_path, headers, body, "application/json") : http.Get(full_path, headers);
+    }();
+    const double attempt_ms = ms_since(attempt_start);
+
+    int wait_ms = 0;
+    if (result) {
+      RawReply reply;
+      reply.http_status = result->status;
+      reply.body = result->body;
+      reply.content_type = result->get_header_value("Content-Type");
+      reply.request_id = result->has_header("X-Request-Id") ? result->get_header_value("X-Request-Id") : id;
+      if (result->has_header("Retry-After")) reply.retry_after_s = parse_retry_after(result->get_header_value("Retry-After"));
+      reply.round_trip_ms = attempt_ms;
+      reply.attempts = attempt;
+      reply.total_ms = ms_since(call_start);
+      if (!is_retriable_status(reply.http_status) || attempt >= options_.max_attempts) return reply;
+      wait_ms = jittered_ms(backoff_ceiling_ms(options_, attempt));
+      if (reply.retry_after_s) {
+        const int floor_ms = *reply.retry_after_s * 1000;
+        // The server asked for longer than the caller is willing to wait: hand its answer back now.
+        if (floor_ms > options_.backoff_max_ms) return reply;
+        wait_ms = std::max(wait_ms, floor_ms);
+      }
+    } else {
+      const httplib::Error error = result.error();
+      // httplib reports a read timeout as a plain read error; the elapsed time tells them apart
+      // (select() waits at least the timeout).
+      const bool read_timeout = error == httplib::Error::Read && attempt_ms >= options_.read_timeout_ms;
+      ClientError e = make_client_error(
+          std::string(kTransportError),
+          read_timeout ? "no response from " + endpoint_->url.origin + " within " +
+                             std::to_string(options_.read_timeout_ms) + " ms"
+                       : "request to " + endpoint_->url.origin + full_path + " failed: " + httplib::to_string(error),
+          {{"reason", read_timeout ? "read_timeout" : transport_reason(error)},
+           {"url", endpoint_->url.origin + full_path},
+           {"elapsed_ms", attempt_ms}},
+          attempt);
+      e.request_id = id;
+      e.retriable = !read_timeout && is_retriable_transport(error);
+      if (!e.retriable || attempt >= options_.max_attempts) return e;
+      wait_ms = jittered_ms(backoff_ceiling_ms(options_, attempt));
+    }
+    if (wait_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
+  }
+}
+
+ClientResult<RawReply> Client::plan_body(std::string json_body, const std::string& request_id) {
+  try {
+    if (options_.max_body_bytes > 0 && json_body.size() > options_.max_body_bytes) {
+      // The service's own words for it (api's parse_plan_request says the same in-process).
+      ClientError e = make_client_error(
+          std::string(api::to_string(api::ErrorCode::body_too_large)),
+          "request body is " + std::to_string(json_body.size()) + " bytes, more than the " +
+              std::to_string(options_.max_body_bytes) + " accepted",
+          {{"limit_bytes", options_.max_body_bytes}, {"actual_bytes", json_body.size()}}, 0);
+      e.request_id = request_id.empty() ? make_request_id() : request_id;
+      return e;
+    }
+    return call(true, "/v1/plan", json_body, request_id);
+  } catch (const std::exception& e) {
+    return make_client_error("internal_error", std::string("client failure: ") + e.what(), json::object(), 0);
+  }
+}
+
+ClientResult<RawReply> Client::get(const std::string& path, const std::string& request_id) {
+  try {
+    return call(false, path.empty() || path[0] != '/' ? "/" + path : path, {}, request_id);
+  } catch (const std::exception& e) {
+    return make_client_error("internal_error", std::string("client failure: ") + e.what(), json::object(), 0);
+  }
+}
+
+ClientResult<PlanReply> Client::plan(const PlanRequest& request, const std::string& request_id) {
+  try {
+    ClientResult<RawReply> raw = plan_body(api::dump_json(api::serialize_plan_request(request)), request_id);
+    if (!raw) return std::move(raw).error();
+    if (raw->http_status != 200) return error_from_reply(*raw);
+
+    json body = json::parse(raw->body, nullptr, false);
+    PlanReply reply;
+    reply.request_id = raw->request_id;
+    // The service's envelope (request_id, timing.queue_ms) around api's 200 body, which is then
+    // checked strictly.
+    if (body.is_object()) {
+      if (const auto it = body.find("request_id"); it != body.end() && it->is_string()) {
+        reply.request_id = it->get<std::string>();
+        body.erase(it);
+      }
+      if (const auto timing = body.find("timing"); timing != body.end() && timing->is_object()) {
+        if (const auto q = timing->find("queue_ms"); q != timing->end() && q->is_number()) {
+          reply.queue_ms = q->get<double>();
+          timing->erase(q);
+        }
+      }
+    }
+    api::Expected<PlanResult> result =
+        body.is_discarded() ? api::Expected<PlanResult>(api::make_error(api::ErrorCode::invalid_json, "not JSON"))
+                            : api::parse_plan_response(body);
+    if (!result) {
+      ClientError e = error_from_reply(*raw);  // invalid_response with the status and an excerpt
+      e.message = "HTTP 200 response that is not a plan: " + result.error().message;
+      // Where the body breaks the contract; `field` stays for the request's members, as in the service.
+      e.details["response_field"] = result.error().field;
+      return e;
+    }
+    reply.result = std::move(result).value();
+    reply.round_trip_ms = raw->round_trip_ms;
+    reply.total_ms = raw->total_ms;
+    reply.attempts = raw->attempts;
+    reply.http_status = raw->http_status;
+    return reply;
+  } catch (const std::exception& e) {
+    return make_client_error("internal_error", std::string("client failure: ") + e.what(), json::object(), 0);
+  }
+}
+
+}  // namespace armplan

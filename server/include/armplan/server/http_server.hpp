@@ -1,0 +1,57 @@
+#pragma once
+// The HTTP front of armplan-server: route -> validate -> dispatch to the worker pool -> answer.
+// Usable in-process (tests start it on an ephemeral port) and from main().
+
+#include <atomic>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "armplan/server/config.hpp"
+#include "armplan/server/metrics.hpp"
+#include "armplan/server/worker_pool.hpp"
+
+namespace httplib {
+class Server;
+}
+
+namespace armplan::server {
+
+class PlanServer {
+ public:
+  explicit PlanServer(ServerConfig config);
+  ~PlanServer();
+  PlanServer(const PlanServer&) = delete;
+  PlanServer& operator=(const PlanServer&) = delete;
+
+  // Starts the workers, binds and serves on a background thread. False with a reason on failure.
+  bool start(std::string& error);
+  int port() const { return port_; }
+
+  // Graceful shutdown: /readyz and new plans answer 503 from now on; then waits up to the drain
+  // timeout for queued and running plans, stops listening and stops the workers. Returns whether
+  // everything in flight was answered within the timeout.
+  bool shutdown();
+  bool draining() const { return draining_.load(); }
+
+  WorkerPool& pool() { return *pool_; }
+  const ServerConfig& config() const { return config_; }
+
+ private:
+  void install_routes();
+
+  ServerConfig config_;
+  Metrics metrics_;
+  std::unique_ptr<WorkerPool> pool_;
+  std::unique_ptr<httplib::Server> http_;
+  std::thread listener_;
+  int port_ = -1;
+  std::atomic<bool> draining_{false};
+  std::atomic<int> in_flight_{0};
+  std::atomic<bool> stopped_{false};
+};
+
+// The text of openapi.yaml, embedded at build time.
+const std::string& embedded_openapi_yaml();
+
+}  // namespace armplan::server

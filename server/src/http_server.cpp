@@ -1,0 +1,310 @@
+#include "armplan/server/http_server.hpp"
+
+// Eigen (through api/) before httplib: httplib pulls in <resolv.h>, whose `_res` macro would
+// rewrite parameter names inside Eigen's headers.
+#include "armplan/api/api.hpp"
+#include "armplan/api/presets.hpp"
+#include "armplan/server/log.hpp"
+
+#include <httplib.h>
+#include <spdlog/spdlog.h>
+
+#include <nlohmann/json.hpp>
+#include <random>
+
+namespace armplan::server {
+namespace {
+
+constexpr const char* kJson = "application/json";
+constexpr int kRetryAfterSeconds = 1;
+
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// A caller's X-Request-Id is echoed when it is short and printable; otherwise one is made up.
+std::string request_id_for(const httplib::Request& req) {
+  const std::string given = req.get_header_value("X-Request-Id");
+  bool ok = !given.empty() && given.size() <= 128;
+  for (char c : given) ok = ok && c > 0x20 && c < 0x7f && c != '"' && c != '\\';
+  if (ok) return given;
+  static std::mutex mutex;
+  static std::mt19937_64 rng(std::random_device{}());
+  std::lock_guard<std::mutex> lock(mutex);
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(rng()));
+  return buf;
+}
+
+void send_json(httplib::Response& res, int status, const std::string& body) {
+  res.status = status;
+  res.set_content(body, kJson);
+}
+
+void send_error(httplib::Response& res, api::ErrorCode code, const std::string& message, const std::string& request_id,
+                const std::string& field = {}, nlohmann::json details = nlohmann::json::object()) {
+  nlohmann::json body = api::error_body(api::make_error(code, message, field, std::move(details)));
+  if (!request_id.empty()) body["request_id"] = request_id;
+  send_json(res, api::http_status(code), api::dump_json(body));
+}
+
+bool is_json_content_type(const std::string& value) {
+  std::string media = value.substr(0, value.find(';'));
+  while (!media.empty() && media.back() == ' ') media.pop_back();
+  for (char& c : media) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return media == "application/json";
+}
+
+const char* route_of(const std::string& path) {
+  for (const char* known : {"/v1/plan", "/v1/presets", "/openapi.yaml", "/healthz", "/readyz", "/metrics"})
+    if (path == known) return known;
+  return "other";
+}
+
+}  // namespace
+
+PlanServer::PlanServer(ServerConfig config) : config_(std::move(config)) {}
+
+PlanServer::~PlanServer() { shutdown(); }
+
+bool PlanServer::start(std::string& error) {
+  PoolConfig pool_config;
+  pool_config.worker_executable = config_.worker_executable;
+  pool_config.workers = config_.workers;
+  pool_config.queue_capacity = config_.queue;
+  pool_ = std::make_unique<WorkerPool>(pool_config, metrics_);
+  // Workers first: they must not inherit the listening socket.
+  if (!pool_->start(error)) return false;
+  http_ = std::make_unique<httplib::Server>();
+  // Enough connection threads for every plan that may be running or waiting, plus the cheap
+  // routes, so that the bounded queue (not the thread pool) is what refuses excess load.
+  const size_t threads = static_cast<size_t>(config_.workers + config_.queue + 8);
+  http_->new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  http_->set_payload_max_length(static_cast<size_t>(config_.max_body_bytes));
+  // Without TCP_NODELAY a response written in pieces waits for the peer's delayed ACK (~40 ms).
+  http_->set_tcp_nodelay(true);
+  http_->set_read_timeout(30, 0);
+  http_->set_write_timeout(30, 0);
+  install_routes();
+  port_ = config_.port == 0 ? http_->bind_to_any_port(config_.host) : (http_->bind_to_port(config_.host, config_.port) ? config_.port : -1);
+  if (port_ < 0) {
+    error = "cannot listen on " + config_.host + ":" + std::to_string(config_.port);
+    pool_->stop();
+    return false;
+  }
+  listener_ = std::thread([this] { http_->listen_after_bind(); });
+  return true;
+}
+
+void PlanServer::install_routes() {
+  httplib::Server& s = *http_;
+
+  // Before the body is read: refuse what is too large by its Content-Length, so that a huge body
+  // is never buffered (a chunked body is checked by POST /v1/plan once read).
+  s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+    if (req.has_header("Content-Length")) {
+      const long long length = std::atoll(req.get_header_value("Content-Length").c_str());
+      if (length > config_.max_body_bytes) {
+        const std::string request_id = request_id_for(req);
+        res.set_header("X-Request-Id", request_id);
+        send_error(res, api::ErrorCode::body_too_large,
+                   "the body has " + std::to_string(length) + " bytes; the limit is " + std::to_string(config_.max_body_bytes),
+                   request_id, {}, {{"limit_bytes", config_.max_body_bytes}, {"actual_bytes", length}});
+        res.set_header("Connection", "close");
+        return httplib::Server::HandlerResponse::Handled;
+      }
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+
+  s.Post("/v1/plan", [this](const httplib::Request& req, httplib::Response& res) {
+    const Clock::time_point arrival = Clock::now();
+    const std::string request_id = request_id_for(req);
+    res.set_header("X-Request-Id", request_id);
+    ++in_flight_;
+    struct Leave {
+      std::atomic<int>& n;
+      ~Leave() { --n; }
+    } leave{in_flight_};
+    std::string method_name = "unknown", plan_status;
+    int iterations = 0;
+    double queue_ms = 0.0, solve_ms = 0.0;
+    auto log_line = [&] {
+      log_request(request_id, method_name, res.status, plan_status, queue_ms, solve_ms, iterations, ms_since(arrival));
+    };
+    if (draining_.load()) {
+      res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
+      send_error(res, api::ErrorCode::shutting_down, "the server is shutting down; retry on another replica", request_id);
+      log_line();
+      return;
+    }
+    // A chunked body has no Content-Length for the pre-routing check, and httplib 0.11 does not apply
+    // its payload limit to chunked bodies: refuse it here, once read.
+    if (req.body.size() > static_cast<size_t>(config_.max_body_bytes)) {
+      send_error(res, api::ErrorCode::body_too_large,
+                 "the body has " + std::to_string(req.body.size()) + " bytes; the limit is " +
+                     std::to_string(config_.max_body_bytes),
+                 request_id, {}, {{"limit_bytes", config_.max_body_bytes}, {"actual_bytes", req.body.size()}});
+      log_line();
+      return;
+    }
+    if (!is_json_content_type(req.get_header_value("Content-Type"))) {
+      send_error(res, api::ErrorCode::unsupported_media_type,
+                 "the body must be application/json (Content-Type was \"" + req.get_header_value("Content-Type") + "\")",
+                 request_id);
+      log_line();
+      return;
+    }
+    // Validate here, before a worker is involved: a bad request costs no queue slot. The api's own
+    // parser, so that the document rules (nesting depth, duplicate members) hold as in the worker.
+    api::Expected<PlanRequest> parsed = api::parse_plan_request(req.body);
+    if (!parsed) {
+      nlohmann::json body = api::error_body(parsed.error());
+      body["request_id"] = request_id;
+      send_json(res, api::http_status(parsed.error().code), api::dump_json(body));
+      plan_status = std::string(api::to_string(parsed.error().code));
+      log_line();
+      return;
+    }
+    method_name = to_string(parsed->method);
+    const nlohmann::json doc = nlohmann::json::parse(req.body, nullptr, false);  // valid: parsed above
+    const nlohmann::json* asked = nullptr;
+    if (doc.contains("solver") && doc["solver"].contains("time_limit_ms")) asked = &doc["solver"]["time_limit_ms"];
+    const double limit_ms = asked ? parsed->solver.time_limit_ms : config_.default_time_limit_ms;
+    if (limit_ms > config_.max_time_limit_ms) {
+      send_error(res, api::ErrorCode::invalid_request,
+                 "/solver/time_limit_ms: at most " + std::to_string(static_cast<long>(config_.max_time_limit_ms)) +
+                     " ms on this server",
+                 request_id, "/solver/time_limit_ms", {{"rule", "maximum"}, {"limit", config_.max_time_limit_ms}, {"value", limit_ms}});
+      log_line();
+      return;
+    }
+    auto job = std::make_shared<PlanJob>();
+    job->body = req.body;
+    job->request_id = request_id;
+    job->method = method_name;
+    job->arrival = arrival;
+    job->deadline = arrival + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(limit_ms));
+    const WorkerPool::Admission admission = pool_->submit(job);
+    if (admission != WorkerPool::Admission::accepted) {
+      res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
+      if (admission == WorkerPool::Admission::queue_full) {
+        metrics_.count_overload();
+        log_overload(request_id, pool_->queue_depth(), pool_->busy());
+        send_error(res, api::ErrorCode::overloaded, "every worker is busy and the queue is full; retry later",
+                   request_id, {}, {{"queue", config_.queue}, {"workers", config_.workers}});
+      } else {
+        send_error(res, api::ErrorCode::shutting_down, "the server is shutting down; retry on another replica", request_id);
+      }
+      log_line();
+      return;
+    }
+    const JobAnswer answer = pool_->wait(job);
+    if (answer.http_status == 503) res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
+    send_json(res, answer.http_status, answer.body);
+    queue_ms = answer.queue_ms;
+    solve_ms = answer.solve_ms;
+    iterations = answer.iterations;
+    plan_status = answer.code.empty() ? answer.plan_status : answer.code;
+    if (answer.reached_worker) {
+      metrics_.observe_plan(method_name, answer.queue_ms / 1000.0, answer.solve_ms / 1000.0, answer.iterations,
+                            answer.code.empty() ? answer.plan_status : answer.code);
+    }
+    log_line();
+  });
+
+  s.Get("/v1/presets", [](const httplib::Request&, httplib::Response& res) {
+    send_json(res, 200, api::dump_json(api::presets_json()));
+  });
+  s.Get("/openapi.yaml", [](const httplib::Request&, httplib::Response& res) {
+    res.status = 200;
+    res.set_content(embedded_openapi_yaml(), "application/yaml");
+  });
+  s.Get("/healthz", [](const httplib::Request&, httplib::Response& res) { send_json(res, 200, R"({"status":"ok"})"); });
+  s.Get("/readyz", [this](const httplib::Request&, httplib::Response& res) {
+    const int alive = pool_->alive();
+    const bool ready = !draining_.load() && alive > 0;
+    nlohmann::json body = {{"status", ready ? "ready" : "not_ready"},
+                           {"workers_alive", alive},
+                           {"workers", pool_->configured()},
+                           {"draining", draining_.load()}};
+    send_json(res, ready ? 200 : 503, body.dump());
+  });
+  s.Get("/metrics", [this](const httplib::Request&, httplib::Response& res) {
+    Gauges g;
+    g.queue_depth = pool_->queue_depth();
+    g.workers_busy = pool_->busy();
+    g.workers_alive = pool_->alive();
+    g.workers_configured = pool_->configured();
+    g.draining = draining_.load();
+    res.status = 200;
+    res.set_content(metrics_.render(g), "text/plain; version=0.0.4; charset=utf-8");
+  });
+
+  // Everything else: a known path with the wrong method is 405 (with Allow), the rest 404.
+  auto fallback = [](const httplib::Request& req, httplib::Response& res) {
+    const std::string route = route_of(req.path);
+    if (route == "other") {
+      send_error(res, api::ErrorCode::not_found, "no such endpoint: " + req.path, {});
+      return;
+    }
+    const char* allow = route == "/v1/plan" ? "POST" : "GET";
+    res.set_header("Allow", allow);
+    send_error(res, api::ErrorCode::method_not_allowed, req.method + " is not allowed on " + req.path + " (allowed: " + allow + ")", {});
+  };
+  s.Get(".*", fallback);
+  s.Post(".*", fallback);
+  s.Put(".*", fallback);
+  s.Patch(".*", fallback);
+  s.Delete(".*", fallback);
+  s.Options(".*", fallback);
+
+  s.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
+    std::string what = "unknown exception";
+    try {
+      if (ep) std::rethrow_exception(ep);
+    } catch (const std::exception& e) {
+      what = e.what();
+    } catch (...) {
+    }
+    spdlog::error("unhandled exception in a request handler: {}", what);
+    send_error(res, api::ErrorCode::internal_error, "internal error", {});
+  });
+  // httplib's own refusals (a malformed request line, a chunked body over the limit, ...) come
+  // with no body: give every one a JSON error.
+  s.set_error_handler(httplib::Server::HandlerWithResponse([](const httplib::Request& req, httplib::Response& res) {
+    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    api::ErrorCode code = api::ErrorCode::invalid_request;
+    if (res.status == 413) code = api::ErrorCode::body_too_large;
+    else if (res.status == 404) code = api::ErrorCode::not_found;
+    else if (res.status == 405) code = api::ErrorCode::method_not_allowed;
+    else if (res.status >= 500) code = api::ErrorCode::internal_error;
+    const int status = res.status;
+    const std::string request_id = request_id_for(req);
+    res.set_header("X-Request-Id", request_id);
+    send_error(res, code, "the request was refused (HTTP " + std::to_string(status) + ")", request_id);
+    res.status = status;
+    return httplib::Server::HandlerResponse::Handled;
+  }));
+  s.set_logger([this](const httplib::Request& req, const httplib::Response& res) {
+    metrics_.count_request(route_of(req.path), res.status);
+  });
+}
+
+bool PlanServer::shutdown() {
+  if (stopped_.exchange(true)) return true;
+  bool drained = true;
+  if (pool_ && http_) {
+    draining_ = true;
+    const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                             std::chrono::duration<double, std::milli>(config_.drain_timeout_ms));
+    drained = pool_->wait_idle(deadline);
+    // Handlers that got their answer are still writing it: give them until the deadline.
+    while (in_flight_.load() > 0 && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    drained = drained && in_flight_.load() == 0;
+  }
+  if (http_) http_->stop();
+  if (listener_.joinable()) listener_.join();
+  if (pool_) pool_->stop();
+  return drained;
+}
+
+}  // namespace armplan::server

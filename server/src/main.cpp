@@ -1,0 +1,73 @@
+// armplan-server: the HTTP/JSON planning service.
+#include <signal.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "armplan/server/config.hpp"
+#include "armplan/server/http_server.hpp"
+#include "armplan/server/log.hpp"
+
+namespace {
+
+std::string beside_this_executable(const std::string& name) {
+  char path[4096];
+  const ssize_t n = ::readlink("/proc/self/exe", path, sizeof path - 1);
+  if (n <= 0) return name;
+  std::string self(path, static_cast<size_t>(n));
+  return self.substr(0, self.rfind('/') + 1) + name;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace armplan::server;
+  ServerConfig config;
+  bool help = false;
+  if (auto why = parse_config(std::vector<std::string>(argv + 1, argv + argc), config, help)) {
+    std::cerr << "armplan-server: " << *why << "\n" << usage_text();
+    return 2;
+  }
+  if (help) {
+    std::cout << usage_text();
+    return 0;
+  }
+  if (config.worker_executable.empty()) config.worker_executable = beside_this_executable("armplan-worker");
+  setup_logging(config.log_level, config.log_format);
+
+  // Signals are taken synchronously by this thread; every other thread inherits the mask.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  ::signal(SIGPIPE, SIG_IGN);
+
+  PlanServer server(config);
+  std::string error;
+  if (!server.start(error)) {
+    log_event(true, "start_failed", nlohmann::json{{"error", error}}.dump());
+    return 1;
+  }
+  log_event(false, "listening",
+            nlohmann::json{{"host", config.host},
+                           {"port", server.port()},
+                           {"workers", config.workers},
+                           {"queue", config.queue},
+                           {"max_body_bytes", config.max_body_bytes},
+                           {"default_time_limit_ms", config.default_time_limit_ms},
+                           {"max_time_limit_ms", config.max_time_limit_ms},
+                           {"drain_timeout_ms", config.drain_timeout_ms},
+                           {"worker_executable", config.worker_executable}}
+                .dump());
+  int received = 0;
+  sigwait(&signals, &received);
+  log_event(false, "draining", nlohmann::json{{"signal", received == SIGTERM ? "SIGTERM" : "SIGINT"}}.dump());
+  const bool drained = server.shutdown();
+  log_event(!drained, "stopped", nlohmann::json{{"drained", drained}}.dump());
+  return 0;
+}

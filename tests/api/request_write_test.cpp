@@ -1,0 +1,143 @@
+// serialize_plan_request: the inverse of the parser, exactly (every double through text and back).
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "armplan/api/api.hpp"
+#include "common/catalogue.hpp"
+#include "test_util.hpp"
+
+namespace armplan::api::test {
+namespace {
+
+using nlohmann::json;
+
+// The request parse_plan_request would produce for `r`: an empty weights.R ("all 1") spelled out.
+PlanRequest normalised(PlanRequest r) {
+  if (r.problem.weights.R.empty()) r.problem.weights.R.assign(static_cast<std::size_t>(r.problem.arm.joint_count()), 1.0);
+  return r;
+}
+
+PlanRequest seed_request(Method method) {
+  PlanRequest r = armplan::testing::seed_request(method);
+  r.solver.time_limit_ms = std::min(r.solver.time_limit_ms, limits::kMaxTimeLimitMs);  // see wire_request
+  return r;
+}
+
+PlanRequest reparse(const PlanRequest& r) {
+  const json body = serialize_plan_request(r);
+  Expected<PlanRequest> back = parse_plan_request(dump_json(body));
+  if (!back) {
+    ADD_FAILURE() << "refused: " << dump_json(error_body(back.error())) << "\n" << body.dump();
+    return {};
+  }
+  // The same through an already parsed document.
+  Expected<PlanRequest> from_json = plan_request_from_json(body);
+  EXPECT_TRUE(from_json.has_value());
+  if (from_json) expect_same_request(*from_json, *back);
+  return std::move(back).value();
+}
+
+class CatalogueRoundTrip : public ::testing::TestWithParam<armplan::testing::CatalogueEntry> {};
+
+// The catalogue's requests as a caller could send them: its time limits are beyond the contract's
+// (minutes, for the sanitizer runs), and the parser rightly refuses those.
+PlanRequest wire_request(const armplan::testing::CatalogueEntry& entry) {
+  PlanRequest r = entry.request;
+  r.solver.time_limit_ms = std::min(r.solver.time_limit_ms, limits::kMaxTimeLimitMs);
+  return r;
+}
+
+TEST_P(CatalogueRoundTrip, ParseOfSerializeIsTheRequest) {
+  for (const Method method : {Method::direct, Method::mpc}) {
+    PlanRequest r = wire_request(GetParam());
+    r.method = method;
+    SCOPED_TRACE(armplan::to_string(method));
+    expect_same_request(reparse(r), normalised(r));
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Catalogue, CatalogueRoundTrip, ::testing::ValuesIn(armplan::testing::problem_catalogue()),
+                         [](const auto& param_info) { return param_info.param.name; });
+
+class ExampleRoundTrip : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ExampleRoundTrip, SerializeOfParseReparsesToTheSameRequest) {
+  const Expected<PlanRequest> parsed = parse_plan_request(example(GetParam()));
+  ASSERT_TRUE(parsed.has_value()) << dump_json(error_body(parsed.error()));
+  expect_same_request(reparse(*parsed), *parsed);
+  // A fixed point: serialising the re-parsed request writes the same document.
+  EXPECT_EQ(serialize_plan_request(reparse(*parsed)), serialize_plan_request(*parsed));
+}
+
+INSTANTIATE_TEST_SUITE_P(Examples, ExampleRoundTrip,
+                         ::testing::Values("seed-direct.json", "seed-mpc.json", "full-request.json"));
+
+TEST(SerializeRequest, WritesEveryMember) {
+  const json body = serialize_plan_request(*parse_plan_request(example("seed-mpc.json")));
+  for (const char* key : {"method", "start", "target", "obstacles", "dt", "arm", "weights", "direct", "mpc", "solver"}) {
+    EXPECT_TRUE(body.contains(key)) << key;
+  }
+  EXPECT_EQ(body.at("method"), "mpc");
+  EXPECT_EQ(body.at("arm").at("preset"), "puma560");
+  EXPECT_EQ(body.at("arm").at("link_lengths"), json(kPuma560LinkLengthsM));
+  EXPECT_FALSE(body.at("arm").contains("chain"));
+  EXPECT_EQ(body.at("mpc").size(), 5u);
+  EXPECT_EQ(body.at("solver").size(), 6u);
+  EXPECT_EQ(body.at("weights").at("R"), json({1.0, 1.0, 1.0}));
+}
+
+TEST(SerializeRequest, ModifiedPresetStaysAPresetWithOverrides) {
+  PlanRequest r = seed_request(Method::direct);
+  r.problem.arm = puma560_arm({0.7, 0.25, 0.4, 0.0, 0.08, 0.45});  // a zero length too
+  r.problem.arm.joint_max_rad[1] = 1.5;
+  r.problem.arm.velocity_min_rad_s = {-0.5, -0.25, -2.0};
+  const json arm = serialize_plan_request(r).at("arm");
+  EXPECT_EQ(arm.at("preset"), "puma560");
+  EXPECT_EQ(arm.at("link_lengths"), json({0.7, 0.25, 0.4, 0.0, 0.08, 0.45}));
+  EXPECT_EQ(arm.at("joint_max").at(1), 1.5);
+  expect_same_request(reparse(r), normalised(r));
+}
+
+TEST(SerializeRequest, ChainArmsAreWrittenAsChains) {
+  PlanRequest r = seed_request(Method::mpc);
+  r.problem.arm = armplan::testing::seven_joint_arm();
+  r.problem.arm.chain.transforms[1].offset_rad = 0.25;  // a rotation with an offset
+  ElementaryTransform constant;
+  constant.kind = ElementaryTransform::Kind::rotation;
+  constant.axis = Axis::x;
+  constant.offset_rad = -0.5;  // no joint: a constant rotation
+  r.problem.arm.chain.transforms.push_back(constant);
+  r.problem.start_rad = {0.1, 0.3, -0.2, 0.5, 0.1, -0.4, 0.2};
+  r.problem.target_m = {0.35, 0.3, 0.7};
+  r.problem.obstacles.clear();
+  r.problem.weights.R = {1, 2, 3, 4, 5, 6, 7};
+  r.solver.starting_strategy = StartingStrategy::zero_controls;
+  r.mpc.warm_start_duals = false;
+  const json body = serialize_plan_request(r);
+  EXPECT_EQ(body.at("arm").at("preset"), "custom");
+  EXPECT_FALSE(body.at("arm").contains("link_lengths"));
+  EXPECT_FALSE(body.at("arm").at("chain").back().contains("joint"));
+  expect_same_request(reparse(r), r);
+
+  // The puma560 chain under the name "custom" stays a chain (and keeps its name).
+  PlanRequest custom = seed_request(Method::direct);
+  custom.problem.arm.name = "custom";
+  EXPECT_EQ(serialize_plan_request(custom).at("arm").at("preset"), "custom");
+  expect_same_request(reparse(custom), normalised(custom));
+}
+
+TEST(SerializeRequest, AwkwardDoublesSurviveText) {
+  PlanRequest r = seed_request(Method::direct);
+  r.problem.dt_s = 0.1 + 0.2;  // 0.30000000000000004
+  r.problem.target_m = {1.0 / 3.0, -2.0 / 7.0, 5e-324 + 0.7};
+  r.problem.start_rad = {-0.1, 1e-17, 0.7853981633974483};
+  r.solver.tolerance = 1.2345678901234567e-9;
+  r.solver.time_limit_ms = 12345.678901234567;
+  r.direct.terminal_time_s = 3.0;
+  expect_same_request(reparse(r), normalised(r));
+}
+
+}  // namespace
+}  // namespace armplan::api::test

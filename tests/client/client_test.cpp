@@ -1,0 +1,517 @@
+// armplan::Client against a scripted cpp-httplib server on an ephemeral port: parsing of plans and
+// error bodies, the retry policy (what is retried, how long it waits, when it gives up), request ids,
+// timeouts and concurrent use.
+
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "armplan/api/api.hpp"
+#include "armplan/client/client.hpp"
+#include "client/scripted_server.hpp"
+#include "common/catalogue.hpp"
+
+namespace armplan {
+namespace {
+
+using nlohmann::json;
+using testing::Canned;
+using testing::ScriptedServer;
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+// A small but complete direct plan (2 steps, 3 joints), as the solver would report it.
+PlanResult synthetic_plan() {
+  PlanResult r;
+  r.method = Method::direct;
+  r.status = PlanStatus::optimal;
+  r.ipopt_status = "Solve_Succeeded";
+  r.steps = 2;
+  r.dt_s = 0.2;
+  r.controls_rad_s = {{0.1, 0.2, 0.3}, {0.0, -0.1, 0.05}};
+  r.joints_rad = {{0.0, -0.5, -1.0}, {0.02, -0.46, -0.94}, {0.02, -0.48, -0.93}};
+  r.end_effector_m = {{0.5, 0.0, 1.0}, {0.52, 0.01, 0.99}, {0.55, 0.05, 1.0}};
+  r.distance_to_target_m = {0.05, 0.04, 0.001};
+  r.final_distance_m = 0.001;
+  r.min_clearance_m = 0.25;
+  r.cost = 1.2345;
+  r.iterations = 17;
+  r.solve_ms = 3.5;
+  r.total_ms = 4.25;
+  StartReport s;
+  s.name = "zero_controls";
+  s.status = PlanStatus::optimal;
+  s.ipopt_status = "Solve_Succeeded";
+  s.iterations = 17;
+  s.cost = 1.2345;
+  s.solve_ms = 3.5;
+  r.starts = {s};
+  r.chosen_start = 0;
+  return r;
+}
+
+// The service's 200 body: api's plus request_id and timing.queue_ms.
+std::string plan_body(const std::string& request_id = "srv-1", double queue_ms = 12.5) {
+  json body = api::serialize_plan(synthetic_plan());
+  body["request_id"] = request_id;
+  body["timing"]["queue_ms"] = queue_ms;
+  return body.dump();
+}
+
+std::string error_body(api::ErrorCode code, const std::string& field = {}, json details = json::object(),
+                       const std::string& request_id = "srv-err", const std::string& message = "scripted") {
+  json body = api::error_body(api::make_error(code, message, field, std::move(details)));
+  if (!request_id.empty()) body["request_id"] = request_id;
+  return body.dump();
+}
+
+Canned status(api::ErrorCode code, std::map<std::string, std::string> headers = {}, const std::string& message = "scripted") {
+  Canned c;
+  c.status = api::http_status(code);
+  c.body = error_body(code, {}, json::object(), "srv-err", message);
+  c.headers = std::move(headers);
+  return c;
+}
+
+Canned ok() { return testing::respond(200, plan_body()); }
+
+ClientOptions fast(const std::string& url) {
+  ClientOptions o;
+  o.base_url = url;
+  o.backoff_initial_ms = 10;
+  o.backoff_max_ms = 40;
+  o.connect_timeout_ms = 500;
+  o.read_timeout_ms = 5000;
+  o.jitter_seed = 42;
+  return o;
+}
+
+// The seed as a caller sends it: the catalogue's time limit is beyond the contract's (for sanitizer runs).
+PlanRequest seed() {
+  PlanRequest r = armplan::testing::seed_request(Method::direct);
+  r.solver.time_limit_ms = std::min(r.solver.time_limit_ms, api::limits::kMaxTimeLimitMs);
+  return r;
+}
+
+// ------------------------------------------------------------------------------------------ 200
+
+TEST(Client, ParsesAPlanAndSendsTheSerialisedRequest) {
+  ScriptedServer server({ok()});
+  Client client(fast(server.url()));
+  const PlanRequest request = seed();
+  const ClientResult<PlanReply> reply = client.plan(request);
+  ASSERT_TRUE(reply.has_value()) << client_error_body(reply.error()).dump();
+  EXPECT_EQ(reply->http_status, 200);
+  EXPECT_EQ(reply->attempts, 1);
+  EXPECT_EQ(reply->request_id, "srv-1");  // the body's, over the header's
+  EXPECT_EQ(reply->queue_ms, 12.5);
+  EXPECT_GT(reply->round_trip_ms, 0.0);
+  EXPECT_GE(reply->total_ms, reply->round_trip_ms);
+  const PlanResult expected = synthetic_plan();
+  EXPECT_EQ(reply->result.status, PlanStatus::optimal);
+  EXPECT_EQ(reply->result.steps, 2);
+  EXPECT_EQ(reply->result.joints_rad, expected.joints_rad);
+  EXPECT_EQ(reply->result.cost, expected.cost);
+  EXPECT_EQ(reply->result.min_clearance_m, expected.min_clearance_m);
+  EXPECT_EQ(reply->result.starts.size(), 1u);
+  EXPECT_EQ(api::serialize_plan(reply->result), api::serialize_plan(expected));
+
+  const std::vector<testing::Received> got = server.received();
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].method, "POST");
+  EXPECT_EQ(got[0].path, "/v1/plan");
+  EXPECT_EQ(got[0].content_type, "application/json");
+  EXPECT_FALSE(got[0].request_id.empty());
+  // What went over the wire is the request, exactly.
+  const api::Expected<PlanRequest> sent = api::parse_plan_request(got[0].body);
+  ASSERT_TRUE(sent.has_value()) << got[0].body;
+  EXPECT_EQ(api::serialize_plan_request(*sent), api::serialize_plan_request(request));
+}
+
+TEST(Client, WithoutABodyIdTheHeaderIdIsReported) {
+  json body = json::parse(plan_body());
+  body.erase("request_id");
+  body["timing"].erase("queue_ms");
+  ScriptedServer server({testing::respond(200, body.dump())});
+  Client client(fast(server.url()));
+  const ClientResult<PlanReply> reply = client.plan(seed(), "caller-id-7");
+  ASSERT_TRUE(reply.has_value()) << client_error_body(reply.error()).dump();
+  EXPECT_EQ(reply->request_id, "caller-id-7");
+  EXPECT_EQ(reply->queue_ms, 0.0);
+  EXPECT_EQ(server.received().at(0).request_id, "caller-id-7");
+}
+
+TEST(Client, A200ThatIsNotAPlanIsAnInvalidResponse) {
+  json extra = json::parse(plan_body());
+  extra["colour"] = "blue";
+  for (const std::string& body : {std::string("<html>hello</html>"), std::string("{}"), extra.dump()}) {
+    ScriptedServer server({testing::respond(200, body)});
+    Client client(fast(server.url()));
+    const ClientResult<PlanReply> reply = client.plan(seed());
+    ASSERT_FALSE(reply.has_value()) << body;
+    EXPECT_EQ(reply.error().code, kInvalidResponse);
+    EXPECT_EQ(reply.error().http_status, 200);
+    EXPECT_EQ(reply.error().attempts, 1);
+    EXPECT_FALSE(reply.error().retriable);
+    EXPECT_EQ(exit_code(reply.error()), api::kExitFailed);
+    EXPECT_EQ(server.count(), 1u);
+  }
+}
+
+// ------------------------------------------------------------------------------------------ errors
+
+TEST(Client, EveryErrorCodeIsParsedWithItsStatusAndField) {
+  for (const api::ErrorCodeInfo& info : api::kErrorCodes) {
+    SCOPED_TRACE(std::string(info.name));
+    const json details = {{"rule", "scripted"}, {"limit", 3}};
+    ScriptedServer server({testing::respond(info.http_status, error_body(info.code, "/obstacles/1/radius", details, "srv-e"))});
+    ClientOptions options = fast(server.url());
+    options.max_attempts = 1;  // 429 and 503 would be retried otherwise
+    Client client(options);
+    const ClientResult<PlanReply> reply = client.plan(seed());
+    ASSERT_FALSE(reply.has_value());
+    const ClientError& e = reply.error();
+    EXPECT_EQ(e.code, info.name);
+    EXPECT_EQ(e.http_status, info.http_status);
+    EXPECT_EQ(e.field, "/obstacles/1/radius");
+    EXPECT_EQ(e.message, "scripted");
+    EXPECT_EQ(e.details, details);
+    EXPECT_EQ(e.request_id, "srv-e");
+    EXPECT_EQ(e.attempts, 1);
+    EXPECT_EQ(e.retriable, info.http_status == 429 || info.http_status == 503);
+    EXPECT_EQ(exit_code(e), info.exit_code);
+  }
+}
+
+TEST(Client, AnErrorWithoutFieldOrRequestIdIsParsed) {
+  ScriptedServer server({testing::respond(422, error_body(api::ErrorCode::infeasible, {}, {{"ipopt_status", "Infeasible_Problem_Detected"}}, ""))});
+  Client client(fast(server.url()));
+  const ClientResult<PlanReply> reply = client.plan(seed(), "mine");
+  ASSERT_FALSE(reply.has_value());
+  EXPECT_EQ(reply.error().code, "infeasible");
+  EXPECT_EQ(reply.error().field, "");
+  EXPECT_EQ(reply.error().request_id, "mine");  // from the echoed header
+  EXPECT_EQ(reply.error().details.at("ipopt_status"), "Infeasible_Problem_Detected");
+}
+
+TEST(Client, ANonContractErrorBodyIsAnInvalidResponse) {
+  ScriptedServer server({Canned{502, "<html>Bad Gateway</html>", {}, 0, true, "text/html"}});
+  Client client(fast(server.url()));
+  const ClientResult<PlanReply> reply = client.plan(seed());
+  ASSERT_FALSE(reply.has_value());
+  EXPECT_EQ(reply.error().code, kInvalidResponse);
+  EXPECT_EQ(reply.error().http_status, 502);
+  EXPECT_EQ(reply.error().details.at("body"), "<html>Bad Gateway</html>");
+  EXPECT_EQ(server.count(), 1u);
+}
+
+// ------------------------------------------------------------------------------------------ retries
+
+TEST(Client, RetryAfterIsHonouredThenThePlanArrives) {
+  ScriptedServer server({status(api::ErrorCode::overloaded, {{"Retry-After", "1"}}), ok()});
+  ClientOptions options = fast(server.url());
+  options.backoff_max_ms = 5000;  // backoff_initial_ms 10: only Retry-After can explain a wait of 1 s
+  Client patient(options);
+  const Clock::time_point start = Clock::now();
+  const ClientResult<PlanReply> reply = patient.plan(seed());
+  const double elapsed = ms_since(start);
+  ASSERT_TRUE(reply.has_value()) << client_error_body(reply.error()).dump();
+  EXPECT_EQ(reply->attempts, 2);
+  EXPECT_GE(elapsed, 990.0);
+  EXPECT_GE(reply->total_ms, 990.0);
+  EXPECT_LT(reply->round_trip_ms, 990.0);  // the successful attempt alone
+  const auto got = server.received();
+  ASSERT_EQ(got.size(), 2u);
+  const double gap_ms = std::chrono::duration<double, std::milli>(got[1].at - got[0].at).count();
+  EXPECT_GE(gap_ms, 990.0);
+}
+
+TEST(Client, RetryAfterBeyondTheBackoffCapGivesUpAtOnce) {
+  ScriptedServer server({status(api::ErrorCode::overloaded, {{"Retry-After", "30"}}), ok()});
+  Client client(fast(server.url()));  // backoff_max_ms 40
+  const Clock::time_point start = Clock::now();
+  const ClientResult<PlanReply> reply = client.plan(seed());
+  ASSERT_FALSE(reply.has_value());
+  EXPECT_LT(ms_since(start), 5000.0);
+  EXPECT_EQ(reply.error().code, "overloaded");
+  EXPECT_EQ(reply.error().http_status, 429);
+  EXPECT_EQ(reply.error().attempts, 1);
+  EXPECT_TRUE(reply.error().retriable);
+  EXPECT_EQ(reply.error().retry_after_s, 30);
+  EXPECT_EQ(server.count(), 1u);
+}
+
+TEST(Client, UnavailableGivesUpAfterMaxAttemptsWithTheLastError) {
+  ScriptedServer server({status(api::ErrorCode::shutting_down, {}, "first"), status(api::ErrorCode::shutting_down, {}, "second"),
+                         status(api::ErrorCode::shutting_down, {}, "third"), status(api::ErrorCode::shutting_down, {}, "fourth"),
+                         ok()});
+  Client client(fast(server.url()));
+  const ClientResult<PlanReply> reply = client.plan(seed());
+  ASSERT_FALSE(reply.has_value());
+  EXPECT_EQ(reply.error().code, "shutting_down");
+  EXPECT_EQ(reply.error().http_status, 503);
+  EXPECT_EQ(reply.error().message, "fourth");
+  EXPECT_EQ(reply.error().attempts, 4);
+  EXPECT_TRUE(reply.error().retriable);
+  EXPECT_EQ(server.count(), 4u);
+}
+
+TEST(Client, OtherStatusesAreNeverRetried) {
+  for (const api::ErrorCode code : {api::ErrorCode::invalid_request, api::ErrorCode::invalid_json,
+                                    api::ErrorCode::infeasible, api::ErrorCode::start_in_collision,
+                                    api::ErrorCode::time_limit_exceeded, api::ErrorCode::internal_error,
+                                    api::ErrorCode::body_too_large, api::ErrorCode::not_found}) {
+    SCOPED_TRACE(std::string(api::to_string(code)));
+    ScriptedServer server({status(code), ok()});
+    Client client(fast(server.url()));
+    const ClientResult<PlanReply> reply = client.plan(seed());
+    ASSERT_FALSE(reply.has_value());
+    EXPECT_EQ(reply.error().code, api::to_string(code));
+    EXPECT_EQ(reply.error().attempts, 1);
+    EXPECT_FALSE(reply.error().retriable);
+    EXPECT_EQ(server.count(), 1u);
+  }
+}
+
+TEST(Client, EveryAttemptCarriesTheSameRequestId) {
+  ScriptedServer server({status(api::ErrorCode::overloaded), status(api::ErrorCode::shutting_down), ok()});
+  ClientOptions options = fast(server.url());
+  options.request_id_prefix = "load-";
+  Client client(options);
+  const ClientResult<PlanReply> reply = client.plan(seed());
+  ASSERT_TRUE(reply.has_value()) << client_error_body(reply.error()).dump();
+  EXPECT_EQ(reply->attempts, 3);
+  const auto got = server.received();
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_EQ(got[0].request_id.rfind("load-", 0), 0u) << got[0].request_id;
+  EXPECT_EQ(got[0].request_id.size(), 5u + 16u);
+  EXPECT_EQ(got[1].request_id, got[0].request_id);
+  EXPECT_EQ(got[2].request_id, got[0].request_id);
+  EXPECT_EQ(got[2].body, got[0].body);
+
+  // The next call gets a new id.
+  server.set_script({ok()});
+  ASSERT_TRUE(client.plan(seed()).has_value());
+  EXPECT_NE(server.received().back().request_id, got[0].request_id);
+}
+
+TEST(Client, ConnectionRefusedIsATransportErrorAfterMaxAttempts) {
+  ClientOptions options = fast("http://127.0.0.1:" + std::to_string(testing::unused_port()));
+  options.max_attempts = 3;
+  Client client(options);
+  const ClientResult<PlanReply> reply = client.plan(seed(), "refused-1");
+  ASSERT_FALSE(reply.has_value());
+  const ClientError& e = reply.error();
+  EXPECT_EQ(e.code, kTransportError);
+  EXPECT_EQ(e.http_status, 0);
+  EXPECT_EQ(e.attempts, 3);
+  EXPECT_TRUE(e.retriable);
+  EXPECT_EQ(e.request_id, "refused-1");
+  EXPECT_EQ(e.details.at("reason"), "connection") << e.details.dump();
+  EXPECT_EQ(exit_code(e), api::kExitFailed);
+  const json body = client_error_body(e);
+  EXPECT_EQ(body.at("error").at("code"), "transport_error");
+  EXPECT_EQ(body.at("request_id"), "refused-1");
+}
+
+TEST(Client, AHangUpWithoutResponseIsRetried) {
+  testing::HangUpServer server;
+  ClientOptions options = fast("http://127.0.0.1:" + std::to_string(server.port()));
+  Client client(options);
+  const ClientResult<PlanReply> reply = client.plan(seed());
+  ASSERT_FALSE(reply.has_value());
+  EXPECT_EQ(reply.error().code, kTransportError);
+  EXPECT_EQ(reply.error().attempts, 4);
+  EXPECT_TRUE(reply.error().retriable);
+  EXPECT_EQ(server.hang_ups(), 4);
+}
+
+TEST(Client, AReadTimeoutIsReportedAndNotRetried) {
+  Canned slow = ok();
+  slow.delay_ms = 1500;
+  ScriptedServer server({slow});
+  ClientOptions options = fast(server.url());
+  options.read_timeout_ms = 300;
+  Client client(options);
+  const Clock::time_point start = Clock::now();
+  const ClientResult<PlanReply> reply = client.plan(seed());
+  const double elapsed = ms_since(start);
+  ASSERT_FALSE(reply.has_value());
+  EXPECT_EQ(reply.error().code, kTransportError);
+  EXPECT_EQ(reply.error().details.at("reason"), "read_timeout") << reply.error().details.dump();
+  EXPECT_EQ(reply.error().attempts, 1);
+  EXPECT_FALSE(reply.error().retriable);
+  EXPECT_GE(elapsed, 290.0);
+  EXPECT_LT(elapsed, 1400.0);
+  EXPECT_EQ(server.count(), 1u);
+}
+
+TEST(Client, AnOversizedBodyIsRefusedBeforeSending) {
+  ScriptedServer server({ok()});
+  Client client(fast(server.url()));
+  const std::string body((1 << 20) + 1, ' ');
+  const ClientResult<RawReply> raw = client.plan_body(body, "big-1");
+  ASSERT_FALSE(raw.has_value());
+  EXPECT_EQ(raw.error().code, "body_too_large");
+  EXPECT_EQ(raw.error().http_status, 0);
+  EXPECT_EQ(raw.error().attempts, 0);
+  EXPECT_FALSE(raw.error().retriable);
+  EXPECT_EQ(raw.error().request_id, "big-1");
+  EXPECT_EQ(raw.error().details.at("actual_bytes"), (1 << 20) + 1);
+  EXPECT_EQ(exit_code(raw.error()), api::kExitFailed);
+  EXPECT_EQ(server.count(), 0u);
+  // Exactly the limit goes out.
+  EXPECT_TRUE(client.plan_body(std::string(1 << 20, ' ')).has_value());
+  EXPECT_EQ(server.count(), 1u);
+}
+
+// A server that closes while the body is still being written would raise SIGPIPE, whose default
+// action kills the process: this test would not finish.
+TEST(Client, AServerClosingMidBodyDoesNotRaiseSigpipe) {
+  testing::HangUpServer server;
+  ClientOptions options = fast("http://127.0.0.1:" + std::to_string(server.port()));
+  options.max_body_bytes = 0;
+  options.max_attempts = 2;
+  Client client(options);
+  const ClientResult<RawReply> raw = client.plan_body(std::string(32 << 20, ' '));
+  ASSERT_FALSE(raw.has_value());
+  EXPECT_EQ(raw.error().code, kTransportError);
+  EXPECT_EQ(raw.error().attempts, 2);
+  sigset_t pending;
+  sigemptyset(&pending);
+  sigpending(&pending);
+  EXPECT_EQ(sigismember(&pending, SIGPIPE), 0) << "a SIGPIPE was left pending";
+}
+
+// ------------------------------------------------------------------------------------------ concurrency
+
+TEST(Client, ConcurrentCallsFromSixteenThreads) {
+  ScriptedServer server;
+  // Every third call is refused once with 429 (its retry then plans): retries interleave with first
+  // attempts. The responder runs under the server's lock, so its state needs none of its own.
+  std::set<std::string> refused;
+  server.set_responder([&refused](const testing::Received& r, std::size_t index) {
+    if (index % 3 == 0 && refused.insert(r.request_id).second) return status(api::ErrorCode::overloaded);
+    return testing::respond(200, plan_body(r.request_id, 1.0));
+  });
+  Client client(fast(server.url()));
+  constexpr int kThreads = 16;
+  constexpr int kCalls = 6;
+  std::vector<std::vector<std::string>> ids(kThreads);
+  std::atomic<int> failures{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      for (int i = 0; i < kCalls; ++i) {
+        const ClientResult<PlanReply> reply = client.plan(seed());
+        if (!reply || reply->result.steps != 2) {
+          ++failures;
+          continue;
+        }
+        ids[static_cast<std::size_t>(t)].push_back(reply->request_id);
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(failures.load(), 0);
+  std::set<std::string> unique;
+  for (const auto& v : ids) unique.insert(v.begin(), v.end());
+  EXPECT_EQ(unique.size(), static_cast<std::size_t>(kThreads * kCalls));
+  EXPECT_GE(server.count(), static_cast<std::size_t>(kThreads * kCalls));
+}
+
+// ------------------------------------------------------------------------------------------ the rest
+
+TEST(Client, PlanBodyReturnsAnyStatusRaw) {
+  ScriptedServer server({testing::respond(400, error_body(api::ErrorCode::invalid_json))});
+  Client client(fast(server.url()));
+  const ClientResult<RawReply> raw = client.plan_body("{not json", "raw-1");
+  ASSERT_TRUE(raw.has_value());
+  EXPECT_EQ(raw->http_status, 400);
+  EXPECT_EQ(raw->body, error_body(api::ErrorCode::invalid_json));
+  EXPECT_EQ(raw->request_id, "raw-1");
+  EXPECT_EQ(raw->attempts, 1);
+  EXPECT_EQ(server.received().at(0).body, "{not json");
+  const ClientError e = error_from_reply(*raw);
+  EXPECT_EQ(e.code, "invalid_json");
+  EXPECT_EQ(exit_code(e), api::kExitInvalid);
+}
+
+TEST(Client, GetAndAPathPrefix) {
+  ScriptedServer server({Canned{200, "ok", {}, 0, true, "text/plain"}});
+  ClientOptions options = fast(server.url() + "/armplan/");
+  Client client(options);
+  const ClientResult<RawReply> health = client.get("/healthz");
+  ASSERT_TRUE(health.has_value());
+  EXPECT_EQ(health->http_status, 200);
+  EXPECT_EQ(health->body, "ok");
+  EXPECT_EQ(health->content_type, "text/plain");
+  EXPECT_EQ(server.received().at(0).method, "GET");
+  EXPECT_EQ(server.received().at(0).path, "/armplan/healthz");
+}
+
+TEST(ClientOptions, AreValidated) {
+  EXPECT_EQ(validate_options(ClientOptions{}), "");
+  for (const char* url : {"http://localhost:8080", "localhost", "https://example.org/a/b", "http://[::1]:80"}) {
+    ClientOptions o;
+    o.base_url = url;
+    EXPECT_EQ(validate_options(o), "") << url;
+  }
+  for (const char* url : {"", "ftp://host", "http://", "http://host:99999", "http://ho st", "http://host/?q"}) {
+    ClientOptions o;
+    o.base_url = url;
+    EXPECT_NE(validate_options(o), "") << url;
+    EXPECT_THROW(Client{o}, std::invalid_argument) << url;
+  }
+  ClientOptions o;
+  o.max_attempts = 0;
+  EXPECT_NE(validate_options(o), "");
+  o = ClientOptions{};
+  o.backoff_max_ms = 10;
+  o.backoff_initial_ms = 20;
+  EXPECT_NE(validate_options(o), "");
+}
+
+TEST(Backoff, DoublesUpToTheCap) {
+  ClientOptions o;  // 100 ms, cap 5000 ms
+  EXPECT_EQ(backoff_ceiling_ms(o, 1), 100);
+  EXPECT_EQ(backoff_ceiling_ms(o, 2), 200);
+  EXPECT_EQ(backoff_ceiling_ms(o, 3), 400);
+  EXPECT_EQ(backoff_ceiling_ms(o, 6), 3200);
+  EXPECT_EQ(backoff_ceiling_ms(o, 7), 5000);
+  EXPECT_EQ(backoff_ceiling_ms(o, 1000), 5000);
+}
+
+TEST(Backoff, RetryAfterIsDeltaSeconds) {
+  EXPECT_EQ(parse_retry_after("1"), 1);
+  EXPECT_EQ(parse_retry_after(" 120 "), 120);
+  EXPECT_EQ(parse_retry_after("0"), 0);
+  EXPECT_EQ(parse_retry_after(""), std::nullopt);
+  EXPECT_EQ(parse_retry_after("-1"), std::nullopt);
+  EXPECT_EQ(parse_retry_after("1.5"), std::nullopt);
+  EXPECT_EQ(parse_retry_after("Wed, 21 Oct 2015 07:28:00 GMT"), std::nullopt);
+  EXPECT_EQ(parse_retry_after("99999999999"), std::nullopt);
+}
+
+TEST(RequestIds, AreUniqueAndFollowTheSeed) {
+  ClientOptions o;
+  o.jitter_seed = 7;
+  o.request_id_prefix = "p-";
+  Client a(o);
+  Client b(o);
+  const std::string first = a.make_request_id();
+  EXPECT_EQ(first, b.make_request_id());
+  EXPECT_NE(first, a.make_request_id());
+  EXPECT_EQ(first.rfind("p-", 0), 0u);
+}
+
+}  // namespace
+}  // namespace armplan

@@ -1,0 +1,192 @@
+#pragma once
+// A scripted HTTP server for client and CLI tests: cpp-httplib on an ephemeral port of 127.0.0.1 in a
+// thread of the test process, answering every request with the next canned response of its script
+// (the last one repeats) and recording what it received. Header-only, no armplan dependency.
+
+#include <arpa/inet.h>
+#include <httplib.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstddef>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+namespace armplan::testing {
+
+struct Canned {
+  int status = 200;
+  std::string body;
+  std::map<std::string, std::string> headers;  // e.g. {"Retry-After", "1"}
+  int delay_ms = 0;                            // sleep before answering (read timeouts)
+  bool echo_request_id = true;                 // X-Request-Id of the request back in the response
+  std::string content_type = "application/json";
+};
+
+inline Canned respond(int status, std::string body) {
+  Canned c;
+  c.status = status;
+  c.body = std::move(body);
+  return c;
+}
+
+struct Received {
+  std::string method;
+  std::string path;
+  std::string body;
+  std::string request_id;    // the X-Request-Id header ("" when absent)
+  std::string content_type;
+  std::chrono::steady_clock::time_point at;
+};
+
+class ScriptedServer {
+ public:
+  explicit ScriptedServer(std::vector<Canned> script = {Canned{}}) : script_(std::move(script)) {
+    const auto handler = [this](const httplib::Request& req, httplib::Response& res) { answer(req, res); };
+    server_.Get(".*", handler);
+    server_.Post(".*", handler);
+    // Binding before the thread starts: connections made from now on wait in the backlog, so the
+    // port is usable as soon as the constructor returns.
+    port_ = server_.bind_to_any_port("127.0.0.1");
+    if (port_ <= 0) throw std::runtime_error("cannot bind an ephemeral port");
+    thread_ = std::thread([this] { server_.listen_after_bind(); });
+  }
+  ~ScriptedServer() {
+    server_.stop();
+    thread_.join();
+  }
+  ScriptedServer(const ScriptedServer&) = delete;
+  ScriptedServer& operator=(const ScriptedServer&) = delete;
+
+  int port() const { return port_; }
+  std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
+
+  void set_script(std::vector<Canned> script) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    script_ = std::move(script);
+    next_ = 0;
+  }
+  // Computes each response from the request instead of the script (when set).
+  void set_responder(std::function<Canned(const Received&, std::size_t index)> responder) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    responder_ = std::move(responder);
+  }
+  std::vector<Received> received() const {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    return received_;
+  }
+  std::size_t count() const {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    return received_.size();
+  }
+
+ private:
+  void answer(const httplib::Request& req, httplib::Response& res) {
+    Received r{req.method, req.path, req.body, req.get_header_value("X-Request-Id"), req.get_header_value("Content-Type"),
+               std::chrono::steady_clock::now()};
+    Canned c;
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      const std::size_t index = received_.size();
+      received_.push_back(r);
+      if (responder_) {
+        c = responder_(r, index);
+      } else if (!script_.empty()) {
+        c = script_[std::min(next_, script_.size() - 1)];
+        ++next_;
+      }
+    }
+    if (c.delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(c.delay_ms));
+    res.status = c.status;
+    for (const auto& [name, value] : c.headers) res.set_header(name, value);
+    if (c.echo_request_id && !r.request_id.empty()) res.set_header("X-Request-Id", r.request_id);
+    res.set_content(c.body, c.content_type.c_str());
+  }
+
+  httplib::Server server_;
+  int port_ = 0;
+  std::thread thread_;
+  mutable std::mutex mutex_;
+  std::vector<Canned> script_;
+  std::size_t next_ = 0;
+  std::function<Canned(const Received&, std::size_t)> responder_;
+  std::vector<Received> received_;
+};
+
+// A port on which nothing listens: bound without listen() to learn a free port, then closed. Nothing
+// else takes it in the moment between, short of a very busy machine.
+inline int unused_port() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) throw std::runtime_error("socket() failed");
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = 0;
+  socklen_t size = sizeof addr;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &size) != 0) {
+    ::close(fd);
+    throw std::runtime_error("bind() failed");
+  }
+  ::close(fd);
+  return ntohs(addr.sin_port);
+}
+
+// Accepts connections, reads what arrives and closes without answering: a server that dies mid-request.
+class HangUpServer {
+ public:
+  HangUpServer() {
+    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t size = sizeof addr;
+    if (fd_ < 0 || ::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || ::listen(fd_, 16) != 0 ||
+        ::getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &size) != 0) {
+      throw std::runtime_error("cannot listen");
+    }
+    port_ = ntohs(addr.sin_port);
+    thread_ = std::thread([this] {
+      for (;;) {
+        const int c = ::accept(fd_, nullptr, nullptr);
+        if (c < 0) return;  // the listening socket was shut down
+        if (stopping_) {
+          ::close(c);
+          return;
+        }
+        char buffer[4096];
+        (void)::recv(c, buffer, sizeof buffer, 0);
+        ++hang_ups_;
+        ::close(c);
+      }
+    });
+  }
+  ~HangUpServer() {
+    stopping_ = true;
+    ::shutdown(fd_, SHUT_RDWR);
+    ::close(fd_);
+    thread_.join();
+  }
+  HangUpServer(const HangUpServer&) = delete;
+  HangUpServer& operator=(const HangUpServer&) = delete;
+  int port() const { return port_; }
+  int hang_ups() const { return hang_ups_; }
+
+ private:
+  int fd_ = -1;
+  int port_ = 0;
+  std::atomic<bool> stopping_{false};
+  std::atomic<int> hang_ups_{0};
+  std::thread thread_;
+};
+
+}  // namespace armplan::testing

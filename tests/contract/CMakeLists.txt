@@ -1,0 +1,12 @@
+# The HTTP contract: the real armplan-server against openapi.yaml, and README.md's curl examples run
+# against it. Python scripts (Debian's python3-yaml, python3-jsonschema; curl for the README); each
+# exits 77 (skipped) when what it needs is absent. They start the server themselves on an ephemeral port.
+if(TARGET armplan-server)
+  add_test(NAME contract_http
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/http_contract_test.py
+            --source-dir ${PROJECT_SOURCE_DIR} --server $<TARGET_FILE:armplan-server>)
+  add_test(NAME contract_readme_curl
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/readme_curl_test.py
+            --source-dir ${PROJECT_SOURCE_DIR} --server $<TARGET_FILE:armplan-server>)
+  set_tests_properties(contract_http contract_readme_curl PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()

@@ -1,0 +1,125 @@
+// armplan-server as the real binary: flags, the logged port, JSON logs, and SIGTERM with requests
+// in flight (all answered, exit 0).
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <future>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <httplib.h>
+
+extern char** environ;
+
+namespace {
+
+using nlohmann::json;
+
+struct Child {
+  pid_t pid = -1;
+  FILE* log = nullptr;  // the server's stderr
+  std::vector<json> lines;
+
+  // The next log line (JSON), or a discarded value at EOF.
+  json next_line() {
+    char buf[8192];
+    if (!std::fgets(buf, sizeof buf, log)) return json(json::value_t::discarded);
+    json j = json::parse(buf, nullptr, false);
+    if (!j.is_discarded()) lines.push_back(j);
+    return j;
+  }
+};
+
+Child start_server(const std::vector<std::string>& args) {
+  int pipe_fds[2];
+  EXPECT_EQ(::pipe(pipe_fds), 0);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], 2);
+  posix_spawn_file_actions_addclose(&actions, pipe_fds[0]);
+  std::vector<std::string> all = {ARMPLAN_SERVER_PATH};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  Child c;
+  EXPECT_EQ(::posix_spawn(&c.pid, ARMPLAN_SERVER_PATH, &actions, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  ::close(pipe_fds[1]);
+  c.log = ::fdopen(pipe_fds[0], "r");
+  return c;
+}
+
+json example(const std::string& name) {
+  std::ifstream in(std::string(ARMPLAN_SOURCE_DIR) + "/examples/" + name);
+  std::ostringstream s;
+  s << in.rdbuf();
+  json j = json::parse(s.str());
+  if (std::getenv("ARMPLAN_TEST_SANITIZED")) j["solver"]["time_limit_ms"] = 60000;
+  return j;
+}
+
+TEST(ServerBinary, HelpAndBadFlags) {
+  EXPECT_EQ(std::system((std::string(ARMPLAN_SERVER_PATH) + " --help >/dev/null").c_str()), 0);
+  const int bad = std::system((std::string(ARMPLAN_SERVER_PATH) + " --workers zero 2>/dev/null").c_str());
+  EXPECT_TRUE(WIFEXITED(bad) && WEXITSTATUS(bad) == 2);
+  const int unknown = std::system((std::string(ARMPLAN_SERVER_PATH) + " --frobnicate 2>/dev/null").c_str());
+  EXPECT_TRUE(WIFEXITED(unknown) && WEXITSTATUS(unknown) == 2);
+}
+
+TEST(ServerBinary, ServesAndDrainsOnSigterm) {
+  Child c = start_server({"--port", "0", "--workers", "2", "--log-format", "json"});
+  ASSERT_GT(c.pid, 0);
+  int port = -1;
+  for (json line = c.next_line(); !line.is_discarded(); line = c.next_line()) {
+    if (line.value("event", "") == "listening") {
+      port = line.value("port", -1);
+      break;
+    }
+  }
+  ASSERT_GT(port, 0) << "no listening line";
+  const json request = example("seed-mpc.json");
+  std::vector<std::future<httplib::Result>> answers;
+  for (int i = 0; i < 3; ++i) {
+    answers.push_back(std::async(std::launch::async, [&, i] {
+      httplib::Client http("127.0.0.1", port);
+      http.set_read_timeout(300, 0);
+      return http.Post("/v1/plan", {{"X-Request-Id", "drain-" + std::to_string(i)}}, request.dump(), "application/json");
+    }));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_EQ(::kill(c.pid, SIGTERM), 0);
+  for (auto& f : answers) {
+    const httplib::Result r = f.get();
+    ASSERT_TRUE(r) << "a request in flight was dropped";
+    EXPECT_EQ(r->status, 200) << r->body.substr(0, 200);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(c.pid, &status, 0), c.pid);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  while (!c.next_line().is_discarded()) {
+  }
+  std::fclose(c.log);
+  int plans = 0;
+  bool drained = false;
+  for (const json& line : c.lines) {
+    if (line.value("event", "") == "plan" && line.value("request_id", "").rfind("drain-", 0) == 0) {
+      ++plans;
+      EXPECT_EQ(line.value("http_status", 0), 200);
+      EXPECT_EQ(line.value("status", ""), "reached");
+      EXPECT_GT(line.value("iterations", 0), 0);
+    }
+    if (line.value("event", "") == "stopped") drained = line.value("drained", false);
+  }
+  EXPECT_EQ(plans, 3);
+  EXPECT_TRUE(drained);
+}
+
+}  // namespace

@@ -1,0 +1,319 @@
+// The server in-process on an ephemeral port, spoken to over real HTTP.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <future>
+#include <sstream>
+#include <thread>
+
+#include "armplan/api/api.hpp"
+#include "armplan/server/http_server.hpp"
+#include "armplan/server/log.hpp"
+#include "common/plan_checks.hpp"
+
+#include <httplib.h>
+
+namespace armplan::server {
+namespace {
+
+using nlohmann::json;
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Under the sanitizers every solve is ~30x slower: time budgets of tests that must plan scale up.
+double slowdown() { return std::getenv("ARMPLAN_TEST_SANITIZED") ? 30.0 : 1.0; }
+
+json example(const std::string& name) {
+  json j = json::parse(read_file(std::string(ARMPLAN_SOURCE_DIR) + "/examples/" + name));
+  if (slowdown() > 1) j["solver"]["time_limit_ms"] = 60000;
+  return j;
+}
+
+// A direct problem far too long to finish in a few milliseconds (K = 1000).
+json long_direct(double time_limit_ms) {
+  json j = example("seed-direct.json");
+  j["direct"]["terminal_time"] = 199.8;
+  j["solver"]["time_limit_ms"] = time_limit_ms;
+  j["solver"]["starting_strategy"] = "zero_controls";
+  return j;
+}
+
+// An MPC rollout that only a time limit ends.
+json endless_mpc(double time_limit_ms) {
+  json j = example("seed-mpc.json");
+  j["mpc"]["stop_distance"] = 1e-12;
+  j["mpc"]["max_steps"] = 10000;
+  j["solver"]["time_limit_ms"] = time_limit_ms;
+  return j;
+}
+
+ServerConfig test_config(int workers, int queue) {
+  ServerConfig c;
+  c.host = "127.0.0.1";
+  c.port = 0;
+  c.workers = workers;
+  c.queue = queue;
+  c.worker_executable = ARMPLAN_WORKER_PATH;
+  c.log_level = "off";
+  c.drain_timeout_ms = 60000;
+  return c;
+}
+
+class Running {
+ public:
+  explicit Running(ServerConfig c) : server(c) {
+    setup_logging(c.log_level, c.log_format);
+    std::string error;
+    started = server.start(error);
+    EXPECT_TRUE(started) << error;
+  }
+  httplib::Client client() const {
+    httplib::Client c("127.0.0.1", server.port());
+    c.set_read_timeout(300, 0);
+    c.set_connection_timeout(5, 0);
+    return c;
+  }
+  httplib::Result post(const json& body, const httplib::Headers& headers = {}) const {
+    return client().Post("/v1/plan", headers, body.dump(), "application/json");
+  }
+  PlanServer server;
+  bool started = false;
+};
+
+json body_of(const httplib::Result& r) {
+  EXPECT_TRUE(r) << "no response";
+  if (!r) return json::object();
+  const json j = json::parse(r->body, nullptr, false);
+  EXPECT_FALSE(j.is_discarded()) << "not JSON: " << r->body.substr(0, 200);
+  return j;
+}
+
+void expect_error(const httplib::Result& r, int status, const std::string& code, const std::string& field = "") {
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, status) << r->body.substr(0, 300);
+  const json j = body_of(r);
+  ASSERT_TRUE(j.contains("error")) << r->body.substr(0, 300);
+  EXPECT_EQ(j["error"].value("code", ""), code) << r->body.substr(0, 300);
+  EXPECT_TRUE(j["error"].contains("message"));
+  if (!field.empty()) {
+    EXPECT_EQ(j["error"].value("field", ""), field);
+  }
+  EXPECT_NE(r->get_header_value("Content-Type").find("application/json"), std::string::npos);
+}
+
+void expect_plan_holds(const json& request, const httplib::Result& r) {
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200) << r->body.substr(0, 300);
+  const json body = body_of(r);
+  json plan = body;
+  plan.erase("request_id");
+  plan["timing"].erase("queue_ms");
+  const api::Expected<PlanResult> result = api::parse_plan_response(plan);
+  ASSERT_TRUE(result.has_value()) << result.error().message;
+  const api::Expected<PlanRequest> req = api::plan_request_from_json(request);
+  ASSERT_TRUE(req.has_value());
+  for (const std::string& why : testing::plan_violations(*req, *result)) ADD_FAILURE() << why;
+}
+
+TEST(Server, PlansTheSeedWithBothMethods) {
+  Running s(test_config(2, 8));
+  for (const char* name : {"seed-direct.json", "seed-mpc.json"}) {
+    const json request = example(name);
+    const httplib::Result r = s.post(request, {{"X-Request-Id", "seed-test-1"}});
+    expect_plan_holds(request, r);
+    EXPECT_EQ(r->get_header_value("X-Request-Id"), "seed-test-1");
+    const json body = body_of(r);
+    EXPECT_EQ(body.value("request_id", ""), "seed-test-1");
+    EXPECT_GE(body["timing"].value("queue_ms", -1.0), 0.0);
+    EXPECT_GT(body["timing"].value("solve_ms", 0.0), 0.0);
+  }
+}
+
+TEST(Server, GeneratesARequestIdWhenNoneIsGiven) {
+  Running s(test_config(1, 4));
+  const httplib::Result r = s.post(json{{"method", "direct"}});  // invalid: no worker needed
+  ASSERT_TRUE(r);
+  const std::string id = r->get_header_value("X-Request-Id");
+  EXPECT_EQ(id.size(), 16u);
+  EXPECT_EQ(body_of(r).value("request_id", ""), id);
+}
+
+TEST(Server, SameRequestSamePlanOverHttp) {
+  Running s(test_config(2, 8));
+  const json request = example("seed-direct.json");
+  json a = body_of(s.post(request)), b = body_of(s.post(request));
+  for (json* j : {&a, &b}) {
+    j->erase("request_id");
+    j->erase("timing");
+    for (auto& start : (*j)["solver"]["starts"]) start.erase("solve_ms");
+  }
+  EXPECT_EQ(a.dump(), b.dump());
+}
+
+TEST(Server, RefusesBadRequestsWithJsonErrors) {
+  ServerConfig c = test_config(1, 4);
+  c.max_body_bytes = 4096;
+  c.max_time_limit_ms = 20000;
+  Running s(c);
+  httplib::Client http = s.client();
+  expect_error(http.Post("/v1/plan", "{not json", "application/json"), 400, "invalid_json");
+  json bad = example("seed-direct.json");
+  bad["obstacles"][1]["radius"] = -1;
+  expect_error(s.post(bad), 400, "invalid_request", "/obstacles/1/radius");
+  bad = example("seed-direct.json");
+  bad["wobble"] = 1;
+  expect_error(s.post(bad), 400, "invalid_request", "/wobble");
+  bad = example("seed-direct.json");
+  bad["solver"]["time_limit_ms"] = 30000;
+  expect_error(s.post(bad), 400, "invalid_request", "/solver/time_limit_ms");
+  bad = example("seed-direct.json");
+  bad["start"][1] = 3.0;
+  expect_error(s.post(bad), 422, "start_out_of_limits", "/start/1");
+  expect_error(http.Post("/v1/plan", example("seed-direct.json").dump(), "text/plain"), 415, "unsupported_media_type");
+  expect_error(http.Post("/v1/plan", std::string(10000, ' '), "application/json"), 413, "body_too_large");
+  expect_error(http.Get("/v2/plan"), 404, "not_found");
+  const httplib::Result wrong = http.Get("/v1/plan");
+  expect_error(wrong, 405, "method_not_allowed");
+  EXPECT_EQ(wrong->get_header_value("Allow"), "POST");
+  expect_error(http.Delete("/healthz"), 405, "method_not_allowed");
+}
+
+TEST(Server, OperationalEndpoints) {
+  Running s(test_config(2, 4));
+  httplib::Client http = s.client();
+  const httplib::Result health = http.Get("/healthz");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+  const httplib::Result ready = http.Get("/readyz");
+  ASSERT_TRUE(ready);
+  EXPECT_EQ(ready->status, 200);
+  EXPECT_EQ(body_of(ready).value("workers_alive", 0), 2);
+  const httplib::Result presets = http.Get("/v1/presets");
+  ASSERT_TRUE(presets);
+  EXPECT_EQ(body_of(presets)["presets"][0].value("name", ""), "puma560");
+  const httplib::Result spec = http.Get("/openapi.yaml");
+  ASSERT_TRUE(spec);
+  EXPECT_EQ(spec->body, read_file(std::string(ARMPLAN_SOURCE_DIR) + "/openapi.yaml"));
+  s.post(example("seed-direct.json"));
+  const httplib::Result metrics = http.Get("/metrics");
+  ASSERT_TRUE(metrics);
+  for (const char* name :
+       {"armplan_http_requests_total{route=\"/v1/plan\",status=\"200\"} 1", "armplan_plan_queue_seconds_bucket{method=\"direct\"",
+        "armplan_plan_solve_seconds_count{method=\"direct\"} 1", "armplan_ipopt_iterations_sum{method=\"direct\"}",
+        "armplan_queue_depth 0", "armplan_workers_busy 0", "armplan_workers_alive 2",
+        "armplan_worker_restarts_total{reason=\"crashed\"} 0"}) {
+    EXPECT_NE(metrics->body.find(name), std::string::npos) << name;
+  }
+}
+
+TEST(Server, OverloadIsRefusedAtOnceAndNothingIsLost) {
+  Running s(test_config(1, 1));
+  constexpr int kRequests = 8;
+  const json request = endless_mpc(1500 * slowdown());
+  std::vector<std::future<httplib::Result>> answers;
+  for (int i = 0; i < kRequests; ++i) answers.push_back(std::async(std::launch::async, [&] { return s.post(request); }));
+  int ok_or_timeout = 0, refused = 0;
+  for (auto& f : answers) {
+    const httplib::Result r = f.get();
+    ASSERT_TRUE(r) << "a request was lost";
+    const json body = body_of(r);
+    if (r->status == 429) {
+      ++refused;
+      EXPECT_EQ(body["error"].value("code", ""), "overloaded");
+      EXPECT_EQ(r->get_header_value("Retry-After"), "1");
+    } else {
+      // Each admitted rollout ends at its time limit: 504 by design, with the executed trajectory.
+      EXPECT_EQ(r->status, 504) << r->body.substr(0, 200);
+      ++ok_or_timeout;
+    }
+  }
+  EXPECT_EQ(ok_or_timeout + refused, kRequests);
+  EXPECT_GE(refused, kRequests - 3);  // one running, one waiting; the rest are refused at once
+  EXPECT_GE(ok_or_timeout, 1);
+}
+
+TEST(Server, DeadlineInTheQueueIsAnswered504WithoutSolving) {
+  Running s(test_config(1, 4));
+  auto blocker = std::async(std::launch::async, [&] { return s.post(endless_mpc(2000 * slowdown())); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  json quick = example("seed-direct.json");
+  quick["solver"]["time_limit_ms"] = 300;
+  const httplib::Result r = s.post(quick);
+  expect_error(r, 504, "time_limit_exceeded");
+  EXPECT_GE(body_of(r)["error"]["details"].value("queue_ms", 0.0), 250.0);
+  blocker.get();
+  const httplib::Result metrics = s.client().Get("/metrics");
+  EXPECT_NE(metrics->body.find("armplan_queue_timeouts_total 1"), std::string::npos);
+}
+
+TEST(Server, DeadlineInTheSolveIsAnswered504) {
+  Running s(test_config(1, 4));
+  const httplib::Result r = s.post(long_direct(50));
+  expect_error(r, 504, "time_limit_exceeded");
+}
+
+TEST(Server, AKilledWorkerCostsOnlyItsOwnRequest) {
+  Running s(test_config(1, 4));
+  auto victim = std::async(std::launch::async, [&] { return s.post(endless_mpc(20000 * slowdown())); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const pid_t pid = s.server.pool().worker_pids().at(0);
+  ASSERT_GT(pid, 0);
+  ::kill(pid, SIGKILL);
+  const httplib::Result r = victim.get();
+  expect_error(r, 500, "internal_error");
+  EXPECT_NE(body_of(r)["error"]["message"].get<std::string>().find("signal 9"), std::string::npos);
+  // The replacement serves the next request.
+  const json request = example("seed-direct.json");
+  expect_plan_holds(request, s.post(request));
+  EXPECT_NE(s.server.pool().worker_pids().at(0), pid);
+  const httplib::Result metrics = s.client().Get("/metrics");
+  EXPECT_NE(metrics->body.find("armplan_worker_restarts_total{reason=\"crashed\"} 1"), std::string::npos);
+}
+
+TEST(Server, AHungWorkerIsKilledAtItsDeadline) {
+  Running s(test_config(1, 4));
+  json request = example("seed-mpc.json");
+  request["solver"]["time_limit_ms"] = 500;
+  auto victim = std::async(std::launch::async, [&] { return s.post(endless_mpc(500)); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const pid_t pid = s.server.pool().worker_pids().at(0);
+  ::kill(pid, SIGSTOP);  // the worker stops answering, as if it hung
+  const httplib::Result r = victim.get();
+  expect_error(r, 504, "time_limit_exceeded");
+  const httplib::Result metrics = s.client().Get("/metrics");
+  EXPECT_NE(metrics->body.find("armplan_worker_restarts_total{reason=\"hung\"} 1"), std::string::npos);
+  expect_plan_holds(example("seed-direct.json"), s.post(example("seed-direct.json")));
+}
+
+TEST(Server, ShutdownDrainsWhatIsInFlight) {
+  Running s(test_config(2, 8));
+  const json request = example("seed-mpc.json");
+  std::vector<std::future<httplib::Result>> answers;
+  for (int i = 0; i < 4; ++i) answers.push_back(std::async(std::launch::async, [&] { return s.post(request); }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  auto stopping = std::async(std::launch::async, [&] { return s.server.shutdown(); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_TRUE(s.server.draining());
+  const httplib::Result ready = s.client().Get("/readyz");
+  if (ready) {
+    EXPECT_EQ(ready->status, 503);
+    EXPECT_EQ(body_of(ready).value("draining", false), true);
+  }
+  const httplib::Result late = s.post(request);
+  if (late) {  // the listener may already be closed; if not, the refusal is a clean 503
+    expect_error(late, 503, "shutting_down");
+    EXPECT_EQ(late->get_header_value("Retry-After"), "1");
+  }
+  for (auto& f : answers) expect_plan_holds(request, f.get());
+  EXPECT_TRUE(stopping.get());
+}
+
+}  // namespace
+}  // namespace armplan::server
