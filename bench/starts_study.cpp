@@ -15,34 +15,9 @@ namespace {
 
 using namespace armplan;
 
-// A start, a reachable target and 0-3 spheres near the straight line between their end effectors.
-PlanRequest scenario(std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  PlanRequest r;
-  r.method = Method::direct;
-  r.problem.arm = puma560_arm();
-  auto random_q = [&] {
-    std::vector<double> q(3);
-    for (size_t j = 0; j < 3; ++j) {
-      const double lo = r.problem.arm.joint_min_rad[j], hi = r.problem.arm.joint_max_rad[j];
-      q[j] = lo + (hi - lo) * (0.1 + 0.8 * unit(rng));
-    }
-    return q;
-  };
-  for (;;) {
-    r.problem.start_rad = random_q();
-    r.problem.target_m = testing::reference_position(r.problem.arm.chain, random_q());
-    const Eigen::Vector3d a = testing::reference_position(r.problem.arm.chain, r.problem.start_rad);
-    r.problem.obstacles.clear();
-    const int count = static_cast<int>(unit(rng) * 4);
-    for (int i = 0; i < count; ++i) {
-      const double t = 0.25 + 0.5 * unit(rng);
-      const Eigen::Vector3d jitter(unit(rng) - 0.5, unit(rng) - 0.5, unit(rng) - 0.5);
-      r.problem.obstacles.push_back({a + t * (r.problem.target_m - a) + 0.1 * jitter, 0.05 + 0.1 * unit(rng)});
-    }
-    if (!check_request(r)) return r;
-  }
-}
+// The study's scenarios: spheres nearer the middle of the way and less scattered than the
+// property tests' (kept as they were when the figures in the README were taken).
+PlanRequest scenario(std::mt19937_64& rng) { return testing::random_puma_request(rng, Method::direct, {0.25, 0.5, 0.1}); }
 
 }  // namespace
 

@@ -98,7 +98,7 @@ void PlanServer::install_routes() {
   httplib::Server& s = *http_;
 
   // Before the body is read: refuse what is too large by its Content-Length, so that a huge body
-  // is never buffered (a chunked body is checked by POST /v1/plan once read).
+  // is never buffered (a chunked body is cut off by POST /v1/plan's reader at the limit).
   s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     if (req.has_header("Content-Length")) {
       const long long length = std::atoll(req.get_header_value("Content-Length").c_str());
@@ -115,8 +115,20 @@ void PlanServer::install_routes() {
     return httplib::Server::HandlerResponse::Unhandled;
   });
 
-  s.Post("/v1/plan", [this](const httplib::Request& req, httplib::Response& res) {
+  // A content-reader handler: the body is read here, chunk by chunk, and reading stops as soon as
+  // it passes the limit, so that not even a chunked body (no Content-Length for the pre-routing
+  // check; httplib 0.11 does not apply its payload limit to chunked bodies) is buffered unbounded.
+  s.Post("/v1/plan", [this](const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& read_body) {
     const Clock::time_point arrival = Clock::now();
+    const size_t limit = static_cast<size_t>(config_.max_body_bytes);
+    std::string body_text;
+    size_t received = 0;
+    read_body([&](const char* data, size_t length) {
+      received += length;
+      if (received > limit) return false;
+      body_text.append(data, length);
+      return true;
+    });
     const std::string request_id = request_id_for(req);
     res.set_header("X-Request-Id", request_id);
     ++in_flight_;
@@ -136,13 +148,11 @@ void PlanServer::install_routes() {
       log_line();
       return;
     }
-    // A chunked body has no Content-Length for the pre-routing check, and httplib 0.11 does not apply
-    // its payload limit to chunked bodies: refuse it here, once read.
-    if (req.body.size() > static_cast<size_t>(config_.max_body_bytes)) {
+    if (received > limit) {
       send_error(res, api::ErrorCode::body_too_large,
-                 "the body has " + std::to_string(req.body.size()) + " bytes; the limit is " +
-                     std::to_string(config_.max_body_bytes),
-                 request_id, {}, {{"limit_bytes", config_.max_body_bytes}, {"actual_bytes", req.body.size()}});
+                 "the body has more than " + std::to_string(config_.max_body_bytes) + " bytes (the limit)", request_id,
+                 {}, {{"limit_bytes", config_.max_body_bytes}, {"actual_bytes", received}});
+      res.set_header("Connection", "close");  // the rest of the body is never read
       log_line();
       return;
     }
@@ -155,7 +165,7 @@ void PlanServer::install_routes() {
     }
     // Validate here, before a worker is involved: a bad request costs no queue slot. The api's own
     // parser, so that the document rules (nesting depth, duplicate members) hold as in the worker.
-    api::Expected<PlanRequest> parsed = api::parse_plan_request(req.body);
+    api::Expected<PlanRequest> parsed = api::parse_plan_request(body_text);
     if (!parsed) {
       nlohmann::json body = api::error_body(parsed.error());
       body["request_id"] = request_id;
@@ -165,7 +175,7 @@ void PlanServer::install_routes() {
       return;
     }
     method_name = to_string(parsed->method);
-    const nlohmann::json doc = nlohmann::json::parse(req.body, nullptr, false);  // valid: parsed above
+    const nlohmann::json doc = nlohmann::json::parse(body_text, nullptr, false);  // valid: parsed above
     const nlohmann::json* asked = nullptr;
     if (doc.contains("solver") && doc["solver"].contains("time_limit_ms")) asked = &doc["solver"]["time_limit_ms"];
     const double limit_ms = asked ? parsed->solver.time_limit_ms : config_.default_time_limit_ms;
@@ -178,7 +188,7 @@ void PlanServer::install_routes() {
       return;
     }
     auto job = std::make_shared<PlanJob>();
-    job->body = req.body;
+    job->body = std::move(body_text);
     job->request_id = request_id;
     job->method = method_name;
     job->arrival = arrival;

@@ -12,6 +12,8 @@
 #include "armplan/server/http_server.hpp"
 #include "armplan/server/log.hpp"
 
+#include <spdlog/spdlog.h>
+
 namespace {
 
 std::string beside_this_executable(const std::string& name) {
@@ -53,6 +55,9 @@ int main(int argc, char** argv) {
     log_event(true, "start_failed", nlohmann::json{{"error", error}}.dump());
     return 1;
   }
+  // The listening line is printed whatever the log level: with --port 0 it is how callers learn the port.
+  spdlog::level::level_enum configured_level = spdlog::get_level();
+  if (configured_level > spdlog::level::info) spdlog::set_level(spdlog::level::info);
   log_event(false, "listening",
             nlohmann::json{{"host", config.host},
                            {"port", server.port()},
@@ -64,6 +69,7 @@ int main(int argc, char** argv) {
                            {"drain_timeout_ms", config.drain_timeout_ms},
                            {"worker_executable", config.worker_executable}}
                 .dump());
+  spdlog::set_level(configured_level);
   int received = 0;
   sigwait(&signals, &received);
   log_event(false, "draining", nlohmann::json{{"signal", received == SIGTERM ? "SIGTERM" : "SIGINT"}}.dump());

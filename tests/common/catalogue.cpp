@@ -1,5 +1,7 @@
 #include "common/catalogue.hpp"
 
+#include "common/plan_checks.hpp"
+
 #include <cmath>
 
 namespace armplan::testing {
@@ -116,6 +118,35 @@ std::vector<CatalogueEntry> problem_catalogue() {
     c.push_back(e);
   }
   return c;
+}
+
+PlanRequest random_puma_request(std::mt19937_64& rng, Method method, RandomShape shape) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  PlanRequest r;
+  r.method = method;
+  r.problem.arm = puma560_arm();
+  r.solver.time_limit_ms = kCatalogueTimeLimitMs;
+  auto random_q = [&] {
+    std::vector<double> q(3);
+    for (size_t j = 0; j < 3; ++j) {
+      const double lo = r.problem.arm.joint_min_rad[j], hi = r.problem.arm.joint_max_rad[j];
+      q[j] = lo + (hi - lo) * (0.1 + 0.8 * unit(rng));
+    }
+    return q;
+  };
+  for (;;) {
+    r.problem.start_rad = random_q();
+    r.problem.target_m = reference_position(r.problem.arm.chain, random_q());
+    const Eigen::Vector3d a = reference_position(r.problem.arm.chain, r.problem.start_rad);
+    r.problem.obstacles.clear();
+    const int count = static_cast<int>(unit(rng) * 4);
+    for (int i = 0; i < count; ++i) {
+      const double t = shape.along_min + shape.along_span * unit(rng);
+      const Eigen::Vector3d jitter(unit(rng) - 0.5, unit(rng) - 0.5, unit(rng) - 0.5);
+      r.problem.obstacles.push_back({a + t * (r.problem.target_m - a) + shape.jitter_m * jitter, 0.05 + 0.1 * unit(rng)});
+    }
+    if (!check_request(r)) return r;
+  }
 }
 
 }  // namespace armplan::testing

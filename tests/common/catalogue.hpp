@@ -2,6 +2,7 @@
 // One catalogue of planning problems, run through both methods by every layer's tests.
 
 #include <ostream>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,15 @@ inline void PrintTo(const CatalogueEntry& e, std::ostream* os) { *os << e.name; 
 
 // The seed scenario of ../shared/examples (start (-45, -45, -60) deg, two spheres of 0.1 m).
 PlanRequest seed_request(Method method);
+
+// A seeded random PUMA 560 problem: a start, a reachable target (FK of a random configuration)
+// and 0-3 spheres near the straight line between their end effectors (at a fraction
+// along_min + along_span * u of the way, jittered by up to jitter_m / 2 per axis); redrawn until
+// neither start nor target is inside a sphere.
+struct RandomShape {
+  double along_min = 0.2, along_span = 0.6, jitter_m = 0.2;
+};
+PlanRequest random_puma_request(std::mt19937_64& rng, Method method, RandomShape shape = {});
 
 // A planar arm of two links in the x-z plane (joints about y), for chains other than the preset.
 Arm planar_two_link_arm();

@@ -10,33 +10,9 @@ namespace armplan {
 namespace {
 
 PlanRequest random_request(std::mt19937_64& rng, Method method) {
-  PlanRequest r;
-  r.method = method;
-  r.problem.arm = puma560_arm();
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  auto random_q = [&] {
-    std::vector<double> q(3);
-    for (size_t j = 0; j < 3; ++j) {
-      const double lo = r.problem.arm.joint_min_rad[j], hi = r.problem.arm.joint_max_rad[j];
-      q[j] = lo + (hi - lo) * (0.1 + 0.8 * unit(rng));
-    }
-    return q;
-  };
-  for (;;) {
-    r.problem.start_rad = random_q();
-    r.problem.target_m = testing::reference_position(r.problem.arm.chain, random_q());
-    const Eigen::Vector3d a = testing::reference_position(r.problem.arm.chain, r.problem.start_rad);
-    r.problem.obstacles.clear();
-    const int count = static_cast<int>(unit(rng) * 4);
-    for (int i = 0; i < count; ++i) {
-      const double t = 0.2 + 0.6 * unit(rng);
-      const Eigen::Vector3d jitter(unit(rng) - 0.5, unit(rng) - 0.5, unit(rng) - 0.5);
-      r.problem.obstacles.push_back({a + t * (r.problem.target_m - a) + 0.2 * jitter, 0.05 + 0.1 * unit(rng)});
-    }
-    r.mpc.max_steps = 80;
-    r.solver.time_limit_ms = 600000;  // not a speed test; the sanitizers are slow
-    if (!check_request(r)) return r;  // redraw when start or target is inside an obstacle
-  }
+  PlanRequest r = testing::random_puma_request(rng, method);
+  r.mpc.max_steps = 80;
+  return r;
 }
 
 class RandomProblems : public ::testing::TestWithParam<int> {};

@@ -92,11 +92,11 @@ std::optional<ApiError> parse_error_body(const nlohmann::json& body);
 std::string dump_json(const nlohmann::json& value, int indent = -1);
 
 // A value or the error that prevented it (C++17 stand-in for std::expected).
-template <class T>
+template <class T, class E = ApiError>
 class Expected {
  public:
-  Expected(T value) : value_(std::in_place_index<0>, std::move(value)) {}      // NOLINT: implicit by design
-  Expected(ApiError error) : value_(std::in_place_index<1>, std::move(error)) {}  // NOLINT
+  Expected(T value) : value_(std::in_place_index<0>, std::move(value)) {}  // NOLINT: implicit by design
+  Expected(E error) : value_(std::in_place_index<1>, std::move(error)) {}  // NOLINT
   bool has_value() const { return value_.index() == 0; }
   explicit operator bool() const { return has_value(); }
   const T& value() const& { return std::get<0>(value_); }
@@ -106,10 +106,11 @@ class Expected {
   T& operator*() & { return value(); }
   const T* operator->() const { return &value(); }
   T* operator->() { return &value(); }
-  const ApiError& error() const { return std::get<1>(value_); }
+  const E& error() const& { return std::get<1>(value_); }
+  E&& error() && { return std::get<1>(std::move(value_)); }
 
  private:
-  std::variant<T, ApiError> value_;
+  std::variant<T, E> value_;
 };
 
 }  // namespace armplan::api

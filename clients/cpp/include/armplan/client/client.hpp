@@ -40,6 +40,7 @@
 #include <utility>
 #include <variant>
 
+#include "armplan/api/error.hpp"
 #include "armplan/api/limits.hpp"
 #include "armplan/solver/planner.hpp"
 
@@ -115,25 +116,7 @@ struct RawReply {
 
 // A value or the ClientError that prevented it.
 template <class T>
-class ClientResult {
- public:
-  ClientResult(T value) : value_(std::in_place_index<0>, std::move(value)) {}            // NOLINT: implicit by design
-  ClientResult(ClientError error) : value_(std::in_place_index<1>, std::move(error)) {}  // NOLINT
-  bool has_value() const { return value_.index() == 0; }
-  explicit operator bool() const { return has_value(); }
-  const T& value() const& { return std::get<0>(value_); }
-  T& value() & { return std::get<0>(value_); }
-  T&& value() && { return std::get<0>(std::move(value_)); }
-  const T& operator*() const& { return value(); }
-  T& operator*() & { return value(); }
-  const T* operator->() const { return &value(); }
-  T* operator->() { return &value(); }
-  const ClientError& error() const& { return std::get<1>(value_); }
-  ClientError&& error() && { return std::get<1>(std::move(value_)); }
-
- private:
-  std::variant<T, ClientError> value_;
-};
+using ClientResult = api::Expected<T, ClientError>;
 
 // The error a non-200 response stands for: the parsed error body (tolerating the service's top-level
 // request_id), or invalid_response when the body is not one. Also used by the CLI on raw replies.
