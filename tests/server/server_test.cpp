@@ -136,6 +136,27 @@ TEST(Server, PlansTheSeedWithBothMethods) {
   }
 }
 
+// Over HTTP too, the seed plans hold under the independent checker of ../shared/tools.
+TEST(Server, SeedPlansPassVerifyPlan) {
+  const std::string checker = std::string(ARMPLAN_SOURCE_DIR) + "/../shared/tools/verify_plan.py";
+  if (!std::ifstream(checker)) GTEST_SKIP() << "no " << checker << " (shared/ is not beside the repository)";
+  if (std::system("/usr/bin/python3 -c 'import numpy' >/dev/null 2>&1") != 0) GTEST_SKIP() << "needs python3-numpy";
+  Running s(test_config(2, 8));
+  for (const char* method : {"direct", "mpc"}) {
+    const json request = example(std::string("seed-") + method + ".json");
+    const httplib::Result r = s.post(request);
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200);
+    const std::string dir = ::testing::TempDir();
+    const std::string req_path = dir + "/verify-request-" + method + ".json";
+    const std::string resp_path = dir + "/verify-response-" + method + ".json";
+    std::ofstream(req_path) << request.dump();
+    std::ofstream(resp_path) << r->body;
+    const std::string command = "/usr/bin/python3 '" + checker + "' '" + req_path + "' '" + resp_path + "' >/dev/null";
+    EXPECT_EQ(std::system(command.c_str()), 0) << method;
+  }
+}
+
 TEST(Server, GeneratesARequestIdWhenNoneIsGiven) {
   Running s(test_config(1, 4));
   const httplib::Result r = s.post(json{{"method", "direct"}});  // invalid: no worker needed
