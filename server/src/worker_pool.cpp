@@ -23,26 +23,25 @@ double ms_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
+// The error body {"error": {...}, "request_id": ...} for failures the server itself decides.
+std::string server_error_body(const std::string& code, const std::string& message, const std::string& request_id,
+                              const nlohmann::json& details) {
+  nlohmann::json body = {{"error", {{"code", code}, {"message", message}, {"details", details}}}};
+  if (!request_id.empty()) body["request_id"] = request_id;
+  return api::dump_json(body);
+}
+
 JobAnswer server_answer(const std::string& code, const std::string& message, const std::string& request_id,
                         nlohmann::json details = nlohmann::json::object()) {
   JobAnswer a;
   const std::optional<api::ErrorCode> c = api::error_code_from_string(code);
   a.http_status = c ? api::http_status(*c) : 500;
   a.code = code;
-  a.body = server_error_body(code, message, request_id, details.dump());
+  a.body = server_error_body(code, message, request_id, details);
   return a;
 }
 
 }  // namespace
-
-std::string server_error_body(const std::string& code, const std::string& message, const std::string& request_id,
-                              const std::string& details_json) {
-  nlohmann::json details = nlohmann::json::parse(details_json, nullptr, false);
-  if (!details.is_object()) details = nlohmann::json::object();
-  nlohmann::json body = {{"error", {{"code", code}, {"message", message}, {"details", details}}}};
-  if (!request_id.empty()) body["request_id"] = request_id;
-  return api::dump_json(body);
-}
 
 WorkerPool::WorkerPool(PoolConfig config, Metrics& metrics) : config_(std::move(config)), metrics_(metrics) {}
 

@@ -114,8 +114,4 @@ class WorkerPool {
   std::atomic<int> running_{0};
 };
 
-// The error body {"error": {...}, "request_id": ...} for failures the server itself decides.
-std::string server_error_body(const std::string& code, const std::string& message, const std::string& request_id,
-                              const std::string& details_json = "{}");
-
 }  // namespace armplan::server
