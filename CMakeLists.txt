@@ -32,6 +32,7 @@ function(armplan_warnings target)
 endfunction()
 
 add_subdirectory(solver)
+add_subdirectory(solver/kkt)
 add_subdirectory(api)
 add_subdirectory(clients/cpp)
 add_subdirectory(clients/cli)

@@ -13,3 +13,7 @@ armplan_warnings(armplan_load)
 add_executable(armplan_mumps_threads_probe mumps_threads_probe.cpp)
 target_link_libraries(armplan_mumps_threads_probe PRIVATE armplan_solver armplan_test_support Threads::Threads)
 armplan_warnings(armplan_mumps_threads_probe)
+
+# Ipopt with armplan's LDL' (solver/kkt's libhsl.so) beside the MUMPS figures, in the same run.
+target_sources(armplan_bench PRIVATE kkt_bench.cpp)
+armplan_use_hsl(armplan_bench)

@@ -294,7 +294,9 @@ void PlanServer::install_routes() {
     res.status = status;
     return httplib::Server::HandlerResponse::Handled;
   }));
-  s.set_logger([this](const httplib::Request& req, const httplib::Response& res) {
+  // Counted just before the response is written (not in the logger, which runs after it), so that
+  // a client that has its answer already sees it counted in /metrics.
+  s.set_post_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     metrics_.count_request(route_of(req.path), res.status);
   });
 }

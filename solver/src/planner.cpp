@@ -5,13 +5,36 @@
 #include <chrono>
 #include <cmath>
 #include <sstream>
+#include <string>
 
 #include "initial_guess.hpp"
 #include "shooting_nlp.hpp"
 #include "trajectory.hpp"
 
+// Ipopt 3.11's linear-solver loader (libipopt, declared in coin/HSLLoader.h, which needs Ipopt's
+// configuration macros): we load libhsl.so once ourselves, because the loader's statics are not
+// synchronised and two Ipopt instances in two threads would otherwise race on the first load.
+extern "C" {
+int LSL_loadHSL(const char* libname, char* msgbuf, int msglen);
+int LSL_isMA27available();
+}
+
 namespace armplan {
 namespace {
+
+// Empty when Ipopt can use armplan's libhsl.so (MA27 entry points), else why not. Loaded once
+// per process, thread-safely.
+const std::string& armplan_ldl_unavailable() {
+  static const std::string reason = []() -> std::string {
+    if (LSL_isMA27available()) return {};
+    char buffer[512] = "unknown error";
+    if (LSL_loadHSL(nullptr, buffer, static_cast<int>(sizeof buffer)) != 0)
+      return std::string("libhsl.so could not be loaded: ") + buffer;
+    if (!LSL_isMA27available()) return "libhsl.so lacks the MA27 entry points";
+    return {};
+  }();
+  return reason;
+}
 
 using Clock = std::chrono::steady_clock;
 
@@ -109,7 +132,14 @@ struct Planner::Impl {
     o->SetIntegerValue("print_level", 0);
     o->SetStringValue("sb", "yes");
     o->SetStringValue("hessian_approximation", "exact");
-    o->SetStringValue("linear_solver", "mumps");
+    if (s.linear_solver == LinearSolver::armplan_ldl) {
+      o->SetStringValue("linear_solver", "ma27");
+      // Our libhsl.so has no MC19 (Ipopt's default scaling with ma27): a call to it would end the
+      // process. "none" is also what Ipopt uses with MUMPS.
+      o->SetStringValue("linear_system_scaling", "none");
+    } else {
+      o->SetStringValue("linear_solver", "mumps");
+    }
     // Measured with callgrind (README, "Performance"): PORD ordering and no forced refinement
     // step take a third off the instructions per solve, with the same iterates and optimum. The
     // adaptive barrier update saved iterations on the seed but lost its way on long horizons.
@@ -392,6 +422,14 @@ PlanResult Planner::plan(const PlanRequest& request) {
     r.method = request.method;
     r.status = PlanStatus::numerical_failure;
     r.message = "Ipopt could not be initialised";
+    return r;
+  }
+  if (request.solver.linear_solver == LinearSolver::armplan_ldl && !armplan_ldl_unavailable().empty()) {
+    PlanResult r;
+    r.method = request.method;
+    r.status = PlanStatus::numerical_failure;
+    r.message = "linear solver armplan_ldl unavailable: " + armplan_ldl_unavailable();
+    r.total_ms = ms_since(t_begin);
     return r;
   }
   const auto limit = std::chrono::duration<double, std::milli>(request.solver.time_limit_ms);

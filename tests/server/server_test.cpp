@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <future>
@@ -223,15 +224,22 @@ TEST(Server, OperationalEndpoints) {
   ASSERT_TRUE(spec);
   EXPECT_EQ(spec->body, read_file(std::string(ARMPLAN_SOURCE_DIR) + "/openapi.yaml"));
   s.post(example("seed-direct.json"));
-  const httplib::Result metrics = http.Get("/metrics");
-  ASSERT_TRUE(metrics);
-  for (const char* name :
-       {"armplan_http_requests_total{route=\"/v1/plan\",status=\"200\"} 1", "armplan_plan_queue_seconds_bucket{method=\"direct\"",
-        "armplan_plan_solve_seconds_count{method=\"direct\"} 1", "armplan_ipopt_iterations_sum{method=\"direct\"}",
-        "armplan_queue_depth 0", "armplan_workers_busy 0", "armplan_workers_alive 2",
-        "armplan_worker_restarts_total{reason=\"crashed\"} 0"}) {
-    EXPECT_NE(metrics->body.find(name), std::string::npos) << name;
+  const std::vector<std::string> names = {
+      "armplan_http_requests_total{route=\"/v1/plan\",status=\"200\"} 1", "armplan_plan_queue_seconds_bucket{method=\"direct\"",
+      "armplan_plan_solve_seconds_count{method=\"direct\"} 1", "armplan_ipopt_iterations_sum{method=\"direct\"}",
+      "armplan_queue_depth 0", "armplan_workers_busy 0", "armplan_workers_alive 2",
+      "armplan_worker_restarts_total{reason=\"crashed\"} 0"};
+  // Requests are counted by httplib's logger, which runs just after the response is written: the
+  // count may trail the answer by a moment.
+  std::string text;
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    const httplib::Result metrics = http.Get("/metrics");
+    ASSERT_TRUE(metrics);
+    text = metrics->body;
+    if (std::all_of(names.begin(), names.end(), [&](const std::string& n) { return text.find(n) != std::string::npos; })) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  for (const std::string& name : names) EXPECT_NE(text.find(name), std::string::npos) << name;
 }
 
 TEST(Server, OverloadIsRefusedAtOnceAndNothingIsLost) {

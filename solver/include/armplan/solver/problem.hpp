@@ -34,6 +34,11 @@ enum class StartingStrategy {
   multi_start,    // zero controls plus straight joint paths to inverse-kinematics solutions; best wins
 };
 
+// The linear solver of Ipopt's KKT systems. armplan_ldl is armplan's own LDL' behind Ipopt's MA27
+// interface (solver/kkt, libhsl.so found at run time through the executable's DT_RPATH, the
+// system path or LD_LIBRARY_PATH); opt-in for now.
+enum class LinearSolver { mumps, armplan_ldl };
+
 struct SolverSettings {
   double tolerance = 1e-8;        // Ipopt's tol
   int max_iterations = 3000;      // per Ipopt solve
@@ -43,6 +48,7 @@ struct SolverSettings {
   // Squared-distance constraints are ||T - c||^2 >= (r + margin)^2; a small margin absorbs the
   // solver's tolerance so that the reported clearance is never negative.
   double obstacle_margin_m = 1e-6;
+  LinearSolver linear_solver = LinearSolver::mumps;
 };
 
 struct DirectSettings {

@@ -1,0 +1,27 @@
+# armplan's KKT solver for Ipopt (issue #4): our sparse symmetric-indefinite LDL' (static core,
+# reused by the tests) and libhsl.so, which exports MA27's Fortran entry points for Ipopt 3.11's
+# linear-solver loader (linear_solver=ma27). No HSL code: the names are Ipopt's calling convention.
+add_library(armplan_kkt STATIC src/ordering.cpp src/ldl.cpp src/ma27.cpp)
+target_include_directories(armplan_kkt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(armplan_kkt PUBLIC cxx_std_17)
+set_target_properties(armplan_kkt PROPERTIES POSITION_INDEPENDENT_CODE ON
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+armplan_warnings(armplan_kkt)
+
+# Ipopt dlopen()s exactly "libhsl.so": no SONAME version, one directory for it in the build tree.
+add_library(hsl SHARED src/hsl_entry.cpp)
+set_target_properties(hsl PROPERTIES OUTPUT_NAME hsl
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+                      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+target_link_libraries(hsl PRIVATE armplan_kkt)
+# Only the four entry points leave the library; references inside it bind inside it.
+target_link_options(hsl PRIVATE "LINKER:--exclude-libs,ALL" "LINKER:--no-undefined" "LINKER:-Bsymbolic")
+armplan_warnings(hsl)
+
+# For executables that plan with LinearSolver::armplan_ldl: Ipopt's loader (inside libipopt)
+# finds libhsl.so through the executable's DT_RPATH -- not DT_RUNPATH, which a dlopen() from a
+# library does not search -- so link with --disable-new-dtags and an rpath to the library's dir.
+function(armplan_use_hsl target)
+  add_dependencies(${target} hsl)
+  target_link_options(${target} PRIVATE "LINKER:--disable-new-dtags" "LINKER:-rpath,$<TARGET_FILE_DIR:hsl>")
+endfunction()

@@ -1,0 +1,111 @@
+#pragma once
+// armplan's sparse symmetric-indefinite LDL' solver (our own code; no HSL, MUMPS or Ipopt code).
+//
+// A frontal method over a bandwidth-reducing order:
+//   * analysis: reverse Cuthill-McKee (from a pseudo-peripheral vertex of every connected component)
+//     on the symmetrised pattern; the multiple-shooting KKT matrix becomes block-banded in time;
+//   * factorisation: variables are assembled one by one (an original entry is added when the first
+//     of its two variables is assembled) into a dense front; a variable whose row is assembled is
+//     "fully summed" and may be eliminated. Pivots are chosen among fully-summed variables with a
+//     threshold test on their whole remaining column (which lives in the front): a 1x1 pivot if
+//     |d| >= u * max off-diagonal, else a 2x2 pivot with its largest fully-summed partner
+//     (Bunch-Kaufman style, the threshold test on |D^-1| times the column maxima); a candidate that
+//     fails is delayed (it stays in the front until later assemblies make it acceptable). When all
+//     variables are assembled and no candidate passes, Bunch-Parlett complete pivoting on the
+//     front (alpha = 0.6404) always finds a stable pivot. A fully-summed column whose entries are
+//     all <= zero_tolerance is a zero pivot: rank deficiency, reported, and solved as 0.
+//   * inertia from the signs of the 1x1 pivots and of the 2x2 blocks (det < 0: one negative;
+//     det > 0, trace < 0: two), by Sylvester's law.
+// Cost: with front width f (about the bandwidth of the order, plus delayed pivots) time
+// O(sum f^2) = O(N f^2) and storage O(N f); for the shooting KKT f is a couple of stages (~20-60),
+// independent of the horizon K, so both are linear in K.
+//
+// Everything here is reentrant: no globals, all state in the arguments.
+
+#include <cstdint>
+#include <vector>
+
+namespace armplan::kkt {
+
+// A symmetric matrix in coordinate form: entries (row[e], col[e]) with index base `base`
+// (0 or 1), either triangle or both, duplicates summed; entries out of range are ignored.
+struct Coordinates {
+  int n = 0;
+  int nz = 0;
+  const int* row = nullptr;
+  const int* col = nullptr;
+  int base = 0;
+};
+
+// The elimination (assembly) order: order[p] is the variable (0-based) assembled p-th.
+std::vector<int> rcm_order(const Coordinates& pattern);
+
+// Storage and work of the order if every variable could be eliminated as soon as it is assembled.
+struct SymbolicEstimate {
+  std::int64_t reals = 0;
+  std::int64_t ints = 0;
+  int max_front = 0;
+  double flops = 0.0;
+};
+SymbolicEstimate estimate(const Coordinates& pattern, const std::vector<int>& order);
+
+struct LdlOptions {
+  double pivot_threshold = 0.01;  // u in [0, 0.5]
+  double zero_tolerance = 0.0;    // a fully-summed column with all |entries| <= this is a zero pivot
+  int front_hint = 0;             // expected largest front (saves regrowing the dense front)
+};
+
+struct FactorStats {
+  int negative = 0;     // negative eigenvalues (among the non-zero pivots)
+  int rank = 0;         // n minus the zero pivots
+  int two_by_two = 0;   // 2x2 pivots
+  int delayed = 0;      // pivots eliminated after a later variable had been assembled
+  int forced = 0;       // Bunch-Parlett steps taken after the threshold test failed everywhere
+  int max_front = 0;
+};
+
+// Factorises the matrix with `values` (one per coordinate entry) in `order` into two flat arrays
+// (layout private to this library; `solve` reads them, so they may be copied elsewhere, e.g. into
+// Ipopt's MA27 arrays). Throws std::bad_alloc only.
+void factorize(const Coordinates& matrix, const double* values, const std::vector<int>& order,
+               const LdlOptions& options, std::vector<double>& reals, std::vector<int>& ints, FactorStats& stats);
+
+// The same, writing the factor straight into caller arrays of the given capacities (e.g. Ipopt's
+// MA27 A and IW; `values` may alias `reals`: they are read before anything is written). Entries
+// beyond a capacity are counted, not stored: when `fits` is false the arrays hold no usable
+// factor and `reals`/`ints` are the sizes needed.
+struct FactorSize {
+  std::int64_t reals = 0, ints = 0;
+  bool fits = false;
+};
+FactorSize factorize_into(const Coordinates& matrix, const double* values, const std::vector<int>& order,
+                          const LdlOptions& options, double* reals, std::int64_t reals_capacity, int* ints,
+                          std::int64_t ints_capacity, FactorStats& stats);
+
+// Solves A x = b in place (rhs holds b on entry, x on return; zero pivots give x = 0 there).
+// Returns false when the arrays do not hold a factorisation.
+bool solve(const double* reals, const int* ints, double* rhs);
+
+// Sizes of a factorisation held in the arrays (for copying), or -1 when they hold none.
+std::int64_t stored_reals(const int* ints);
+std::int64_t stored_ints(const int* ints);
+
+// MA27's calling sequence (Fortran conventions: 1-based indices, INFO(1..20), ICNTL(1..30),
+// CNTL(1..5)), implemented with the routines above. Ipopt 3.11's Ma27TSolverInterface uses:
+//   analyse: IKEEP (3N) and NSTEPS carry the analysis forward (IW is discarded); INFO(5)/INFO(6)
+//            are the recommended LA/LIW (Ipopt allocates 5x).
+//   factor:  A holds the NZ values on entry and the factor on return; INFO(1) = 0, 3 (rank
+//            deficient, rank in INFO(2)), -3/-4 (LIW/LA too small, the size needed in INFO(2));
+//            INFO(15) = negative eigenvalues; MAXFRT sizes the solve's W.
+//   solve:   RHS overwritten by the solution.
+// Our control values: CNTL(1) pivot threshold (Ipopt sets its ma27_pivtol there), CNTL(3) zero
+// tolerance, CNTL(4) a floor on the pivot threshold (ours; default 0.01, so Ipopt's 1e-8 does not
+// make the factorisation unstable). ICNTL is unused.
+void ma27_defaults(int* icntl, double* cntl);
+void ma27_analyse(int n, int nz, const int* irn, const int* jcn, int* ikeep, int* nsteps, int iflag,
+                  const double* cntl, int* info, double* ops);
+void ma27_factor(int n, int nz, const int* irn, const int* jcn, double* a, int la, int* iw, int liw,
+                 const int* ikeep, int* maxfrt, const double* cntl, int* info);
+void ma27_solve(int n, const double* a, const int* iw, double* rhs);
+
+}  // namespace armplan::kkt

@@ -1,0 +1,28 @@
+// libhsl.so: the Fortran entry points of MA27 that Ipopt 3.11's linear-solver loader resolves
+// (ma27id_, ma27ad_, ma27bd_, ma27cd_), implemented by armplan's own LDL' (ldl.hpp). Only these
+// four symbols are exported (everything else is built with hidden visibility). They are never
+// called from inside the library: libipopt exports loader stubs with the same names, and a call
+// by name could bind to those.
+#include "armplan/kkt/ldl.hpp"
+
+#define ARMPLAN_HSL_EXPORT extern "C" __attribute__((visibility("default")))
+
+ARMPLAN_HSL_EXPORT void ma27id_(int* icntl, double* cntl) { armplan::kkt::ma27_defaults(icntl, cntl); }
+
+ARMPLAN_HSL_EXPORT void ma27ad_(int* n, int* nz, const int* irn, const int* jcn, int* /*iw*/, int* /*liw*/,
+                                int* ikeep, int* /*iw1*/, int* nsteps, int* iflag, int* /*icntl*/, double* cntl,
+                                int* info, double* ops) {
+  armplan::kkt::ma27_analyse(*n, *nz, irn, jcn, ikeep, nsteps, *iflag, cntl, info, ops);
+}
+
+ARMPLAN_HSL_EXPORT void ma27bd_(int* n, int* nz, const int* irn, const int* jcn, double* a, int* la, int* iw,
+                                int* liw, int* ikeep, int* /*nsteps*/, int* maxfrt, int* /*iw1*/, int* /*icntl*/,
+                                double* cntl, int* info) {
+  armplan::kkt::ma27_factor(*n, *nz, irn, jcn, a, *la, iw, *liw, ikeep, maxfrt, cntl, info);
+}
+
+ARMPLAN_HSL_EXPORT void ma27cd_(int* n, double* a, int* /*la*/, int* iw, int* /*liw*/, double* /*w*/,
+                                int* /*maxfrt*/, double* rhs, int* /*iw1*/, int* /*nsteps*/, int* /*icntl*/,
+                                double* /*cntl*/) {
+  armplan::kkt::ma27_solve(*n, a, iw, rhs);
+}

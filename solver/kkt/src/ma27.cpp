@@ -1,0 +1,162 @@
+// MA27's calling sequence on top of our frontal LDL' (see ldl.hpp for the conventions Ipopt relies on).
+#include <algorithm>
+#include <climits>
+#include <cmath>
+#include <limits>
+#include <new>
+
+#include "armplan/kkt/ldl.hpp"
+
+namespace armplan::kkt {
+namespace {
+
+constexpr int kOutOfMemory = -9;   // our code for std::bad_alloc; Ipopt treats it as fatal
+constexpr int kBadPivotOrder = -8; // IKEEP does not hold a permutation
+
+int clamp_int(std::int64_t v) { return static_cast<int>(std::min<std::int64_t>(v, INT_MAX)); }
+
+// order[p] from IKEEP's second column (1-based); empty when it is not a permutation.
+std::vector<int> order_from(const int* keep, int n) {
+  std::vector<int> order(static_cast<size_t>(n));
+  std::vector<char> seen(static_cast<size_t>(n), 0);
+  for (int k = 0; k < n; ++k) {
+    const int v = keep[k] - 1;
+    if (v < 0 || v >= n || seen[v]) return {};
+    seen[v] = 1;
+    order[k] = v;
+  }
+  return order;
+}
+
+}  // namespace
+
+void ma27_defaults(int* icntl, double* cntl) {
+  std::fill(icntl, icntl + 30, 0);
+  icntl[0] = 6;  // error stream (unused: we never print)
+  icntl[1] = 6;  // diagnostic stream (unused)
+  std::fill(cntl, cntl + 5, 0.0);
+  cntl[0] = 0.1;   // pivot threshold u
+  cntl[1] = 1.0;   // unused
+  cntl[2] = 0.0;   // zero tolerance: only exactly zero columns are zero pivots
+  cntl[3] = 0.01;  // floor on the pivot threshold (ours)
+}
+
+void ma27_analyse(int n, int nz, const int* irn, const int* jcn, int* ikeep, int* nsteps, int iflag,
+                  const double*, int* info, double* ops) {
+  std::fill(info, info + 20, 0);
+  if (n < 1) {
+    info[0] = -1;
+    info[1] = n;
+    return;
+  }
+  if (nz < 0) {
+    info[0] = -2;
+    info[1] = nz;
+    return;
+  }
+  try {
+    int out_of_range = 0;
+    for (int e = 0; e < nz; ++e)
+      if (irn[e] < 1 || irn[e] > n || jcn[e] < 1 || jcn[e] > n) ++out_of_range;
+    const Coordinates pattern{n, nz, irn, jcn, 1};
+    std::vector<int> order;
+    if (iflag == 1) {
+      // A given pivot order: IKEEP(i, 1) is the position of variable i.
+      std::vector<int> by_position(static_cast<size_t>(n), 0);
+      for (int v = 0; v < n; ++v) {
+        const int p = ikeep[v] - 1;
+        if (p < 0 || p >= n || by_position[p] != 0) {
+          info[0] = kBadPivotOrder;
+          return;
+        }
+        by_position[p] = v + 1;
+      }
+      order = order_from(by_position.data(), n);
+    } else {
+      order = rcm_order(pattern);
+    }
+    // IKEEP: position of each variable, the order, and (third column) the largest front.
+    const SymbolicEstimate est = estimate(pattern, order);
+    for (int p = 0; p < n; ++p) {
+      ikeep[order[p]] = p + 1;
+      ikeep[n + p] = order[p] + 1;
+      ikeep[2 * n + p] = 0;
+    }
+    ikeep[2 * n] = est.max_front;
+    *nsteps = n;
+    // Room for a few delayed pivots beyond the estimate (Ipopt allocates five times these).
+    info[4] = clamp_int(est.reals + est.reals / 4 + n + 16);
+    info[5] = clamp_int(est.ints + est.ints / 4 + n + 16);
+    info[6] = est.max_front;
+    if (ops) *ops = est.flops;
+    if (out_of_range > 0) {
+      info[0] = 1;  // warning, as MA27: those entries are ignored
+      info[1] = out_of_range;
+    }
+  } catch (const std::bad_alloc&) {
+    info[0] = kOutOfMemory;
+  }
+}
+
+void ma27_factor(int n, int nz, const int* irn, const int* jcn, double* a, int la, int* iw, int liw,
+                 const int* ikeep, int* maxfrt, const double* cntl, int* info) {
+  std::fill(info, info + 20, 0);
+  if (n < 1) {
+    info[0] = -1;
+    info[1] = n;
+    return;
+  }
+  if (nz < 0) {
+    info[0] = -2;
+    info[1] = nz;
+    return;
+  }
+  if (la < nz) {
+    info[0] = -4;
+    info[1] = nz;
+    return;
+  }
+  try {
+    const std::vector<int> order = order_from(ikeep + n, n);
+    if (order.empty()) {
+      info[0] = kBadPivotOrder;
+      return;
+    }
+    LdlOptions options;
+    options.pivot_threshold = std::max(cntl[0], cntl[3]);
+    options.zero_tolerance = cntl[2];
+    options.front_hint = ikeep[2 * n];  // the analysis' largest front
+    FactorStats stats;
+    // The values are read (into the entry buckets) before the factor overwrites A.
+    const FactorSize size = factorize_into(Coordinates{n, nz, irn, jcn, 1}, a, order, options, a, la, iw, liw, stats);
+    // -4 before -3: Ipopt grows the other array by its factor in either case.
+    if (size.reals > la) {
+      info[0] = -4;
+      info[1] = clamp_int(size.reals);
+      return;
+    }
+    if (size.ints > liw) {
+      info[0] = -3;
+      info[1] = clamp_int(size.ints);
+      return;
+    }
+    *maxfrt = std::max(1, stats.max_front);
+    if (stats.rank < n) {
+      info[0] = 3;
+      info[1] = stats.rank;
+    }
+    info[8] = clamp_int(size.reals);
+    info[9] = clamp_int(size.ints);
+    info[10] = stats.delayed;
+    info[13] = stats.two_by_two;
+    info[14] = stats.negative;
+  } catch (const std::bad_alloc&) {
+    info[0] = kOutOfMemory;
+  }
+}
+
+void ma27_solve(int n, const double* a, const int* iw, double* rhs) {
+  if (!solve(a, iw, rhs)) std::fill(rhs, rhs + n, std::numeric_limits<double>::quiet_NaN());
+}
+
+}  // namespace armplan::kkt

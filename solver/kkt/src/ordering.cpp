@@ -1,0 +1,145 @@
+// Reverse Cuthill-McKee ordering and the symbolic estimate of the frontal factorisation.
+#include <algorithm>
+
+#include "armplan/kkt/ldl.hpp"
+
+namespace armplan::kkt {
+namespace {
+
+struct Graph {
+  std::vector<int> start;  // n + 1
+  std::vector<int> adj;
+  int degree(int v) const { return start[v + 1] - start[v]; }
+};
+
+Graph build_graph(const Coordinates& p) {
+  const int n = p.n;
+  Graph g;
+  g.start.assign(static_cast<size_t>(n) + 1, 0);
+  auto valid = [&](int e, int& i, int& j) {
+    i = p.row[e] - p.base;
+    j = p.col[e] - p.base;
+    return i >= 0 && i < n && j >= 0 && j < n && i != j;
+  };
+  int i = 0, j = 0;
+  for (int e = 0; e < p.nz; ++e)
+    if (valid(e, i, j)) ++g.start[i + 1], ++g.start[j + 1];
+  for (int v = 0; v < n; ++v) g.start[v + 1] += g.start[v];
+  g.adj.resize(static_cast<size_t>(g.start[n]));
+  std::vector<int> fill(g.start.begin(), g.start.end() - 1);
+  for (int e = 0; e < p.nz; ++e)
+    if (valid(e, i, j)) g.adj[fill[i]++] = j, g.adj[fill[j]++] = i;
+  // Sort and deduplicate each list, compacting in place.
+  int out = 0;
+  for (int v = 0; v < n; ++v) {
+    auto b = g.adj.begin() + g.start[v], en = g.adj.begin() + g.start[v + 1];
+    std::sort(b, en);
+    const auto last = std::unique(b, en);
+    const int begin_out = out;
+    for (auto it = b; it != last; ++it) g.adj[out++] = *it;
+    g.start[v] = begin_out;
+  }
+  g.start[n] = out;
+  g.adj.resize(static_cast<size_t>(out));
+  return g;
+}
+
+// Breadth-first level structure from `root`; returns the vertices in BFS order with neighbours
+// taken by increasing degree (Cuthill-McKee), and the depth of the last level.
+int bfs(const Graph& g, int root, std::vector<int>& mark, int stamp, std::vector<int>& visit,
+        std::vector<int>& level_of, std::vector<int>& scratch) {
+  visit.clear();
+  visit.push_back(root);
+  mark[root] = stamp;
+  level_of[root] = 0;
+  int depth = 0;
+  for (size_t head = 0; head < visit.size(); ++head) {
+    const int v = visit[head];
+    scratch.clear();
+    for (int k = g.start[v]; k < g.start[v + 1]; ++k) {
+      const int w = g.adj[k];
+      if (mark[w] != stamp) {
+        mark[w] = stamp;
+        level_of[w] = level_of[v] + 1;
+        scratch.push_back(w);
+      }
+    }
+    std::sort(scratch.begin(), scratch.end(), [&](int a, int b) {
+      return g.degree(a) != g.degree(b) ? g.degree(a) < g.degree(b) : a < b;
+    });
+    for (int w : scratch) visit.push_back(w);
+    if (!scratch.empty()) depth = std::max(depth, level_of[v] + 1);
+  }
+  return depth;
+}
+
+}  // namespace
+
+std::vector<int> rcm_order(const Coordinates& pattern) {
+  const int n = pattern.n;
+  std::vector<int> order;
+  if (n <= 0) return order;
+  order.reserve(static_cast<size_t>(n));
+  const Graph g = build_graph(pattern);
+  std::vector<int> mark(static_cast<size_t>(n), 0), level_of(static_cast<size_t>(n), 0);
+  std::vector<char> done(static_cast<size_t>(n), 0);
+  std::vector<int> visit, scratch;
+  int stamp = 0;
+  // Components in order of their smallest-degree vertex (ties: lowest index).
+  std::vector<int> by_degree(static_cast<size_t>(n));
+  for (int v = 0; v < n; ++v) by_degree[v] = v;
+  std::stable_sort(by_degree.begin(), by_degree.end(), [&](int a, int b) { return g.degree(a) < g.degree(b); });
+  for (int seed : by_degree) {
+    if (done[seed]) continue;
+    // Pseudo-peripheral root (George-Liu): restart from a minimum-degree vertex of the last level
+    // while the eccentricity grows.
+    int root = seed;
+    int depth = bfs(g, root, mark, ++stamp, visit, level_of, scratch);
+    for (int round = 0; round < 8; ++round) {
+      int candidate = -1;
+      for (int v : visit)
+        if (level_of[v] == depth && (candidate < 0 || g.degree(v) < g.degree(candidate))) candidate = v;
+      if (candidate < 0 || candidate == root) break;
+      const int d = bfs(g, candidate, mark, ++stamp, visit, level_of, scratch);
+      if (d <= depth) {
+        bfs(g, root, mark, ++stamp, visit, level_of, scratch);  // keep the better root's ordering
+        break;
+      }
+      root = candidate;
+      depth = d;
+    }
+    for (int v : visit) done[v] = 1;
+    // Reverse within the component.
+    order.insert(order.end(), visit.rbegin(), visit.rend());
+  }
+  return order;
+}
+
+SymbolicEstimate estimate(const Coordinates& p, const std::vector<int>& order) {
+  SymbolicEstimate est;
+  const int n = p.n;
+  if (n <= 0 || static_cast<int>(order.size()) != n) return est;
+  std::vector<int> pos(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) pos[order[k]] = k;
+  std::vector<int> first(pos);  // first assembly step at which a variable is in the front
+  for (int e = 0; e < p.nz; ++e) {
+    const int i = p.row[e] - p.base, j = p.col[e] - p.base;
+    if (i < 0 || i >= n || j < 0 || j >= n) continue;
+    first[i] = std::min(first[i], pos[j]);
+    first[j] = std::min(first[j], pos[i]);
+  }
+  std::vector<int> delta(static_cast<size_t>(n) + 1, 0);
+  for (int v = 0; v < n; ++v) ++delta[first[v]], --delta[pos[v] + 1];
+  int front = 0;
+  for (int k = 0; k < n; ++k) {
+    front += delta[k];
+    est.max_front = std::max(est.max_front, front);
+    est.reals += front;          // front - 1 entries of L and the pivot's D^-1
+    est.ints += front + 3;       // row indices and the step's header
+    est.flops += static_cast<double>(front) * front;
+  }
+  est.ints += 2 * static_cast<std::int64_t>(n) + 8;  // step table and header
+  return est;
+}
+
+}  // namespace armplan::kkt

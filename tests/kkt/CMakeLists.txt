@@ -1,0 +1,13 @@
+add_executable(kkt_tests ldl_test.cpp ipopt_ldl_test.cpp)
+target_link_libraries(kkt_tests PRIVATE armplan_kkt armplan_solver armplan_test_support Eigen3::Eigen Threads::Threads
+                                        GTest::gtest_main ${CMAKE_DL_LIBS})
+target_compile_definitions(kkt_tests PRIVATE ARMPLAN_HSL_PATH="$<TARGET_FILE:hsl>")
+armplan_use_hsl(kkt_tests)
+armplan_warnings(kkt_tests)
+gtest_discover_tests(kkt_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+
+# Deliberately without armplan_use_hsl: Ipopt cannot find libhsl.so from this one.
+add_executable(kkt_unavailable_tests unavailable_test.cpp)
+target_link_libraries(kkt_unavailable_tests PRIVATE armplan_solver armplan_test_support GTest::gtest_main ${CMAKE_DL_LIBS})
+armplan_warnings(kkt_unavailable_tests)
+gtest_discover_tests(kkt_unavailable_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
