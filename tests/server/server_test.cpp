@@ -46,12 +46,12 @@ json long_direct(double time_limit_ms) {
   return j;
 }
 
-// An MPC rollout that only a time limit ends.
+// An MPC rollout that only a time limit ends (at most the contract's 60 s, however slow the build).
 json endless_mpc(double time_limit_ms) {
   json j = example("seed-mpc.json");
   j["mpc"]["stop_distance"] = 1e-12;
   j["mpc"]["max_steps"] = 10000;
-  j["solver"]["time_limit_ms"] = time_limit_ms;
+  j["solver"]["time_limit_ms"] = std::min(time_limit_ms, 60000.0);
   return j;
 }
 
