@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 
 namespace armplan::testing {
@@ -104,6 +105,14 @@ std::vector<std::string> plan_violations(const PlanRequest& request, const PlanR
     if (r.step_iterations.size() != steps || r.step_solve_ms.size() != steps) bad.push_back("per-step statistics missing");
   }
   return bad;
+}
+
+bool bitwise_equal(const std::vector<std::vector<double>>& a, const std::vector<std::vector<double>>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (a[i].size() != b[i].size() || std::memcmp(a[i].data(), b[i].data(), a[i].size() * sizeof(double)) != 0)
+      return false;
+  return true;
 }
 
 }  // namespace armplan::testing

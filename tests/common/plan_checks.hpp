@@ -12,6 +12,9 @@ namespace armplan::testing {
 // Position of the end effector by multiplying the chain's homogeneous transforms.
 Eigen::Vector3d reference_position(const KinematicChain& chain, const std::vector<double>& q);
 
+// Two trajectories equal bit for bit (determinism checks).
+bool bitwise_equal(const std::vector<std::vector<double>>& a, const std::vector<std::vector<double>>& b);
+
 // Every way in which `result` (which must carry a plan) breaks `request`; empty when it holds.
 std::vector<std::string> plan_violations(const PlanRequest& request, const PlanResult& result);
 

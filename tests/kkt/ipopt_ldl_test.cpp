@@ -22,14 +22,6 @@ PlanRequest with_solver(PlanRequest r, LinearSolver s) {
   return r;
 }
 
-bool bitwise_equal(const std::vector<std::vector<double>>& a, const std::vector<std::vector<double>>& b) {
-  if (a.size() != b.size()) return false;
-  for (size_t i = 0; i < a.size(); ++i)
-    if (a[i].size() != b[i].size() || std::memcmp(a[i].data(), b[i].data(), a[i].size() * sizeof(double)) != 0)
-      return false;
-  return true;
-}
-
 TEST(IpoptLdl, LoadsOurLibrary) {
   Planner planner;
   const PlanResult r = planner.plan(with_solver(testing::seed_request(Method::direct), LinearSolver::armplan_ldl));
@@ -152,8 +144,8 @@ TEST(IpoptLdl, TwoThreadsBitIdenticalToSerial) {
   for (int t = 0; t < 2; ++t) {
     const PlanResult& d = results[static_cast<size_t>(2 * t)];
     const PlanResult& m = results[static_cast<size_t>(2 * t + 1)];
-    EXPECT_TRUE(bitwise_equal(d.controls_rad_s, serial_direct.controls_rad_s)) << "thread " << t;
-    EXPECT_TRUE(bitwise_equal(m.controls_rad_s, serial_mpc.controls_rad_s)) << "thread " << t;
+    EXPECT_TRUE(testing::bitwise_equal(d.controls_rad_s, serial_direct.controls_rad_s)) << "thread " << t;
+    EXPECT_TRUE(testing::bitwise_equal(m.controls_rad_s, serial_mpc.controls_rad_s)) << "thread " << t;
     EXPECT_EQ(d.iterations, serial_direct.iterations);
     EXPECT_EQ(m.iterations, serial_mpc.iterations);
     EXPECT_EQ(std::memcmp(&d.cost, &serial_direct.cost, sizeof(double)), 0);

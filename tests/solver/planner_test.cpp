@@ -13,14 +13,6 @@ namespace {
 // Under the sanitizers the solver runs ~30x slower; bounds on elapsed time scale with it.
 double slowdown() { return std::getenv("ARMPLAN_TEST_SANITIZED") ? 30.0 : 1.0; }
 
-bool bitwise_equal(const std::vector<std::vector<double>>& a, const std::vector<std::vector<double>>& b) {
-  if (a.size() != b.size()) return false;
-  for (size_t i = 0; i < a.size(); ++i)
-    if (a[i].size() != b[i].size() || std::memcmp(a[i].data(), b[i].data(), a[i].size() * sizeof(double)) != 0)
-      return false;
-  return true;
-}
-
 TEST(Planner, SameRequestSamePlanBitForBit) {
   for (Method m : {Method::direct, Method::mpc}) {
     const PlanRequest request = testing::seed_request(m);
@@ -32,8 +24,8 @@ TEST(Planner, SameRequestSamePlanBitForBit) {
     Planner fresh;
     const PlanResult third = fresh.plan(request);
     ASSERT_TRUE(is_plan(first.status));
-    EXPECT_TRUE(bitwise_equal(first.controls_rad_s, second.controls_rad_s)) << to_string(m);
-    EXPECT_TRUE(bitwise_equal(first.controls_rad_s, third.controls_rad_s)) << to_string(m);
+    EXPECT_TRUE(testing::bitwise_equal(first.controls_rad_s, second.controls_rad_s)) << to_string(m);
+    EXPECT_TRUE(testing::bitwise_equal(first.controls_rad_s, third.controls_rad_s)) << to_string(m);
     EXPECT_EQ(std::memcmp(&first.cost, &second.cost, sizeof(double)), 0);
     EXPECT_EQ(first.iterations, third.iterations);
   }
