@@ -237,7 +237,9 @@ paths:
         or the error code), armplan_plan_queue_seconds{method}, armplan_plan_solve_seconds{method} and
         armplan_ipopt_iterations{method} (histograms), armplan_queue_timeouts_total,
         armplan_overloaded_total, armplan_worker_restarts_total{reason} (counters; reason crashed, hung,
-        spawn_failed), armplan_queue_depth, armplan_workers_busy, armplan_workers_alive, armplan_workers
+        spawn_failed), armplan_plans_by_linear_solver_total{linear_solver} (counter; the linear solver a plan
+        factorised with, linear_solver="armplan_ldl"|"mumps"), armplan_linear_solver_fallbacks_total (counter;
+        Ipopt solves repeated with MUMPS after the step computation broke down), armplan_queue_depth, armplan_workers_busy, armplan_workers_alive, armplan_workers
         and armplan_draining (gauges).
       responses:
         '200':
@@ -595,6 +597,15 @@ components:
           minimum: 0
           maximum: 0.1
           default: 1.0e-6
+        linear_solver:
+          description: |
+            The linear solver of Ipopt's KKT systems. armplan_ldl is armplan's own sparse LDL' (threshold 1x1/2x2
+            pivoting; parallel-safe); mumps is Debian's MUMPS. Where armplan_ldl's library cannot be loaded the
+            plan uses mumps, and solver.linear_solver in the answer says so; a solve whose step computation
+            breaks down with armplan_ldl is repeated with mumps (solver.linear_solver_fallbacks).
+          type: string
+          enum: [armplan_ldl, mumps]
+          default: armplan_ldl
     # ------------------------------------------------------------------ 200 response
     PlanResponse:
       description: The 200 body of POST /v1/plan - a `Plan` with the service's `request_id` and `timing.queue_ms`.
@@ -657,10 +668,18 @@ components:
         solver:
           type: object
           additionalProperties: false
-          required: [iterations, status, starts, chosen_start]
+          required: [iterations, status, starts, chosen_start, linear_solver, linear_solver_fallbacks]
           properties:
             iterations:
               description: Total Ipopt iterations (all starts, all steps).
+              type: integer
+              minimum: 0
+            linear_solver:
+              description: The linear solver Ipopt factorised with (mumps when armplan_ldl was asked for but unavailable).
+              type: string
+              enum: [armplan_ldl, mumps]
+            linear_solver_fallbacks:
+              description: Ipopt solves repeated with mumps because armplan_ldl's step computation broke down (normally 0).
               type: integer
               minimum: 0
             status:
@@ -814,7 +833,7 @@ components:
         horizon_steps, joint_min <= joint_max, not with chain, puma560 only, chain, arm, problem) and, by rule,
         expected/actual, limit/value, allowed. start_out_of_limits: joint, value, joint_min, joint_max.
         start_in_collision / target_in_collision: obstacle. infeasible, not_converged, solver_failed,
-        time_limit_exceeded: ipopt_status, violation (when known), max_iterations (not_converged),
+        time_limit_exceeded: ipopt_status, linear_solver, linear_solver_fallbacks, violation (when known), max_iterations (not_converged),
         time_limit_ms (time_limit_exceeded); for mpc also failed_step and trajectory, the part executed
         before the failing step. body_too_large: limit_bytes, actual_bytes (absent when the server refused
         a chunked body while reading it). Service only: time_limit_exceeded in the queue (or of a worker
@@ -846,6 +865,12 @@ components:
           minimum: 0
         ipopt_status:
           type: string
+        linear_solver:
+          type: string
+          enum: [armplan_ldl, mumps]
+        linear_solver_fallbacks:
+          type: integer
+          minimum: 0
         violation:
           $ref: '#/components/schemas/ConstraintViolation'
         max_iterations:

@@ -10,10 +10,13 @@ add_executable(armplan_load load_generator.cpp)
 target_link_libraries(armplan_load PRIVATE PkgConfig::CPPHTTPLIB nlohmann_json::nlohmann_json Threads::Threads)
 armplan_warnings(armplan_load)
 
-add_executable(armplan_mumps_threads_probe mumps_threads_probe.cpp)
-target_link_libraries(armplan_mumps_threads_probe PRIVATE armplan_solver armplan_test_support Threads::Threads)
-armplan_warnings(armplan_mumps_threads_probe)
+add_executable(armplan_workers_study workers_study.cpp)
+target_link_libraries(armplan_workers_study PRIVATE armplan_solver armplan_test_support Threads::Threads)
+armplan_warnings(armplan_workers_study)
 
-# Ipopt with armplan's LDL' (solver/kkt's libhsl.so) beside the MUMPS figures, in the same run.
-target_sources(armplan_bench PRIVATE kkt_bench.cpp)
-armplan_use_hsl(armplan_bench)
+# The same problems with MUMPS, beside the default (armplan_ldl) figures, in the same run.
+target_sources(armplan_bench PRIVATE mumps_bench.cpp)
+foreach(planning armplan_bench armplan_starts_study armplan_workers_study)
+  armplan_use_hsl(${planning})
+endforeach()
+

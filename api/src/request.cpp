@@ -309,7 +309,8 @@ SolverSettings read_solver(const json* value) {
   if (value == nullptr) return s;
   const std::string ptr = "/solver";
   expect_object(*value, ptr,
-                {"tolerance", "max_iterations", "time_limit_ms", "starting_strategy", "max_starts", "obstacle_margin"});
+                {"tolerance", "max_iterations", "time_limit_ms", "starting_strategy", "max_starts", "obstacle_margin",
+                 "linear_solver"});
   if (const json* v = find_member(*value, "tolerance")) {
     s.tolerance = read_number(*v, "/solver/tolerance", closed(lim::kMinTolerance, lim::kMaxTolerance));
   }
@@ -327,6 +328,10 @@ SolverSettings read_solver(const json* value) {
   if (const json* v = find_member(*value, "max_starts")) s.max_starts = read_integer(*v, "/solver/max_starts", 1, lim::kMaxStarts);
   if (const json* v = find_member(*value, "obstacle_margin")) {
     s.obstacle_margin_m = read_number(*v, "/solver/obstacle_margin", closed(0.0, lim::kMaxObstacleMarginM));
+  }
+  if (const json* v = find_member(*value, "linear_solver")) {
+    s.linear_solver = read_enum(*v, "/solver/linear_solver", {"armplan_ldl", "mumps"}) == 0 ? LinearSolver::armplan_ldl
+                                                                                           : LinearSolver::mumps;
   }
   return s;
 }

@@ -121,7 +121,8 @@ nlohmann::json serialize_plan_request(const PlanRequest& r) {
                    {"starting_strategy",
                     r.solver.starting_strategy == StartingStrategy::multi_start ? "multi_start" : "zero_controls"},
                    {"max_starts", r.solver.max_starts},
-                   {"obstacle_margin", r.solver.obstacle_margin_m}};
+                   {"obstacle_margin", r.solver.obstacle_margin_m},
+                   {"linear_solver", armplan::to_string(r.solver.linear_solver)}};
   return out;
 }
 

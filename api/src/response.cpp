@@ -111,7 +111,9 @@ nlohmann::json serialize_plan(const PlanResult& r) {
   json solver = {{"iterations", r.iterations},
                  {"status", r.ipopt_status},
                  {"starts", std::move(starts)},
-                 {"chosen_start", r.chosen_start >= 0 ? json(r.chosen_start) : json(nullptr)}};
+                 {"chosen_start", r.chosen_start >= 0 ? json(r.chosen_start) : json(nullptr)},
+                 {"linear_solver", armplan::to_string(r.linear_solver)},
+                 {"linear_solver_fallbacks", r.linear_solver_fallbacks}};
   if (mpc) solver["step_iterations"] = r.step_iterations;
   out["solver"] = std::move(solver);
 
@@ -157,10 +159,18 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body) {
 
     const json& solver = required_member(body, "", "solver");
     if (mpc) {
-      expect_object(solver, "/solver", {"iterations", "status", "step_iterations", "starts", "chosen_start"});
+      expect_object(solver, "/solver", {"iterations", "status", "step_iterations", "starts", "chosen_start",
+                                        "linear_solver", "linear_solver_fallbacks"});
     } else {
-      expect_object(solver, "/solver", {"iterations", "status", "starts", "chosen_start"});
+      expect_object(solver, "/solver", {"iterations", "status", "starts", "chosen_start", "linear_solver",
+                                        "linear_solver_fallbacks"});
     }
+    r.linear_solver = read_enum(required_member(solver, "/solver", "linear_solver"), "/solver/linear_solver",
+                                {"armplan_ldl", "mumps"}) == 0
+                          ? LinearSolver::armplan_ldl
+                          : LinearSolver::mumps;
+    r.linear_solver_fallbacks = read_integer(required_member(solver, "/solver", "linear_solver_fallbacks"),
+                                             "/solver/linear_solver_fallbacks", 0, kMaxInt);
     r.iterations = read_integer(required_member(solver, "/solver", "iterations"), "/solver/iterations", 0, kMaxInt);
     r.ipopt_status = read_string(required_member(solver, "/solver", "status"), "/solver/status");
     const json& starts = required_member(solver, "/solver", "starts");
@@ -262,6 +272,8 @@ ApiError error_from_result(const PlanResult& r, const PlanRequest& request) {
       e.message = status_message(r, fallback);
       e.details = json::object();
       e.details["ipopt_status"] = r.ipopt_status;
+      e.details["linear_solver"] = armplan::to_string(r.linear_solver);
+      e.details["linear_solver_fallbacks"] = r.linear_solver_fallbacks;
       if (r.violation) {
         e.details["violation"] = {{"kind", r.violation->kind},
                                   {"step", r.violation->step},

@@ -217,6 +217,7 @@ void PlanServer::install_routes() {
     if (answer.reached_worker) {
       metrics_.observe_plan(method_name, answer.queue_ms / 1000.0, answer.solve_ms / 1000.0, answer.iterations,
                             answer.code.empty() ? answer.plan_status : answer.code);
+      metrics_.observe_linear_solver(answer.linear_solver, answer.linear_solver_fallbacks);
     }
     log_line();
   });

@@ -11,6 +11,7 @@
 #include "armplan/server/config.hpp"
 #include "armplan/server/http_server.hpp"
 #include "armplan/server/log.hpp"
+#include "armplan/solver/planner.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -67,7 +68,11 @@ int main(int argc, char** argv) {
                            {"default_time_limit_ms", config.default_time_limit_ms},
                            {"max_time_limit_ms", config.max_time_limit_ms},
                            {"drain_timeout_ms", config.drain_timeout_ms},
-                           {"worker_executable", config.worker_executable}}
+                           {"worker_executable", config.worker_executable},
+                           // Workers find libhsl.so the way this executable does (same directory, same rpath).
+                           {"linear_solver", armplan::armplan_ldl_unavailable_reason().empty()
+                                                 ? std::string("armplan_ldl")
+                                                 : "mumps (" + armplan::armplan_ldl_unavailable_reason() + ")"}}
                 .dump());
   spdlog::set_level(configured_level);
   int received = 0;

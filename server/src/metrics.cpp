@@ -64,6 +64,12 @@ void Metrics::observe_plan(const std::string& method, double queue_s, double sol
   ++plans_[{method, outcome}];
 }
 
+void Metrics::observe_linear_solver(const std::string& linear_solver, int fallbacks) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (linear_solver == "armplan_ldl" || linear_solver == "mumps") ++linear_solver_plans_[linear_solver];
+  if (fallbacks > 0) linear_solver_fallbacks_ += static_cast<unsigned long long>(fallbacks);
+}
+
 void Metrics::observe_queue_timeout() {
   std::lock_guard<std::mutex> lock(mutex_);
   ++queue_timeouts_;
@@ -100,6 +106,18 @@ std::string Metrics::render(const Gauges& g) const {
   out += "# HELP armplan_ipopt_iterations Ipopt iterations of one plan (all starts and steps).\n";
   out += "# TYPE armplan_ipopt_iterations histogram\n";
   for (const auto& [method, h] : iterations_) h.render(out, "armplan_ipopt_iterations", "method=\"" + method + "\"");
+  out += "# HELP armplan_plans_by_linear_solver_total Plans by the linear solver Ipopt factorised with (mumps: "
+         "armplan_ldl was unavailable or asked against).\n";
+  out += "# TYPE armplan_plans_by_linear_solver_total counter\n";
+  for (const char* solver : {"armplan_ldl", "mumps"}) {
+    const auto it = linear_solver_plans_.find(solver);
+    out += std::string("armplan_plans_by_linear_solver_total{linear_solver=\"") + solver + "\"} " +
+           std::to_string(it == linear_solver_plans_.end() ? 0ULL : it->second) + "\n";
+  }
+  out += "# HELP armplan_linear_solver_fallbacks_total Ipopt solves repeated with MUMPS after armplan_ldl's step "
+         "computation broke down.\n";
+  out += "# TYPE armplan_linear_solver_fallbacks_total counter\narmplan_linear_solver_fallbacks_total " +
+         std::to_string(linear_solver_fallbacks_) + "\n";
   out += "# HELP armplan_queue_timeouts_total Plans whose deadline passed while they waited in the queue.\n";
   out += "# TYPE armplan_queue_timeouts_total counter\narmplan_queue_timeouts_total " + std::to_string(queue_timeouts_) + "\n";
   out += "# HELP armplan_overloaded_total Plans refused with 429 because the queue was full.\n";

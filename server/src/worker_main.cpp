@@ -1,8 +1,9 @@
 // armplan-worker: one planning process of the server's pool. It owns one Planner (its Ipopt
 // application and NLP structures) and answers plan frames on fd 3 until the server closes it.
 //
-// Why a process and not a thread: Debian's Ipopt 3.11 with MUMPS is not reentrant (README,
-// "Design"). A process also contains a crash: the server answers that one request and respawns.
+// Why a process and not a thread (README, "Design"): a process contains a crash -- the server
+// answers that one request and respawns -- and Debian's MUMPS, the fallback linear solver, is not
+// reentrant.
 #include <signal.h>
 #include <sys/prctl.h>
 #include <unistd.h>
@@ -51,6 +52,8 @@ int main(int argc, char** argv) {
       answer_meta["iterations"] = outcome.result->iterations;
       answer_meta["solve_ms"] = outcome.result->solve_ms;
       answer_meta["total_ms"] = outcome.result->total_ms;
+      answer_meta["linear_solver"] = armplan::to_string(outcome.result->linear_solver);
+      answer_meta["linear_solver_fallbacks"] = outcome.result->linear_solver_fallbacks;
     }
     nlohmann::json& response = outcome.response.body;
     if (meta.is_object()) {

@@ -234,6 +234,8 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
       a.method = m.value("method", job.method);
       a.plan_status = m.value("status", "");
       a.iterations = m.value("iterations", 0);
+      a.linear_solver = m.value("linear_solver", "");
+      a.linear_solver_fallbacks = m.value("linear_solver_fallbacks", 0);
       a.solve_ms = m.value("solve_ms", 0.0);
       a.queue_ms = queue_ms;
       return a;

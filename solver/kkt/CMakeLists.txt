@@ -18,10 +18,30 @@ target_link_libraries(hsl PRIVATE armplan_kkt)
 target_link_options(hsl PRIVATE "LINKER:--exclude-libs,ALL" "LINKER:--no-undefined" "LINKER:-Bsymbolic")
 armplan_warnings(hsl)
 
-# For executables that plan with LinearSolver::armplan_ldl: Ipopt's loader (inside libipopt)
-# finds libhsl.so through the executable's DT_RPATH -- not DT_RUNPATH, which a dlopen() from a
-# library does not search -- so link with --disable-new-dtags and an rpath to the library's dir.
+# Tests only: the same library with every factorisation failing (INFO(1) = -10, fatal to Ipopt), in
+# a directory of its own, so that the planner's fallback to MUMPS runs through a real Ipopt.
+add_library(hsl_failing SHARED EXCLUDE_FROM_ALL src/hsl_entry.cpp)
+set_target_properties(hsl_failing PROPERTIES OUTPUT_NAME hsl
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+                      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib-failing)
+target_compile_definitions(hsl_failing PRIVATE ARMPLAN_KKT_FAIL_EVERY_FACTORISATION)
+target_link_libraries(hsl_failing PRIVATE armplan_kkt)
+target_link_options(hsl_failing PRIVATE "LINKER:--exclude-libs,ALL" "LINKER:--no-undefined" "LINKER:-Bsymbolic")
+armplan_warnings(hsl_failing)
+
+# For every executable that plans (armplan_ldl is the default linear solver): Ipopt's loader
+# (inside libipopt) finds libhsl.so through the executable's DT_RPATH -- not DT_RUNPATH, which a
+# dlopen() from a library does not search -- so link with --disable-new-dtags and an rpath to the
+# build tree's library directory. Installed (and in the container image), libhsl.so goes to a
+# directory on the system library path instead. Without the library a plan uses MUMPS and says so.
 function(armplan_use_hsl target)
-  add_dependencies(${target} hsl)
-  target_link_options(${target} PRIVATE "LINKER:--disable-new-dtags" "LINKER:-rpath,$<TARGET_FILE_DIR:hsl>")
+  set(library hsl)
+  if(ARGC GREATER 1)
+    set(library ${ARGV1})  # hsl_failing, for the fallback tests
+  endif()
+  add_dependencies(${target} ${library})
+  target_link_options(${target} PRIVATE "LINKER:--disable-new-dtags" "LINKER:-rpath,$<TARGET_FILE_DIR:${library}>")
 endfunction()
+
+include(GNUInstallDirs)
+install(TARGETS hsl LIBRARY DESTINATION lib COMPONENT runtime)

@@ -4,6 +4,7 @@
 #include <IpSolveStatistics.hpp>
 #include <chrono>
 #include <cmath>
+#include <mutex>
 #include <sstream>
 #include <string>
 
@@ -34,6 +35,46 @@ const std::string& armplan_ldl_unavailable() {
     return {};
   }();
   return reason;
+}
+
+// MUMPS (Debian's, sequential) keeps global state: two solves in two threads of one process crash.
+// Every MUMPS solve holds this lock, so a Planner is safe in threads whatever its linear solver; in
+// a single-threaded process (the server's workers) it is never contended.
+std::mutex& mumps_lock() {
+  static std::mutex m;
+  return m;
+}
+
+// The Ipopt outcomes that a broken step computation ends in (a factorisation that failed, a
+// singular system inertia correction could not fix, NaNs out of a solve): these are repeated with
+// MUMPS. Ipopt answers a fatal factorisation error by entering its restoration phase, whose own
+// factorisations fail too, so Restoration_Failed is among them; it can also be the problem's own
+// doing, and then the repeat costs a second failing solve (within the same time limit).
+bool linear_solver_may_be_at_fault(Ipopt::ApplicationReturnStatus s) {
+  switch (s) {
+    case Ipopt::Restoration_Failed:
+    case Ipopt::Error_In_Step_Computation:
+    case Ipopt::Invalid_Number_Detected:
+    case Ipopt::Internal_Error:
+    case Ipopt::Unrecoverable_Exception:
+    case Ipopt::NonIpopt_Exception_Thrown:
+    case Ipopt::Insufficient_Memory:
+      return true;
+    default:
+      return false;
+  }
+}
+
+}  // namespace
+
+const std::string& armplan_ldl_unavailable_reason() { return armplan_ldl_unavailable(); }
+
+namespace {
+
+LinearSolver effective_linear_solver(const SolverSettings& settings) {
+  if (settings.linear_solver == LinearSolver::armplan_ldl && !armplan_ldl_unavailable().empty())
+    return LinearSolver::mumps;
+  return settings.linear_solver;
 }
 
 using Clock = std::chrono::steady_clock;
@@ -89,6 +130,8 @@ struct SolveOutcome {
   int iterations = 0;
   double solve_ms = 0.0;
   std::optional<ConstraintViolation> violation;
+  int fallbacks = 0;  // solves repeated with MUMPS after armplan_ldl failed
+  bool claimed_success_but_violated = false;
 };
 
 std::vector<std::vector<double>> controls_of(const std::vector<double>& z, int n, int steps) {
@@ -115,6 +158,9 @@ struct Planner::Impl {
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
   Ipopt::SmartPtr<detail::ShootingNlp> nlp;
   bool ipopt_ready = false;
+  // The linear solver Ipopt's current algorithm object was built with: ReOptimizeTNLP reuses that
+  // object, so a re-optimisation is only possible while the solver has not changed.
+  std::optional<LinearSolver> built_with;
 
   Impl() {
     // No console journal: Ipopt must never print to a server's or the CLI's stdout.
@@ -124,7 +170,7 @@ struct Planner::Impl {
     nlp = new detail::ShootingNlp();
   }
 
-  void set_options(const SolverSettings& s, bool warm) {
+  void set_options(const SolverSettings& s, LinearSolver linear_solver, bool warm) {
     // Options persist in a reused application: every solve sets all that it relies on.
     Ipopt::SmartPtr<Ipopt::OptionsList> o = app->Options();
     o->SetNumericValue("tol", s.tolerance);
@@ -132,7 +178,7 @@ struct Planner::Impl {
     o->SetIntegerValue("print_level", 0);
     o->SetStringValue("sb", "yes");
     o->SetStringValue("hessian_approximation", "exact");
-    if (s.linear_solver == LinearSolver::armplan_ldl) {
+    if (linear_solver == LinearSolver::armplan_ldl) {
       o->SetStringValue("linear_solver", "ma27");
       // Our libhsl.so has no MC19 (Ipopt's default scaling with ma27): a call to it would end the
       // process. "none" is also what Ipopt uses with MUMPS.
@@ -160,16 +206,22 @@ struct Planner::Impl {
     }
   }
 
-  SolveOutcome solve(const Problem& problem, const std::vector<double>& start, const SolverSettings& settings,
-                     Clock::time_point deadline, bool warm, bool reoptimize) {
+  // One Ipopt solve with the given linear solver.
+  SolveOutcome solve_with(const Problem& problem, const std::vector<double>& start, const SolverSettings& settings,
+                          LinearSolver linear_solver, Clock::time_point deadline, bool warm, bool reoptimize) {
     SolveOutcome out;
     nlp->set_start(start);
     nlp->set_deadline(deadline);
-    set_options(settings, warm);
+    set_options(settings, linear_solver, warm);
+    reoptimize = reoptimize && built_with == linear_solver;
+    std::unique_lock<std::mutex> lock(mumps_lock(), std::defer_lock);
+    if (linear_solver == LinearSolver::mumps) lock.lock();
     const Clock::time_point t0 = Clock::now();
     out.ipopt = reoptimize ? app->ReOptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)))
                            : app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
     out.solve_ms = ms_since(t0);
+    if (lock.owns_lock()) lock.unlock();
+    built_with = linear_solver;
     Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
     out.iterations = IsValid(stats) ? stats->IterationCount() : 0;
     out.status = plan_status_of(out.ipopt, nlp->deadline_passed() || Clock::now() >= deadline);
@@ -177,11 +229,31 @@ struct Planner::Impl {
       out.violation = detail::worst_violation(problem, start, nlp->solution().data(), nlp->steps(),
                                               0.0, kFeasibilityTolerance);
       // A solve that claims success but hands back a trajectory breaking the constraints is a failure.
-      if (out.violation && is_plan(out.status)) out.status = PlanStatus::numerical_failure;
+      if (out.violation && is_plan(out.status)) {
+        out.status = PlanStatus::numerical_failure;
+        out.claimed_success_but_violated = true;
+      }
     } else {
       out.status = out.status == PlanStatus::time_limit ? out.status : PlanStatus::numerical_failure;
     }
     return out;
+  }
+
+  // One Ipopt solve with the requested linear solver; when armplan_ldl's step computation broke
+  // down, the same solve (same starting point, same duals) once more with MUMPS, counted.
+  SolveOutcome solve(const Problem& problem, const std::vector<double>& start, const SolverSettings& settings,
+                     Clock::time_point deadline, bool warm, bool reoptimize) {
+    const LinearSolver wanted = effective_linear_solver(settings);
+    SolveOutcome out = solve_with(problem, start, settings, wanted, deadline, warm, reoptimize);
+    const bool broke_down = linear_solver_may_be_at_fault(out.ipopt) || out.claimed_success_but_violated;
+    if (wanted != LinearSolver::armplan_ldl || !broke_down || out.status == PlanStatus::time_limit ||
+        Clock::now() >= deadline)
+      return out;
+    SolveOutcome again = solve_with(problem, start, settings, LinearSolver::mumps, deadline, warm, false);
+    again.iterations += out.iterations;
+    again.solve_ms += out.solve_ms;
+    again.fallbacks = out.fallbacks + 1;
+    return again;
   }
 
   PlanResult plan_direct(const PlanRequest& request, Clock::time_point t_begin, Clock::time_point deadline);
@@ -225,6 +297,7 @@ PlanResult Planner::Impl::plan_direct(const PlanRequest& request, Clock::time_po
   bool have_failure = false;
   int total_iterations = 0;
   double total_solve_ms = 0.0;
+  int total_fallbacks = 0;
   std::vector<StartReport> reports;
 
   const std::vector<detail::InitialGuess> guesses = detail::initial_guesses(
@@ -235,6 +308,7 @@ PlanResult Planner::Impl::plan_direct(const PlanRequest& request, Clock::time_po
     const SolveOutcome out = solve(problem, problem.start_rad, request.solver, deadline, false, false);
     total_iterations += out.iterations;
     total_solve_ms += out.solve_ms;
+    total_fallbacks += out.fallbacks;
     StartReport report{guesses[g].name, out.status, ipopt_status_name(out.ipopt), out.iterations, 0.0, out.solve_ms};
     if (out.status == PlanStatus::time_limit) {
       reports.push_back(report);
@@ -245,6 +319,7 @@ PlanResult Planner::Impl::plan_direct(const PlanRequest& request, Clock::time_po
       r.dt_s = problem.dt_s;
       r.iterations = total_iterations;
       r.solve_ms = total_solve_ms;
+      r.linear_solver_fallbacks = total_fallbacks;
       r.starts = reports;
       describe_failure(r, r.ipopt_status.c_str());
       r.total_ms = ms_since(t_begin);
@@ -278,6 +353,7 @@ PlanResult Planner::Impl::plan_direct(const PlanRequest& request, Clock::time_po
   }
   best.iterations = total_iterations;
   best.solve_ms = total_solve_ms;
+  best.linear_solver_fallbacks = total_fallbacks;
   best.starts = std::move(reports);
   best.total_ms = ms_since(t_begin);
   return best;
@@ -330,6 +406,7 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
         SolveOutcome o = solve(problem, state, request.solver, deadline, false, false);
         step_iterations += o.iterations;
         step_ms += o.solve_ms;
+        result.linear_solver_fallbacks += o.fallbacks;
         double cost = 0.0;
         if (is_plan(o.status)) {
           PlanResult candidate;
@@ -358,11 +435,13 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
                                shifted(previous_lambda, stage_rows));
       }
       out = solve(problem, state, request.solver, deadline, duals, true);
+      result.linear_solver_fallbacks += out.fallbacks;
       if (!is_plan(out.status) && out.status != PlanStatus::time_limit) {
         // A warm start that lost its way is retried once from scratch before the step is given up.
         nlp->configure(problem, horizon, terminal, request.solver.obstacle_margin_m);
         nlp->set_initial_guess(detail::zero_controls_guess(state, horizon).z);
         const SolveOutcome cold = solve(problem, state, request.solver, deadline, false, false);
+        result.linear_solver_fallbacks += cold.fallbacks;
         const int iterations = out.iterations + cold.iterations;
         const double ms = out.solve_ms + cold.solve_ms;
         out = cold;
@@ -424,18 +503,11 @@ PlanResult Planner::plan(const PlanRequest& request) {
     r.message = "Ipopt could not be initialised";
     return r;
   }
-  if (request.solver.linear_solver == LinearSolver::armplan_ldl && !armplan_ldl_unavailable().empty()) {
-    PlanResult r;
-    r.method = request.method;
-    r.status = PlanStatus::numerical_failure;
-    r.message = "linear solver armplan_ldl unavailable: " + armplan_ldl_unavailable();
-    r.total_ms = ms_since(t_begin);
-    return r;
-  }
   const auto limit = std::chrono::duration<double, std::milli>(request.solver.time_limit_ms);
   const Clock::time_point deadline = t_begin + std::chrono::duration_cast<Clock::duration>(limit);
   PlanResult r = request.method == Method::direct ? impl_->plan_direct(request, t_begin, deadline)
                                                   : impl_->plan_mpc(request, t_begin, deadline);
+  r.linear_solver = effective_linear_solver(request.solver);
   return r;
 }
 

@@ -18,6 +18,8 @@ int direct_horizon_steps(double terminal_time_s, double dt_s) {
 
 const char* to_string(Method method) { return method == Method::direct ? "direct" : "mpc"; }
 
+const char* to_string(LinearSolver solver) { return solver == LinearSolver::armplan_ldl ? "armplan_ldl" : "mumps"; }
+
 const char* to_string(PlanStatus status) {
   switch (status) {
     case PlanStatus::optimal: return "optimal";

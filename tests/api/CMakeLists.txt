@@ -8,6 +8,7 @@ add_executable(api_tests
   request_write_test.cpp
   response_test.cpp)
 target_link_libraries(api_tests PRIVATE armplan_api armplan_test_support GTest::gtest_main)
+armplan_use_hsl(api_tests)
 target_compile_definitions(api_tests PRIVATE
   ARMPLAN_API_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   ARMPLAN_SOURCE_DIR="${armplan_SOURCE_DIR}")

@@ -84,7 +84,8 @@ TEST(SerializeRequest, WritesEveryMember) {
   EXPECT_EQ(body.at("arm").at("link_lengths"), json(kPuma560LinkLengthsM));
   EXPECT_FALSE(body.at("arm").contains("chain"));
   EXPECT_EQ(body.at("mpc").size(), 5u);
-  EXPECT_EQ(body.at("solver").size(), 6u);
+  EXPECT_EQ(body.at("solver").size(), 7u);
+  EXPECT_EQ(body.at("solver").at("linear_solver"), "armplan_ldl");
   EXPECT_EQ(body.at("weights").at("R"), json({1.0, 1.0, 1.0}));
 }
 

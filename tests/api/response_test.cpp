@@ -54,7 +54,8 @@ TEST(Response, DirectHasExactlyTheDocumentedMembers) {
   EXPECT_EQ(keys(body), (std::set<std::string>{"method", "status", "steps", "dt", "controls", "joints", "end_effector",
                                                "distance_to_target", "final_distance", "min_clearance", "cost",
                                                "solver", "timing"}));
-  EXPECT_EQ(keys(body.at("solver")), (std::set<std::string>{"iterations", "status", "starts", "chosen_start"}));
+  EXPECT_EQ(keys(body.at("solver")), (std::set<std::string>{"iterations", "status", "starts", "chosen_start",
+                                                            "linear_solver", "linear_solver_fallbacks"}));
   EXPECT_EQ(keys(body.at("timing")), (std::set<std::string>{"solve_ms", "total_ms"}));
   EXPECT_EQ(keys(body.at("solver").at("starts").at(0)),
             (std::set<std::string>{"name", "status", "ipopt_status", "iterations", "cost", "solve_ms"}));
@@ -71,7 +72,8 @@ TEST(Response, MpcAddsReachedAndPerStepFigures) {
                                                "distance_to_target", "final_distance", "min_clearance", "cost",
                                                "reached", "solver", "timing"}));
   EXPECT_EQ(keys(body.at("solver")),
-            (std::set<std::string>{"iterations", "status", "step_iterations", "starts", "chosen_start"}));
+            (std::set<std::string>{"iterations", "status", "step_iterations", "starts", "chosen_start", "linear_solver",
+                                   "linear_solver_fallbacks"}));
   EXPECT_EQ(keys(body.at("timing")), (std::set<std::string>{"solve_ms", "total_ms", "step_solve_ms"}));
   EXPECT_EQ(body.at("reached"), true);
   EXPECT_EQ(body.at("status"), "reached");

@@ -3,6 +3,7 @@
 #include "common/plan_checks.hpp"
 
 #include <cmath>
+#include <cstdlib>
 
 namespace armplan::testing {
 namespace {
@@ -66,6 +67,16 @@ Arm seven_joint_arm() {
                   rot(Axis::y, 3, -1.0), tr(Axis::z, 0.3), rot(Axis::z, 4), rot(Axis::y, 5), tr(Axis::x, 0.1),
                   rot(Axis::x, 6), tr(Axis::z, 0.15)};
   return limits(c, 2.9, 1.0);
+}
+
+PlanRequest with_test_time_limit(PlanRequest request) {
+  if (std::getenv("ARMPLAN_TEST_SANITIZED")) request.solver.time_limit_ms = 3.6e6;
+  return request;
+}
+
+PlanRequest with_solver(PlanRequest request, LinearSolver solver) {
+  request.solver.linear_solver = solver;
+  return request;
 }
 
 PlanRequest seed_request(Method method) {

@@ -27,6 +27,15 @@ inline void PrintTo(const CatalogueEntry& e, std::ostream* os) { *os << e.name; 
 // The seed scenario of ../shared/examples (start (-45, -45, -60) deg, two spheres of 0.1 m).
 PlanRequest seed_request(Method method);
 
+// For requests that stay in-process (never serialised: the contract caps time_limit_ms at 60 s):
+// under the sanitizers (ARMPLAN_TEST_SANITIZED), where the solver is 5-30x slower and a 2-core CI
+// machine runs two tests at once, an hour instead, so that a plan is judged on its merits and not
+// on the machine's load. ctest's per-test timeout still catches a hang.
+PlanRequest with_test_time_limit(PlanRequest request);
+
+// The request with this linear solver.
+PlanRequest with_solver(PlanRequest request, LinearSolver solver);
+
 // A seeded random PUMA 560 problem: a start, a reachable target (FK of a random configuration)
 // and 0-3 spheres near the straight line between their end effectors (at a fraction
 // along_min + along_span * u of the way, jittered by up to jitter_m / 2 per axis); redrawn until

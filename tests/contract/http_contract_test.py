@@ -500,10 +500,14 @@ def check_final_metrics(doc, server):
         ("armplan_workers_busy", ()): 0,
         ("armplan_queue_depth", ()): 0,
         ("armplan_draining", ()): 0,
+        ("armplan_plans_by_linear_solver_total", (("linear_solver", "mumps"),)): 0,
+        ("armplan_linear_solver_fallbacks_total", ()): 0,
     }
     for (name, labels), want in expect.items():
         got = metric(families, name, **dict(labels))
         check(got == want, f"metrics: {name}{dict(labels)} = {got}, want {want}")
+    ldl = metric(families, "armplan_plans_by_linear_solver_total", linear_solver="armplan_ldl")
+    check(ldl is not None and ldl >= 1, f"metrics: plans factorised with armplan_ldl ({ldl})")
     for name in ("armplan_plan_queue_seconds", "armplan_plan_solve_seconds", "armplan_ipopt_iterations"):
         for method in ("direct", "mpc"):
             c = metric(families, name + "_count", family=name, method=method)

@@ -11,3 +11,10 @@ add_executable(kkt_unavailable_tests unavailable_test.cpp)
 target_link_libraries(kkt_unavailable_tests PRIVATE armplan_solver armplan_test_support GTest::gtest_main ${CMAKE_DL_LIBS})
 armplan_warnings(kkt_unavailable_tests)
 gtest_discover_tests(kkt_unavailable_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# Against the test build of libhsl.so that fails every factorisation: the fallback to MUMPS.
+add_executable(kkt_fallback_tests fallback_test.cpp)
+target_link_libraries(kkt_fallback_tests PRIVATE armplan_solver armplan_test_support GTest::gtest_main ${CMAKE_DL_LIBS})
+armplan_use_hsl(kkt_fallback_tests hsl_failing)
+armplan_warnings(kkt_fallback_tests)
+gtest_discover_tests(kkt_fallback_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -17,10 +17,7 @@
 namespace armplan {
 namespace {
 
-PlanRequest with_solver(PlanRequest r, LinearSolver s) {
-  r.solver.linear_solver = s;
-  return r;
-}
+using testing::with_solver;
 
 TEST(IpoptLdl, LoadsOurLibrary) {
   Planner planner;
@@ -56,7 +53,7 @@ std::vector<Case> cases() {
 class IpoptLdlCatalogue : public ::testing::TestWithParam<Case> {};
 
 TEST_P(IpoptLdlCatalogue, SamePathAsMumps) {
-  PlanRequest request = GetParam().entry.request;
+  PlanRequest request = testing::with_test_time_limit(GetParam().entry.request);
   request.method = GetParam().method;
   Planner mumps_planner, ldl_planner;
   const PlanResult mumps = mumps_planner.plan(with_solver(request, LinearSolver::mumps));
@@ -102,7 +99,8 @@ TEST(IpoptLdl, RandomProblemsSameOutcomeAsMumps) {
   std::mt19937_64 rng(20240604);
   const int count = std::getenv("ARMPLAN_TEST_SANITIZED") ? 4 : 24;
   for (int i = 0; i < count; ++i) {
-    PlanRequest request = testing::random_puma_request(rng, i % 3 == 0 ? Method::mpc : Method::direct);
+    PlanRequest request =
+        testing::with_test_time_limit(testing::random_puma_request(rng, i % 3 == 0 ? Method::mpc : Method::direct));
     request.solver.starting_strategy = StartingStrategy::zero_controls;
     Planner mumps_planner, ldl_planner;
     const PlanResult mumps = mumps_planner.plan(with_solver(request, LinearSolver::mumps));

@@ -1,27 +1,33 @@
-// An executable linked without the rpath to libhsl.so: LinearSolver::armplan_ldl must fail
-// cleanly (a status and a message, not Ipopt's Invalid_Option or an exit), and MUMPS keeps working.
+// An executable linked without the rpath to libhsl.so: armplan_ldl (the default) cannot be loaded,
+// so plans use MUMPS and say so -- never Ipopt's Invalid_Option, an exit, or a failed plan.
 #include <dlfcn.h>
 #include <gtest/gtest.h>
 
 #include "common/catalogue.hpp"
+#include "common/plan_checks.hpp"
 
 namespace armplan {
 namespace {
 
-TEST(IpoptLdlUnavailable, FailsWithAMessageAndMumpsStillWorks) {
+TEST(IpoptLdlUnavailable, PlansWithMumpsAndSaysSo) {
   if (void* h = dlopen("libhsl.so", RTLD_NOW)) {
     dlclose(h);
     GTEST_SKIP() << "a libhsl.so is on this machine's library path";
   }
+  EXPECT_NE(armplan_ldl_unavailable_reason().find("libhsl.so"), std::string::npos)
+      << armplan_ldl_unavailable_reason();
   PlanRequest request = testing::seed_request(Method::direct);
   request.solver.max_starts = 1;
-  request.solver.linear_solver = LinearSolver::armplan_ldl;
+  ASSERT_EQ(request.solver.linear_solver, LinearSolver::armplan_ldl);  // the default
   Planner planner;
   const PlanResult r = planner.plan(request);
-  EXPECT_EQ(r.status, PlanStatus::numerical_failure);
-  EXPECT_NE(r.message.find("armplan_ldl unavailable"), std::string::npos) << r.message;
+  ASSERT_EQ(r.status, PlanStatus::optimal) << r.message;
+  EXPECT_EQ(r.linear_solver, LinearSolver::mumps);
+  EXPECT_EQ(r.linear_solver_fallbacks, 0);
+  EXPECT_TRUE(testing::plan_violations(request, r).empty());
   request.solver.linear_solver = LinearSolver::mumps;
-  EXPECT_EQ(planner.plan(request).status, PlanStatus::optimal);
+  const PlanResult m = planner.plan(request);
+  EXPECT_TRUE(testing::bitwise_equal(m.controls_rad_s, r.controls_rad_s));
 }
 
 }  // namespace

@@ -137,6 +137,25 @@ TEST(Server, PlansTheSeedWithBothMethods) {
   }
 }
 
+// Workers whose armplan_ldl fails every factorisation: each solve is repeated with MUMPS, the plan
+// still holds and says so, and /metrics counts the fallbacks.
+TEST(Server, LinearSolverFallbacksAreReportedAndCounted) {
+  ServerConfig c = test_config(1, 4);
+  c.worker_executable = ARMPLAN_FAILING_KKT_WORKER_PATH;
+  Running s(c);
+  json request = example("seed-direct.json");
+  request["solver"]["max_starts"] = 2;
+  const httplib::Result r = s.post(request);
+  expect_plan_holds(request, r);
+  const json body = body_of(r);
+  EXPECT_EQ(body["solver"].value("linear_solver", ""), "armplan_ldl");
+  EXPECT_EQ(body["solver"].value("linear_solver_fallbacks", -1), 2);
+  const httplib::Result m = s.client().Get("/metrics");
+  ASSERT_TRUE(m);
+  EXPECT_NE(m->body.find("\narmplan_linear_solver_fallbacks_total 2\n"), std::string::npos) << m->body;
+  EXPECT_NE(m->body.find("armplan_plans_by_linear_solver_total{linear_solver=\"armplan_ldl\"} 1\n"), std::string::npos);
+}
+
 // Over HTTP too, the seed plans hold under the independent checker of ../shared/tools.
 TEST(Server, SeedPlansPassVerifyPlan) {
   const std::string checker = std::string(ARMPLAN_SOURCE_DIR) + "/../shared/tools/verify_plan.py";

@@ -23,7 +23,7 @@ std::vector<Case> cases() {
 class CatalogueTest : public ::testing::TestWithParam<Case> {};
 
 TEST_P(CatalogueTest, PlanHoldsAndGetsThere) {
-  PlanRequest request = GetParam().entry.request;
+  PlanRequest request = testing::with_test_time_limit(GetParam().entry.request);
   request.method = GetParam().method;
   Planner planner;
   const PlanResult result = planner.plan(request);
@@ -57,7 +57,7 @@ INSTANTIATE_TEST_SUITE_P(BothMethods, CatalogueTest, ::testing::ValuesIn(cases()
 class TerminalWeightTest : public ::testing::TestWithParam<testing::CatalogueEntry> {};
 
 TEST_P(TerminalWeightTest, MpcReachesWhereItCan) {
-  PlanRequest request = GetParam().request;
+  PlanRequest request = testing::with_test_time_limit(GetParam().request);
   request.method = Method::mpc;
   Planner planner;
   const PlanResult plain = planner.plan(request);

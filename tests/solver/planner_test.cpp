@@ -137,7 +137,7 @@ TEST(Planner, MpcAlreadyThereAppliesNoControl) {
 
 TEST(Planner, MultiStartNeverWorseThanZeroControls) {
   for (const auto& entry : testing::problem_catalogue()) {
-    PlanRequest r = entry.request;
+    PlanRequest r = testing::with_test_time_limit(entry.request);
     r.method = Method::direct;
     Planner planner;
     const PlanResult best = planner.plan(r);

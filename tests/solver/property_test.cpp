@@ -10,7 +10,7 @@ namespace armplan {
 namespace {
 
 PlanRequest random_request(std::mt19937_64& rng, Method method) {
-  PlanRequest r = testing::random_puma_request(rng, method);
+  PlanRequest r = testing::with_test_time_limit(testing::random_puma_request(rng, method));
   r.mpc.max_steps = 80;
   return r;
 }

@@ -18,7 +18,16 @@ ARMPLAN_HSL_EXPORT void ma27ad_(int* n, int* nz, const int* irn, const int* jcn,
 ARMPLAN_HSL_EXPORT void ma27bd_(int* n, int* nz, const int* irn, const int* jcn, double* a, int* la, int* iw,
                                 int* liw, int* ikeep, int* /*nsteps*/, int* maxfrt, int* /*iw1*/, int* /*icntl*/,
                                 double* cntl, int* info) {
+#ifdef ARMPLAN_KKT_FAIL_EVERY_FACTORISATION
+  // The test build (libhsl.so in lib-failing/): every factorisation fails fatally, so that the
+  // planner's fallback to MUMPS is exercised end to end through a real Ipopt.
+  (void)n, (void)nz, (void)irn, (void)jcn, (void)a, (void)la, (void)iw, (void)liw, (void)ikeep, (void)maxfrt,
+      (void)cntl;
+  for (int i = 0; i < 20; ++i) info[i] = 0;
+  info[0] = -10;
+#else
   armplan::kkt::ma27_factor(*n, *nz, irn, jcn, a, *la, iw, *liw, ikeep, maxfrt, cntl, info);
+#endif
 }
 
 ARMPLAN_HSL_EXPORT void ma27cd_(int* n, double* a, int* /*la*/, int* iw, int* /*liw*/, double* /*w*/,

@@ -36,6 +36,9 @@ class Metrics {
   void count_request(const std::string& route, int http_status);
   // One plan that reached a worker: its wait in the queue and its solve, by method.
   void observe_plan(const std::string& method, double queue_s, double solve_s, int iterations, const std::string& outcome);
+  // The linear solver a plan factorised with ("armplan_ldl" | "mumps"; empty: the planner did not
+  // run) and how many of its solves fell back to MUMPS.
+  void observe_linear_solver(const std::string& linear_solver, int fallbacks);
   void observe_queue_timeout();
   void count_worker_restart(const std::string& reason);
   void count_overload();
@@ -47,7 +50,8 @@ class Metrics {
   std::map<std::string, Histogram> queue_seconds_, solve_seconds_, iterations_;
   std::map<std::pair<std::string, std::string>, unsigned long long> plans_;
   std::map<std::string, unsigned long long> restarts_;
-  unsigned long long overloads_ = 0, queue_timeouts_ = 0;
+  std::map<std::string, unsigned long long> linear_solver_plans_;
+  unsigned long long overloads_ = 0, queue_timeouts_ = 0, linear_solver_fallbacks_ = 0;
 };
 
 }  // namespace armplan::server

@@ -42,6 +42,8 @@ struct JobAnswer {
   std::string method;       // "direct" | "mpc", empty if unknown
   std::string plan_status;  // PlanStatus name when the planner ran
   int iterations = 0;
+  std::string linear_solver;        // what Ipopt factorised with, when the planner ran
+  int linear_solver_fallbacks = 0;  // solves repeated with MUMPS
   double queue_ms = 0.0;
   double solve_ms = 0.0;
   bool reached_worker = false;

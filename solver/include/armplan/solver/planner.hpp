@@ -1,9 +1,11 @@
 #pragma once
 // The planner: one object per worker, reused across plans (it keeps its Ipopt application and its
-// problem structures). Not thread-safe: use one Planner per thread. Note that Debian's Ipopt 3.11
-// with MUMPS is not reentrant across threads of one process either (see the README).
+// problem structures). Not thread-safe: use one Planner per thread. Planners in several threads run
+// in parallel with armplan_ldl; MUMPS solves (Debian's MUMPS is not reentrant) take a process-wide
+// lock, so they are safe in threads but serial.
 
 #include <memory>
+#include <string>
 
 #include "armplan/solver/problem.hpp"
 #include "armplan/solver/result.hpp"
@@ -24,6 +26,10 @@ struct PlanRequest {
 // (invalid_problem, start_out_of_limits, start_in_collision, target_in_collision), the message and,
 // where one joint or obstacle is to blame, violation.index.
 std::optional<PlanResult> check_request(const PlanRequest& request);
+
+// Empty when armplan_ldl can be used in this process (libhsl.so loaded, once, thread-safely),
+// otherwise why not; plans asking for it then use MUMPS.
+const std::string& armplan_ldl_unavailable_reason();
 
 class Planner {
  public:

@@ -34,9 +34,11 @@ enum class StartingStrategy {
   multi_start,    // zero controls plus straight joint paths to inverse-kinematics solutions; best wins
 };
 
-// The linear solver of Ipopt's KKT systems. armplan_ldl is armplan's own LDL' behind Ipopt's MA27
-// interface (solver/kkt, libhsl.so found at run time through the executable's DT_RPATH, the
-// system path or LD_LIBRARY_PATH); opt-in for now.
+// The linear solver of Ipopt's KKT systems. armplan_ldl (the default) is armplan's own LDL' behind
+// Ipopt's MA27 interface (solver/kkt, libhsl.so found at run time through the executable's DT_RPATH,
+// the system path or LD_LIBRARY_PATH). Where that library cannot be loaded, plans use MUMPS and say
+// so (PlanResult::linear_solver); a solve whose step computation breaks down with armplan_ldl is
+// repeated with MUMPS (PlanResult::linear_solver_fallbacks).
 enum class LinearSolver { mumps, armplan_ldl };
 
 struct SolverSettings {
@@ -48,7 +50,7 @@ struct SolverSettings {
   // Squared-distance constraints are ||T - c||^2 >= (r + margin)^2; a small margin absorbs the
   // solver's tolerance so that the reported clearance is never negative.
   double obstacle_margin_m = 1e-6;
-  LinearSolver linear_solver = LinearSolver::mumps;
+  LinearSolver linear_solver = LinearSolver::armplan_ldl;
 };
 
 struct DirectSettings {

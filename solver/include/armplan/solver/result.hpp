@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "armplan/solver/problem.hpp"
+
 namespace armplan {
 
 enum class Method { direct, mpc };
@@ -28,6 +30,7 @@ enum class PlanStatus {
 
 const char* to_string(PlanStatus status);
 const char* to_string(Method method);
+const char* to_string(LinearSolver solver);
 // True for the statuses that come with a usable plan.
 bool is_plan(PlanStatus status);
 
@@ -76,6 +79,13 @@ struct PlanResult {
   int failed_step = -1;  // mpc: index of the step whose solve failed
   std::vector<StartReport> starts;  // direct (and mpc's first step): every initial guess tried
   int chosen_start = -1;            // index into starts of the plan returned
+
+  // The linear solver Ipopt factorised with: the one requested, or mumps when armplan_ldl's
+  // libhsl.so cannot be loaded in this process.
+  LinearSolver linear_solver = LinearSolver::mumps;
+  // Ipopt solves (starts, MPC steps, retries) repeated with MUMPS because the step computation broke
+  // down with armplan_ldl; 0 in the normal case.
+  int linear_solver_fallbacks = 0;
 };
 
 }  // namespace armplan
