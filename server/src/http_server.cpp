@@ -17,6 +17,10 @@ namespace {
 
 constexpr const char* kJson = "application/json";
 constexpr int kRetryAfterSeconds = 1;
+// At shutdown, the listener stays open until no request has arrived for this long: connections a
+// client opened before the signal (still in the accept backlog, or being read) are answered -- a
+// plan, or a retriable 503 -- instead of being reset when the listening socket closes.
+constexpr auto kAcceptQuietPeriod = std::chrono::milliseconds(250);
 
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
@@ -100,6 +104,7 @@ void PlanServer::install_routes() {
   // Before the body is read: refuse what is too large by its Content-Length, so that a huge body
   // is never buffered (a chunked body is cut off by POST /v1/plan's reader at the limit).
   s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+    last_arrival_ns_ = Clock::now().time_since_epoch().count();
     if (req.has_header("Content-Length")) {
       const long long length = std::atoll(req.get_header_value("Content-Length").c_str());
       if (length > config_.max_body_bytes) {
@@ -310,9 +315,14 @@ bool PlanServer::shutdown() {
     const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                              std::chrono::duration<double, std::milli>(config_.drain_timeout_ms));
     drained = pool_->wait_idle(deadline);
-    // Handlers that got their answer are still writing it: give them until the deadline.
-    while (in_flight_.load() > 0 && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    drained = drained && in_flight_.load() == 0;
+    // Handlers that got their answer are still writing it, and late arrivals get their 503: give
+    // them until the deadline.
+    auto quiet = [&] {
+      const Clock::time_point last{Clock::duration{static_cast<Clock::rep>(last_arrival_ns_.load())}};
+      return in_flight_.load() == 0 && Clock::now() - last >= kAcceptQuietPeriod;
+    };
+    while (!quiet() && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    drained = drained && in_flight_.load() == 0 && pool_->queue_depth() == 0;
   }
   if (http_) http_->stop();
   if (listener_.joinable()) listener_.join();

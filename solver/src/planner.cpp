@@ -161,6 +161,19 @@ struct Planner::Impl {
   // The linear solver Ipopt's current algorithm object was built with: ReOptimizeTNLP reuses that
   // object, so a re-optimisation is only possible while the solver has not changed.
   std::optional<LinearSolver> built_with;
+  // What the options list holds now: options persist in the application, so a solve whose options
+  // are those of the last one (every warm MPC step) does not set them again (~2% of a warm step).
+  struct OptionsKey {
+    double tolerance;
+    int max_iterations;
+    LinearSolver linear_solver;
+    bool warm;
+    bool operator==(const OptionsKey& o) const {
+      return tolerance == o.tolerance && max_iterations == o.max_iterations && linear_solver == o.linear_solver &&
+             warm == o.warm;
+    }
+  };
+  std::optional<OptionsKey> options_set;
 
   Impl() {
     // No console journal: Ipopt must never print to a server's or the CLI's stdout.
@@ -171,6 +184,9 @@ struct Planner::Impl {
   }
 
   void set_options(const SolverSettings& s, LinearSolver linear_solver, bool warm) {
+    const OptionsKey key{s.tolerance, s.max_iterations, linear_solver, warm};
+    if (options_set && *options_set == key) return;
+    options_set = key;
     // Options persist in a reused application: every solve sets all that it relies on.
     Ipopt::SmartPtr<Ipopt::OptionsList> o = app->Options();
     o->SetNumericValue("tol", s.tolerance);

@@ -132,7 +132,7 @@ TEST(Client, ParsesAPlanAndSendsTheSerialisedRequest) {
   EXPECT_FALSE(got[0].request_id.empty());
   // What went over the wire is the request, exactly.
   const api::Expected<PlanRequest> sent = api::parse_plan_request(got[0].body);
-  ASSERT_TRUE(sent.has_value()) << got[0].body;
+  ASSERT_TRUE(sent.has_value()) << sent.error().message << " at " << sent.error().field << ": " << got[0].body;
   EXPECT_EQ(api::serialize_plan_request(*sent), api::serialize_plan_request(request));
 }
 
@@ -203,13 +203,14 @@ TEST(Client, AnErrorWithoutFieldOrRequestIdIsParsed) {
 }
 
 TEST(Client, ANonContractErrorBodyIsAnInvalidResponse) {
-  ScriptedServer server({Canned{502, "<html>Bad Gateway</html>", {}, 0, true, "text/html"}});
+  ScriptedServer server({Canned{500, "<html>Internal Server Error</html>", {}, 0, true, "text/html"}});
   Client client(fast(server.url()));
   const ClientResult<PlanReply> reply = client.plan(seed());
   ASSERT_FALSE(reply.has_value());
   EXPECT_EQ(reply.error().code, kInvalidResponse);
-  EXPECT_EQ(reply.error().http_status, 502);
-  EXPECT_EQ(reply.error().details.at("body"), "<html>Bad Gateway</html>");
+  EXPECT_EQ(reply.error().http_status, 500);
+  EXPECT_FALSE(reply.error().retriable);
+  EXPECT_EQ(reply.error().details.at("body"), "<html>Internal Server Error</html>");
   EXPECT_EQ(server.count(), 1u);
 }
 
@@ -262,6 +263,18 @@ TEST(Client, UnavailableGivesUpAfterMaxAttemptsWithTheLastError) {
   EXPECT_EQ(reply.error().attempts, 4);
   EXPECT_TRUE(reply.error().retriable);
   EXPECT_EQ(server.count(), 4u);
+}
+
+// A proxy in front of the service (nginx) answers 502 with its own HTML when it reached no replica.
+TEST(Client, AProxys502IsRetriedThenThePlanArrives) {
+  Canned bad_gateway = testing::respond(502, "<html><body>502 Bad Gateway</body></html>");
+  bad_gateway.content_type = "text/html";
+  ScriptedServer server({bad_gateway, ok()});
+  Client client(fast(server.url()));
+  const ClientResult<PlanReply> reply = client.plan(seed());
+  ASSERT_TRUE(reply.has_value()) << reply.error().message;
+  EXPECT_EQ(reply.value().attempts, 2);
+  EXPECT_EQ(server.count(), 2u);
 }
 
 TEST(Client, OtherStatusesAreNeverRetried) {

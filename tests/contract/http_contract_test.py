@@ -153,7 +153,8 @@ def long_direct(source, time_limit_ms):
 def endless_mpc(source, time_limit_ms):
     """An MPC rollout that only its time limit ends (504 with the executed trajectory)."""
     req = example(source, "seed-mpc.json")
-    req["mpc"].update(stop_distance=1e-12, max_steps=10000)
+    # A long horizon: 10000 steps never fit in the time limit, even with the fast linear solver.
+    req["mpc"].update(stop_distance=1e-12, max_steps=10000, horizon=60)
     req.setdefault("solver", {})["time_limit_ms"] = time_limit_ms
     return req
 

@@ -26,14 +26,20 @@ struct Child {
   pid_t pid = -1;
   FILE* log = nullptr;  // the server's stderr
   std::vector<json> lines;
+  std::string other;  // what the server wrote that is not a JSON log line (a sanitizer's report, say)
 
-  // The next log line (JSON), or a discarded value at EOF.
+  // The next log line (JSON), or a discarded value at EOF; other output is kept in `other`.
   json next_line() {
     char buf[8192];
-    if (!std::fgets(buf, sizeof buf, log)) return json(json::value_t::discarded);
-    json j = json::parse(buf, nullptr, false);
-    if (!j.is_discarded()) lines.push_back(j);
-    return j;
+    for (;;) {
+      if (!std::fgets(buf, sizeof buf, log)) return json(json::value_t::discarded);
+      json j = json::parse(buf, nullptr, false);
+      if (!j.is_discarded()) {
+        lines.push_back(j);
+        return j;
+      }
+      other += buf;
+    }
   }
 };
 
@@ -55,6 +61,18 @@ Child start_server(const std::vector<std::string>& args) {
   ::close(pipe_fds[1]);
   c.log = ::fdopen(pipe_fds[0], "r");
   return c;
+}
+
+// Polls GET /metrics until it shows both samples (e.g. "armplan_workers_busy 2\n"); false after 120 s.
+bool wait_for_metrics(int port, const std::string& a, const std::string& b) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (std::chrono::steady_clock::now() < until) {
+    httplib::Client http("127.0.0.1", port);
+    const httplib::Result m = http.Get("/metrics");
+    if (m && m->body.find(a) != std::string::npos && m->body.find(b) != std::string::npos) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
 }
 
 json example(const std::string& name) {
@@ -94,18 +112,24 @@ TEST(ServerBinary, ServesAndDrainsOnSigterm) {
       return http.Post("/v1/plan", {{"X-Request-Id", "drain-" + std::to_string(i)}}, request.dump(), "application/json");
     }));
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // SIGTERM once all three are in the server's hands (two solving, one queued): under the
+  // sanitizers the workers' start-up can keep the listener from accepting for longer than any
+  // fixed sleep, and a request still in the accept backlog is not "in flight".
+  ASSERT_TRUE(wait_for_metrics(port, "armplan_workers_busy 2\n", "armplan_queue_depth 1\n"));
   ASSERT_EQ(::kill(c.pid, SIGTERM), 0);
   for (auto& f : answers) {
     const httplib::Result r = f.get();
-    ASSERT_TRUE(r) << "a request in flight was dropped";
-    EXPECT_EQ(r->status, 200) << r->body.substr(0, 200);
+    EXPECT_TRUE(r) << "a request in flight was dropped: " << httplib::to_string(r.error());
+    if (r) {
+      EXPECT_EQ(r->status, 200) << r->body.substr(0, 200);
+    }
   }
   int status = 0;
   ASSERT_EQ(::waitpid(c.pid, &status, 0), c.pid);
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
   while (!c.next_line().is_discarded()) {
   }
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << "status " << status << "; the server's other output:\n" << c.other.substr(0, 20000);
   std::fclose(c.log);
   int plans = 0;
   bool drained = false;

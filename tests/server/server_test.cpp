@@ -51,6 +51,8 @@ json endless_mpc(double time_limit_ms) {
   json j = example("seed-mpc.json");
   j["mpc"]["stop_distance"] = 1e-12;
   j["mpc"]["max_steps"] = 10000;
+  // Long enough that 10000 steps never fit in the time limit, even with the fast linear solver.
+  j["mpc"]["horizon"] = 60;
   j["solver"]["time_limit_ms"] = std::min(time_limit_ms, 60000.0);
   return j;
 }
@@ -345,7 +347,12 @@ TEST(Server, ShutdownDrainsWhatIsInFlight) {
   const json request = example("seed-mpc.json");
   std::vector<std::future<httplib::Result>> answers;
   for (int i = 0; i < 4; ++i) answers.push_back(std::async(std::launch::async, [&] { return s.post(request); }));
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  // Shut down once all four are in the server's hands (two solving, two queued): a fixed sleep is
+  // not enough under the sanitizers, where the listener may not have accepted them yet.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!(s.server.pool().busy() == 2 && s.server.pool().queue_depth() == 2) && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_EQ(s.server.pool().queue_depth(), 2);
   auto stopping = std::async(std::launch::async, [&] { return s.server.shutdown(); });
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_TRUE(s.server.draining());

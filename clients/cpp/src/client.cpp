@@ -51,7 +51,7 @@ std::optional<ParsedUrl> parse_base_url(const std::string& url) {
   return out;
 }
 
-bool is_retriable_status(int status) { return status == 429 || status == 503; }
+bool is_retriable_status(int status) { return status == 429 || status == 502 || status == 503; }
 
 // The transport failures that mean "no response came, the request may never have been seen": retried.
 // TLS set-up errors, cancellation and the like are configuration problems that a retry cannot fix.
@@ -187,7 +187,8 @@ ClientError error_from_reply(const RawReply& reply) {
   e.http_status = reply.http_status;
   e.request_id = !body_request_id.empty() ? body_request_id : reply.request_id;
   e.attempts = reply.attempts;
-  e.retriable = parsed && is_retriable_status(reply.http_status);
+  // A proxy's 502 carries the proxy's body, not ours: still transient.
+  e.retriable = (parsed || reply.http_status == 502) && is_retriable_status(reply.http_status);
   e.retry_after_s = reply.retry_after_s;
   return e;
 }

@@ -29,8 +29,9 @@ class PlanServer {
   int port() const { return port_; }
 
   // Graceful shutdown: /readyz and new plans answer 503 from now on; then waits up to the drain
-  // timeout for queued and running plans, stops listening and stops the workers. Returns whether
-  // everything in flight was answered within the timeout.
+  // timeout for queued and running plans and until no request has arrived for 250 ms (so that
+  // connections opened before the signal are answered, not reset), stops listening and stops the
+  // workers. Returns whether everything in flight was answered within the timeout.
   bool shutdown();
   bool draining() const { return draining_.load(); }
 
@@ -48,6 +49,7 @@ class PlanServer {
   int port_ = -1;
   std::atomic<bool> draining_{false};
   std::atomic<int> in_flight_{0};
+  std::atomic<long long> last_arrival_ns_{0};  // steady clock, ns since its epoch
   std::atomic<bool> stopped_{false};
 };
 

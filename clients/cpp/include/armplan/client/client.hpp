@@ -4,7 +4,8 @@
 // writes JSON or HTTP by hand.
 //
 // Retry policy (one call = at most max_attempts attempts, all with the same X-Request-Id):
-//   - retried: 429 overloaded and 503 shutting_down, and transport failures where no response came
+//   - retried: 429 overloaded and 503 shutting_down, 502 (a proxy in front of the service could not
+//     reach a replica; its body need not be ours), and transport failures where no response came
 //     (connection refused or reset, the server closing mid-request). A plan is a pure function of its
 //     request and the service keeps no state between requests, so resending a POST can never do
 //     anything twice that matters: it is safe.
@@ -15,7 +16,7 @@
 //     multiply the wait).
 //   - wait before retry r (r = 1, 2, ...): "full jitter", uniform in [0, min(backoff_max_ms,
 //     backoff_initial_ms * 2^(r-1))]. A Retry-After of s seconds (delta-seconds; an HTTP date is
-//     ignored) is a floor: the wait is max(jittered, 1000 s). When that floor exceeds backoff_max_ms
+//     ignored) is a floor: the wait is max(jittered, 1000 * s ms). When that floor exceeds backoff_max_ms
 //     the client gives up at once with that response's error rather than retry before the server
 //     asked or wait longer than the caller allowed (ClientError::retry_after_s says how long).
 //
