@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "armplan/solver/heap.hpp"
 #include "common/catalogue.hpp"
 #include "common/plan_checks.hpp"
 
@@ -91,6 +92,7 @@ double median(std::vector<double> v) {
 int main(int argc, char** argv) {
   const int plans = argc > 1 ? std::max(1, std::atoi(argv[1])) : 60;
   const int rounds = argc > 2 ? std::max(1, std::atoi(argv[2])) : 5;
+  armplan::configure_process_heap();  // as armplan-worker does; inherited by the forked children
   std::printf("%-12s %-10s %8s %12s %12s %9s %s\n", "solver", "design", "workers", "plans/s", "per plan ms",
               "2 vs 1", "all optimal and identical");
   bool everything_good = true;
