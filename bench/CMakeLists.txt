@@ -8,6 +8,7 @@ armplan_warnings(armplan_starts_study)
 
 add_executable(armplan_load load_generator.cpp)
 target_link_libraries(armplan_load PRIVATE PkgConfig::CPPHTTPLIB nlohmann_json::nlohmann_json Threads::Threads)
+target_include_directories(armplan_load PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # common/percentile.hpp
 armplan_warnings(armplan_load)
 
 add_executable(armplan_workers_study workers_study.cpp)

@@ -23,6 +23,8 @@
 
 #include <httplib.h>
 
+#include "common/percentile.hpp"
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -32,14 +34,7 @@ struct Sample {
   double client_ms = 0, solve_ms = 0, queue_ms = 0;
 };
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double rank = p / 100.0 * static_cast<double>(v.size() - 1);
-  const size_t lo = static_cast<size_t>(rank);
-  const size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (v[hi] - v[lo]) * (rank - static_cast<double>(lo));
-}
+using armplan::testing::percentile;
 
 struct Args {
   std::string host = "127.0.0.1";

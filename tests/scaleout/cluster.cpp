@@ -69,6 +69,9 @@ std::vector<nlohmann::json> json_lines(const std::string& path) {
   return out;
 }
 
+
+}  // namespace
+
 int get_status(const std::string& base_url, const std::string& path) {
   ClientOptions o;
   o.base_url = base_url;
@@ -79,8 +82,6 @@ int get_status(const std::string& base_url, const std::string& path) {
   const ClientResult<RawReply> r = client.get(path);
   return r ? r->http_status : 0;
 }
-
-}  // namespace
 
 int free_loopback_port() {
   const int fd = ::socket(AF_INET, SOCK_STREAM, 0);

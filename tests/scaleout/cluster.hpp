@@ -53,6 +53,9 @@ std::optional<int> wait_exit(pid_t pid, std::chrono::milliseconds timeout);
 // "exit 0", "signal 9 (Killed)", ...
 std::string describe_wait_status(int status);
 
+// GET `path` at base_url ("http://host:port"), one attempt: the HTTP status, 0 without an answer.
+int get_status(const std::string& base_url, const std::string& path);
+
 class Cluster {
  public:
   explicit Cluster(ClusterOptions options);

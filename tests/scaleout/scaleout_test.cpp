@@ -130,14 +130,7 @@ std::vector<pid_t> workers_of(pid_t server) {
 
 // GET `path` on replica i itself, one attempt: the HTTP status, 0 without an answer.
 int replica_get_status(const Cluster& cluster, int i, const std::string& path) {
-  ClientOptions o;
-  o.base_url = "http://" + cluster.replica(i).address();
-  o.max_attempts = 1;
-  o.connect_timeout_ms = 1000;
-  o.read_timeout_ms = 5000;
-  Client client(o);
-  const ClientResult<RawReply> r = client.get(path);
-  return r ? r->http_status : 0;
+  return get_status("http://" + cluster.replica(i).address(), path);
 }
 
 std::string describe(const LoadSummary& s, bool with_problems = false) {

@@ -5,9 +5,11 @@
 #include <cstring>
 #include <random>
 #include <sstream>
+#include <utility>
 
 #include "armplan/api/limits.hpp"
 #include "common/catalogue.hpp"
+#include "common/percentile.hpp"
 #include "common/plan_checks.hpp"
 
 namespace armplan::scaleout {
@@ -272,12 +274,7 @@ double latency_percentile_ms(const std::vector<Outcome>& outcomes, double p) {
   std::vector<double> v;
   for (const Outcome& o : outcomes)
     if (o.done && o.plan) v.push_back(1000.0 * (o.end_s - o.start_s));
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double rank = p / 100.0 * static_cast<double>(v.size() - 1);
-  const size_t lo = static_cast<size_t>(rank);
-  const size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (v[hi] - v[lo]) * (rank - static_cast<double>(lo));
+  return testing::percentile(std::move(v), p);
 }
 
 }  // namespace armplan::scaleout
