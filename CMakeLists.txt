@@ -9,6 +9,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(ARMPLAN_WERROR "Treat warnings as errors on armplan's own targets" OFF)
 option(ARMPLAN_BUILD_TESTS "Build the test suite" ON)
 option(ARMPLAN_BUILD_BENCH "Build the benchmarks" ON)
+option(ARMPLAN_TCMALLOC "Link planning executables with tcmalloc (off in the sanitizer presets)" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
@@ -28,6 +29,22 @@ function(armplan_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
   if(ARMPLAN_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+# Ipopt allocates and frees its small vectors and cached results at every iteration: with glibc's
+# malloc that is a fifth of a warm MPC step's instructions. tcmalloc (Debian's libtcmalloc-minimal4)
+# takes 14% off them (README, "Performance"). Linked by file name (the runtime package has no
+# unversioned .so) and --no-as-needed, as nothing references it by symbol.
+if(ARMPLAN_TCMALLOC)
+  find_library(ARMPLAN_TCMALLOC_LIBRARY NAMES libtcmalloc_minimal.so.4 tcmalloc_minimal)
+  if(NOT ARMPLAN_TCMALLOC_LIBRARY)
+    message(FATAL_ERROR "tcmalloc not found: install Debian's libtcmalloc-minimal4 (scripts/setup does) or configure with -DARMPLAN_TCMALLOC=OFF")
+  endif()
+endif()
+function(armplan_use_tcmalloc target)
+  if(ARMPLAN_TCMALLOC)
+    target_link_libraries(${target} PRIVATE "-Wl,--push-state,--no-as-needed" ${ARMPLAN_TCMALLOC_LIBRARY} "-Wl,--pop-state")
   endif()
 endfunction()
 

@@ -27,7 +27,7 @@ RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       build-essential cmake pkg-config \
       coinor-libipopt-dev liblapack-dev libblas-dev \
-      libeigen3-dev nlohmann-json3-dev libspdlog-dev libcpp-httplib-dev \
+      libeigen3-dev nlohmann-json3-dev libspdlog-dev libcpp-httplib-dev libtcmalloc-minimal4 \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
@@ -43,12 +43,13 @@ RUN cmake --preset release -DARMPLAN_BUILD_TESTS=OFF -DARMPLAN_BUILD_BENCH=OFF \
 FROM debian:12-slim
 # Runtime libraries, by what the binaries link (NEEDED): armplan-server libcpp-httplib.so.0.11,
 # libspdlog.so.1.10, libfmt.so.9; armplan-worker libipopt.so.1 (which brings MUMPS, BLAS, LAPACK);
+# the planning executables libtcmalloc_minimal.so.4 (the top-level CMakeLists.txt says why);
 # all libstdc++.so.6 (libc6 and libgcc-s1 are in every Debian root); libhsl.so needs only those.
 # curl: the HEALTHCHECK below. The user has a fixed numeric id so that Kubernetes' runAsNonRoot can
 # verify it (deploy/k8s uses the same 10001).
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      coinor-libipopt1v5 libcpp-httplib0.11 libspdlog1.10 libfmt9 libstdc++6 \
+      coinor-libipopt1v5 libcpp-httplib0.11 libspdlog1.10 libfmt9 libstdc++6 libtcmalloc-minimal4 \
       curl \
  && rm -rf /var/lib/apt/lists/* \
  && groupadd --system --gid 10001 armplan \

@@ -215,7 +215,10 @@ struct Planner::Impl {
       o->SetNumericValue("warm_start_slack_bound_push", 1e-6);
       o->SetNumericValue("warm_start_slack_bound_frac", 1e-6);
       o->SetNumericValue("warm_start_mult_bound_push", 1e-6);
-      o->SetNumericValue("mu_init", 1e-4);
+      // Measured (README, "Performance"): the seed's 142 warm steps take 2.71 Ipopt iterations a
+      // step from mu_init 1e-4, 3.15 from 1e-5, 2.51 from 1e-6 and 2.57 from 1e-7, with the same
+      // steps and cost; a shifted optimum is close to the next one, so a small barrier fits.
+      o->SetNumericValue("mu_init", 1e-6);
     } else {
       o->SetStringValue("warm_start_init_point", "no");
       o->SetNumericValue("mu_init", 0.1);

@@ -97,7 +97,10 @@ try {
       const needed = [...dyn.matchAll(/\(NEEDED\)\s+Shared library: \[([^\]]+)\]/g)].map((x) => x[1]);
       const ldd = run("ldd", [f]);
       for (const lib of needed) {
-        const path = ldd.match(new RegExp(`^\\s*${lib.replace(/[.+]/g, "\\$&")} => (\\S+)`, "m"))?.[1];
+        const quoted = lib.replace(/[.+]/g, "\\$&");
+        // ldd names the dynamic loader (NEEDED by a library with dynamic TLS) by its path alone.
+        const path = ldd.match(new RegExp(`^\\s*${quoted} => (\\S+)`, "m"))?.[1] ??
+          ldd.match(new RegExp(`^\\s*(/\\S*/${quoted}) \\(`, "m"))?.[1];
         const pkg = path ? owner(path) : undefined;
         const bare = pkg?.replace(/:.*$/, "");
         checks.ok(bare && (installed.has(bare) || base.has(bare)),

@@ -458,5 +458,68 @@ TEST(Ldl, ConcurrentFactorisationsMatchSerial) {
   for (int i = 0; i < 4; ++i) EXPECT_TRUE(serial[static_cast<size_t>(i)] == parallel[static_cast<size_t>(i)]);
 }
 
+// Each thread keeps the last pattern it analysed and factorised (ma27.cpp): whatever came before,
+// a result must be the one a thread with empty caches computes, bit for bit.
+template <class F>
+auto in_a_fresh_thread(F f) {
+  decltype(f()) out;
+  std::thread([&] { out = f(); }).join();
+  return out;
+}
+
+TEST(Ldl, PatternCachesNeverChangeAResult) {
+  std::mt19937_64 rng(12);
+  const Dense k1 = shooting_kkt(rng, 20, 3, 2, 2.0);
+  const Triplets t1 = to_triplets(k1, rng);
+  Triplets t2 = t1;  // the same pattern, other values
+  for (double& v : t2.val) v *= 1.0 + 0.5 * std::uniform_real_distribution<double>(-1.0, 1.0)(rng);
+  const Triplets other = to_triplets(random_kkt(rng, 30, 12, false, true), rng);
+  Triplets moved = t1;  // the same sizes, one entry moved (a new pattern in an equal-sized array)
+  for (size_t e = 0; e < moved.irn.size(); ++e)
+    if (moved.irn[e] != moved.jcn[e]) {
+      moved.irn[e] = moved.jcn[e] == 1 ? 2 : 1;
+      break;
+    }
+  const Eigen::VectorXd b1 = Eigen::VectorXd::Random(t1.n), b2 = Eigen::VectorXd::Random(other.n);
+  const std::vector<std::pair<const Triplets*, const Eigen::VectorXd*>> sequence = {
+      {&t1, &b1}, {&other, &b2}, {&t2, &b1}, {&t1, &b1}, {&t2, &b1}, {&moved, &b1}, {&t1, &b1}};
+  for (size_t k = 0; k < sequence.size(); ++k) {
+    const Outcome cached = ipopt_sequence(*sequence[k].first, *sequence[k].second);
+    const Outcome fresh = in_a_fresh_thread([&] { return ipopt_sequence(*sequence[k].first, *sequence[k].second); });
+    EXPECT_EQ(cached.flag, fresh.flag) << "call " << k;
+    EXPECT_EQ(cached.negative, fresh.negative) << "call " << k;
+    EXPECT_EQ(cached.maxfrt, fresh.maxfrt) << "call " << k;
+    EXPECT_TRUE(cached.x == fresh.x) << "call " << k;
+  }
+
+  // The same pattern factorised in another (given) order: the assembly must follow the order.
+  auto factor_in_order = [&](const std::vector<int>& ikeep) {
+    int icntl[30], info[20], maxfrt = 0;
+    double cntl[5];
+    ma27_defaults(icntl, cntl);
+    const int nz = static_cast<int>(t1.irn.size()), n = t1.n;
+    std::vector<double> a(static_cast<size_t>(50 * nz), 0.0);
+    std::vector<int> iw(static_cast<size_t>(50 * nz), 0);
+    std::copy(t1.val.begin(), t1.val.end(), a.begin());
+    ma27_factor(n, nz, t1.irn.data(), t1.jcn.data(), a.data(), static_cast<int>(a.size()), iw.data(),
+                static_cast<int>(iw.size()), ikeep.data(), &maxfrt, cntl, info);
+    EXPECT_EQ(info[0], 0);
+    Eigen::VectorXd x = b1;
+    ma27_solve(n, a.data(), iw.data(), x.data());
+    return x;
+  };
+  std::vector<int> natural(3 * static_cast<size_t>(t1.n), 0), reversed = natural;
+  for (int i = 0; i < t1.n; ++i) {
+    natural[static_cast<size_t>(i)] = i + 1, natural[static_cast<size_t>(t1.n + i)] = i + 1;
+    reversed[static_cast<size_t>(t1.n - 1 - i)] = i + 1, reversed[static_cast<size_t>(t1.n + i)] = t1.n - i;
+  }
+  const Eigen::VectorXd x_natural = factor_in_order(natural), x_reversed = factor_in_order(reversed);
+  EXPECT_TRUE(x_natural == in_a_fresh_thread([&] { return factor_in_order(natural); }));
+  EXPECT_TRUE(x_reversed == in_a_fresh_thread([&] { return factor_in_order(reversed); }));
+  EXPECT_LT(relative_residual(k1, x_natural, b1), 1e-10);
+  EXPECT_LT(relative_residual(k1, x_reversed, b1), 1e-10);
+  EXPECT_FALSE(x_natural == x_reversed);  // two orders, two factorisations (equal only by chance)
+}
+
 }  // namespace
 }  // namespace armplan::kkt

@@ -16,75 +16,22 @@ constexpr double kBunchParlettAlpha = 0.6404;  // (1 + sqrt(17)) / 8
 constexpr double kDetRelative = 1e-14;  // a 2x2 block whose determinant cancels to this is refused
 constexpr int kNotAssembled = INT_MAX;
 
-// The dense frontal matrix: full symmetric storage, column-major with leading dimension cap.
-class Front {
- public:
-  int size() const { return size_; }
-  double& at(int i, int j) { return f_[static_cast<size_t>(i) + static_cast<size_t>(j) * cap_]; }
-  double* column(int j) { return f_.data() + static_cast<size_t>(j) * cap_; }
-  int var(int s) const { return var_[s]; }
-  int when(int s) const { return when_[s]; }
-  void set_when(int s, int p) { when_[s] = p; }
-  // Whether slot s's column changed (or a variable coupled to it was assembled) since its last
-  // failed pivot test. Only such candidates are tested again: this saves re-testing delayed
-  // pivots at every assembly. (A 2x2 partner's column may change without marking s; the pair is
-  // then found from the partner's side, or later: it affects which stable pivot is taken, never
-  // stability, and the final Bunch-Parlett step always completes the factorisation.)
-  bool dirty(int s) const { return dirty_[s] != 0; }
-  void set_dirty(int s, bool d) { dirty_[s] = d ? 1 : 0; }
+}  // namespace
 
-  void reserve(int cap) {
-    while (cap_ < cap) grow();
-  }
-
-  int add(int v, std::vector<int>& slot_of) {
-    if (size_ == cap_) grow();
-    const int s = size_++;
-    for (int j = 0; j < size_; ++j) at(s, j) = 0.0, at(j, s) = 0.0;
-    var_[s] = v;
-    when_[s] = kNotAssembled;
-    dirty_[s] = 1;
-    slot_of[v] = s;
-    return s;
-  }
-
-  // Removes slot s, moving the last slot into its place.
-  void remove(int s, std::vector<int>& slot_of) {
-    const int last = size_ - 1;
-    slot_of[var_[s]] = -1;
-    if (s != last) {
-      for (int j = 0; j < last; ++j) {
-        if (j == s) continue;
-        at(j, s) = at(j, last);
-        at(s, j) = at(last, j);
-      }
-      at(s, s) = at(last, last);
-      var_[s] = var_[last];
-      when_[s] = when_[last];
-      dirty_[s] = dirty_[last];
-      slot_of[var_[s]] = s;
-    }
-    size_ = last;
-  }
-
- private:
-  void grow() {
-    const int cap = std::max(16, 2 * cap_);
-    std::vector<double> f(static_cast<size_t>(cap) * cap, 0.0);
-    for (int j = 0; j < size_; ++j)
-      std::copy(column(j), column(j) + size_, f.data() + static_cast<size_t>(j) * cap);
-    f_.swap(f);
-    var_.resize(static_cast<size_t>(cap));
-    when_.resize(static_cast<size_t>(cap));
-    dirty_.resize(static_cast<size_t>(cap));
-    cap_ = cap;
-  }
-
-  int cap_ = 0, size_ = 0;
-  std::vector<double> f_;
-  std::vector<int> var_, when_;
-  std::vector<char> dirty_;
+// The dense frontal matrix (full symmetric storage, column-major with leading dimension cap) and
+// the scratch lists of one factorisation, kept between factorisations.
+struct FactorWorkspace::Impl {
+  int cap = 0;
+  std::vector<double> f;
+  std::vector<int> var, when, slot_of, pending, rows, table;
+  std::vector<char> dirty;
+  std::vector<double> value, l1, l2;
 };
+
+FactorWorkspace::FactorWorkspace() : impl_(new Impl) {}
+FactorWorkspace::~FactorWorkspace() { delete impl_; }
+
+namespace {
 
 // Where the factor goes: caller-provided arrays (Ipopt's A and IW). Past their capacity entries
 // are only counted, so that one run tells the size needed.
@@ -98,6 +45,17 @@ class Sink {
   void integer(int v) {
     if (in_ < icap_) i_[in_] = v;
     ++in_;
+  }
+  // Room for m values at once, or nullptr (then they are only counted).
+  double* reals(int m) {
+    double* at = rn_ + m <= rcap_ ? r_ + rn_ : nullptr;
+    rn_ += m;
+    return at;
+  }
+  int* ints(int m) {
+    int* at = in_ + m <= icap_ ? i_ + in_ : nullptr;
+    in_ += m;
+    return at;
   }
   void set_integer(std::int64_t at, int v) {
     if (at < icap_) i_[at] = v;
@@ -114,45 +72,60 @@ class Sink {
 
 class Factoriser {
  public:
-  Factoriser(int n, const LdlOptions& o, Sink& out, FactorStats& stats)
+  Factoriser(int n, const LdlOptions& o, Sink& out, FactorStats& stats, FactorWorkspace::Impl& w)
       : n_(n), u_(std::clamp(o.pivot_threshold, 0.0, 0.5)), ztol_(std::max(0.0, o.zero_tolerance)),
-        out_(out), stats_(stats), slot_of_(static_cast<size_t>(n), -1) {
+        out_(out), stats_(stats), w_(w) {
     stats_ = FactorStats{};
     stats_.rank = n;
     for (int k = 0; k < kHeader; ++k) out_.integer(0);
-    front_.reserve(std::max(16, o.front_hint));
-    table_.reserve(2 * static_cast<size_t>(n));
-    l1_.reserve(64);
-    l2_.reserve(64);
+    w_.slot_of.assign(static_cast<size_t>(n), -1);
+    w_.pending.clear();
+    w_.table.clear();
+    w_.table.reserve(2 * static_cast<size_t>(n));
+    reserve(std::max(16, o.front_hint));
   }
 
-  Front& front() { return front_; }
-  std::vector<int>& slot_of() { return slot_of_; }
-
-  // Variable v (in slot s) has been assembled at step p: it joins the candidates, and every
-  // variable coupled to it in the front may now pair with it.
-  void assembled(int v, int s) {
-    pending_.push_back(v);
-    const double* col = front_.column(s);
-    for (int i = 0; i < front_.size(); ++i)
-      if (col[i] != 0.0) front_.set_dirty(i, true);
-    front_.set_dirty(s, true);
+  // Assembly step p: variable v's entries (with the variables `other`) are added to the front, v
+  // becomes fully summed, and every variable coupled to it in the front may now pair with it.
+  void assemble(int p, int v, const int* other, const double* value, int count) {
+    const int s = w_.slot_of[v] >= 0 ? w_.slot_of[v] : add(v);
+    w_.when[s] = p;
+    for (int e = 0; e < count; ++e) {
+      const int w = other[e];
+      const int sw = w_.slot_of[w] >= 0 ? w_.slot_of[w] : add(w);
+      at(s, sw) += value[e];
+      if (sw != s) at(sw, s) += value[e];
+      w_.dirty[sw] = 1;
+    }
+    // Only candidates (fully-summed variables not yet eliminated) are ever tested, and a variable
+    // joins them dirty: mark the delayed ones coupled to v, which may now pass as a 2x2 with it.
+    const double* col = column(s);
+    for (int c : w_.pending) {
+      const int sc = w_.slot_of[c];
+      if (col[sc] != 0.0) w_.dirty[sc] = 1;
+    }
+    w_.pending.push_back(v);
+    w_.dirty[s] = 1;
   }
 
   // Eliminates every acceptable fully-summed variable after assembly step p; with `all_assembled`
   // it eliminates everything that is left. Candidates are tried oldest first (delayed pivots
-  // leave the front as soon as they can); a candidate is re-tested only once its column changed.
+  // leave the front as soon as they can); a candidate is re-tested only once its column changed
+  // (or a variable coupled to it was assembled). A 2x2 partner's column may change without
+  // marking the candidate: the pair is then found from the partner's side, or later; that affects
+  // which stable pivot is taken, never stability, and the final Bunch-Parlett step always
+  // completes the factorisation.
   void eliminate(int p, bool all_assembled) {
-    stats_.max_front = std::max(stats_.max_front, front_.size());
-    while (front_.size() > 0) {
+    stats_.max_front = std::max(stats_.max_front, size_);
+    while (size_ > 0) {
       bool done = false;
-      for (size_t k = 0; k < pending_.size() && !done; ++k) {
-        const int c = slot_of_[pending_[k]];
-        if (!front_.dirty(c)) continue;
+      for (size_t k = 0; k < w_.pending.size() && !done; ++k) {
+        const int c = w_.slot_of[w_.pending[k]];
+        if (!w_.dirty[c]) continue;
         if (try_pivot(c, p)) {
           done = true;
         } else {
-          front_.set_dirty(c, false);
+          w_.dirty[c] = 0;
         }
       }
       if (done) continue;
@@ -162,13 +135,13 @@ class Factoriser {
   }
 
   void finish() {
-    check_int_range(out_.ints() + static_cast<std::int64_t>(table_.size()));
+    check_int_range(out_.ints() + static_cast<std::int64_t>(w_.table.size()));
     const int table_at = static_cast<int>(out_.ints());
-    for (int v : table_) out_.integer(v);
+    for (int v : w_.table) out_.integer(v);
     check_int_range(out_.reals());
     out_.set_integer(0, kMagic);
     out_.set_integer(1, n_);
-    out_.set_integer(2, static_cast<int>(table_.size() / 2));
+    out_.set_integer(2, static_cast<int>(w_.table.size() / 2));
     out_.set_integer(3, table_at);
     out_.set_integer(4, static_cast<int>(out_.reals()));
     out_.set_integer(5, static_cast<int>(out_.ints()));
@@ -179,38 +152,124 @@ class Factoriser {
     if (s > static_cast<std::int64_t>(INT_MAX)) throw std::bad_alloc();
   }
 
-  // The largest |F(k, c)| over k != c (and k != skip), and the fully-summed k of largest |F(k, c)|.
-  double column_max(int c, int skip, int p, int* partner) {
-    double g = 0.0, best = -1.0;
-    if (partner) *partner = -1;
-    const double* col = front_.column(c);
-    for (int k = 0; k < front_.size(); ++k) {
-      if (k == c || k == skip) continue;
-      const double v = std::fabs(col[k]);
-      g = std::max(g, v);
-      if (partner && front_.when(k) <= p && v > best) best = v, *partner = k;
+  double& at(int i, int j) { return w_.f[static_cast<size_t>(i) + static_cast<size_t>(j) * cap_]; }
+  double* column(int j) { return w_.f.data() + static_cast<size_t>(j) * cap_; }
+
+  void reserve(int cap) {
+    cap_ = w_.cap;
+    if (cap_ < cap) {
+      // Nothing outside the live front is ever read: the old contents need not survive.
+      cap_ = w_.cap = cap;
+      w_.f.assign(static_cast<size_t>(cap) * cap, 0.0);
     }
+    resize_lists();
+  }
+
+  void grow() {
+    const int cap = std::max(16, 2 * cap_);
+    std::vector<double> f(static_cast<size_t>(cap) * cap, 0.0);
+    for (int j = 0; j < size_; ++j) std::copy(column(j), column(j) + size_, f.data() + static_cast<size_t>(j) * cap);
+    w_.f.swap(f);
+    cap_ = w_.cap = cap;
+    resize_lists();
+  }
+
+  void resize_lists() {
+    const size_t cap = static_cast<size_t>(cap_);
+    if (w_.var.size() >= cap) return;
+    w_.var.resize(cap), w_.when.resize(cap), w_.dirty.resize(cap), w_.rows.resize(cap);
+    w_.l1.resize(cap), w_.l2.resize(cap);
+  }
+
+  int add(int v) {
+    if (size_ == cap_) grow();
+    const int s = size_++;
+    double* cs = column(s);
+    for (int j = 0; j < size_; ++j) cs[j] = 0.0;
+    for (int j = 0; j < s; ++j) at(s, j) = 0.0;
+    w_.var[s] = v;
+    w_.when[s] = kNotAssembled;
+    w_.dirty[s] = 1;
+    w_.slot_of[v] = s;
+    return s;
+  }
+
+  // Removes slot s, moving the last slot into its place.
+  void remove(int s) {
+    const int last = size_ - 1;
+    w_.slot_of[w_.var[s]] = -1;
+    if (s != last) {
+      double* cs = column(s);
+      const double* cl = column(last);
+      for (int j = 0; j < last; ++j) {
+        if (j == s) continue;
+        cs[j] = cl[j];
+        at(s, j) = at(last, j);
+      }
+      cs[s] = cl[last];
+      w_.var[s] = w_.var[last];
+      w_.when[s] = w_.when[last];
+      w_.dirty[s] = w_.dirty[last];
+      w_.slot_of[w_.var[s]] = s;
+    }
+    size_ = last;
+  }
+
+  void retire(int s) {
+    const int v = w_.var[s];
+    w_.pending.erase(std::find(w_.pending.begin(), w_.pending.end(), v));
+    remove(s);
+  }
+
+  // The rows k != skip (and k != c) where column c is non-zero, into w_.rows; their count.
+  int nonzero_rows(int c, int skip) {
+    const double* col = column(c);
+    int* rows = w_.rows.data();
+    int m = 0;
+    for (int k = 0; k < size_; ++k)
+      if (col[k] != 0.0 && k != c && k != skip) rows[m++] = k;
+    return m;
+  }
+
+  // The largest |F(k, c)| over k != c, k != skip.
+  double column_max(int c, int skip) {
+    double g = 0.0;
+    const double* col = column(c);
+    for (int k = 0; k < size_; ++k)
+      if (k != c && k != skip) g = std::max(g, std::fabs(col[k]));
     return g;
   }
 
   bool try_pivot(int c, int p) {
-    int j = -1;
-    const double a = front_.at(c, c);
-    const double g = column_max(c, -1, p, &j);
+    const double* cc = column(c);
+    int* rows = w_.rows.data();
+    int m = 0;
+    double g = 0.0;  // the largest off-diagonal |F(k, c)|
+    for (int k = 0; k < size_; ++k)
+      if (cc[k] != 0.0 && k != c) rows[m++] = k, g = std::max(g, std::fabs(cc[k]));
+    const double a = cc[c];
     if (std::max(std::fabs(a), g) <= ztol_) {
       zero_pivot(c, p);
       return true;
     }
     if (std::fabs(a) > ztol_ && std::fabs(a) >= u_ * g) {
-      pivot1(c, p);
+      pivot1(c, p, m);
       return true;
     }
+    // The fully-summed partner of largest |F(k, c)|.
+    int j = -1;
+    double best = -1.0;
+    for (int r = 0; r < m; ++r) {
+      const int k = rows[r];
+      const double v = std::fabs(cc[k]);
+      if (w_.when[k] <= p && v > best) best = v, j = k;
+    }
     if (j < 0) return false;
-    const double b = front_.at(j, c), d = front_.at(j, j);
+    const double b = cc[j], d = at(j, j);
     if (std::fabs(b) <= ztol_) return false;
     const double det = a * d - b * b;
     if (!(std::fabs(det) > kDetRelative * std::max(std::fabs(a * d), b * b))) return false;
-    const double gc = column_max(c, j, p, nullptr), gj = column_max(j, c, p, nullptr);
+    const double gc = column_max(c, j), gj = column_max(j, c);
     const double lim = std::fabs(det);
     if (u_ * (std::fabs(d) * gc + std::fabs(b) * gj) <= lim && u_ * (std::fabs(b) * gc + std::fabs(a) * gj) <= lim) {
       pivot2(c, j, p);
@@ -222,11 +281,11 @@ class Factoriser {
   // Bunch-Parlett on a front of fully-summed variables: always succeeds.
   void forced_pivot(int p) {
     ++stats_.forced;
-    const int f = front_.size();
+    const int f = size_;
     int i0 = 0, r0 = -1, t0 = -1;
     double a0 = -1.0, b0 = 0.0;
     for (int j = 0; j < f; ++j) {
-      const double* col = front_.column(j);
+      const double* col = column(j);
       if (std::fabs(col[j]) > a0) a0 = std::fabs(col[j]), i0 = j;
       for (int i = j + 1; i < f; ++i)
         if (std::fabs(col[i]) > b0) b0 = std::fabs(col[i]), r0 = i, t0 = j;
@@ -234,7 +293,7 @@ class Factoriser {
     if (std::max(a0, b0) <= ztol_) {
       zero_pivot(i0, p);
     } else if (a0 >= kBunchParlettAlpha * b0) {
-      pivot1(i0, p);
+      pivot1(i0, p, nonzero_rows(i0, -1));
     } else {
       pivot2(t0, r0, p);
     }
@@ -243,62 +302,58 @@ class Factoriser {
   void begin_step(int kind, int v1, int v2, int p, int slot1, int slot2) {
     check_int_range(out_.ints() + 8);
     check_int_range(out_.reals() + 8);
-    table_.push_back(static_cast<int>(out_.ints()));
-    table_.push_back(static_cast<int>(out_.reals()));
-    out_.integer(kind);
-    out_.integer(v1);
-    out_.integer(v2);
-    out_.integer(0);  // row count, set once known
-    if (front_.when(slot1) < p) ++stats_.delayed;
-    if (slot2 >= 0 && front_.when(slot2) < p) ++stats_.delayed;
-  }
-
-  void retire(int s) {
-    const int v = front_.var(s);
-    pending_.erase(std::find(pending_.begin(), pending_.end(), v));
-    front_.remove(s, slot_of_);
+    w_.table.push_back(static_cast<int>(out_.ints()));
+    w_.table.push_back(static_cast<int>(out_.reals()));
+    if (int* h = out_.ints(4)) h[0] = kind, h[1] = v1, h[2] = v2, h[3] = 0;  // h[3]: the row count, set later
+    if (w_.when[slot1] < p) ++stats_.delayed;
+    if (slot2 >= 0 && w_.when[slot2] < p) ++stats_.delayed;
   }
 
   void zero_pivot(int s, int p) {
-    begin_step(0, front_.var(s), -1, p, s, -1);
+    begin_step(0, w_.var[s], -1, p, s, -1);
     --stats_.rank;
     retire(s);
   }
 
-  void pivot1(int s, int p) {
-    const int f = front_.size();
-    const double d = front_.at(s, s);
+  // Writes the step's row variables and its m values per L column (from w_.l1, w_.l2).
+  void write_rows(std::int64_t header, int m, int columns) {
+    check_int_range(out_.ints() + m);
+    check_int_range(out_.reals() + static_cast<std::int64_t>(columns) * m);
+    const int* rows = w_.rows.data();
+    if (int* out = out_.ints(m))
+      for (int k = 0; k < m; ++k) out[k] = w_.var[rows[k]];
+    if (double* out = out_.reals(m)) std::copy(w_.l1.data(), w_.l1.data() + m, out);
+    if (columns == 2)
+      if (double* out = out_.reals(m)) std::copy(w_.l2.data(), w_.l2.data() + m, out);
+    out_.set_integer(header, m);
+  }
+
+  // A 1x1 pivot on slot s, whose off-diagonal non-zero rows (m of them) are in w_.rows.
+  void pivot1(int s, int p, int m) {
+    const double d = at(s, s);
     if (d < 0) ++stats_.negative;
-    begin_step(1, front_.var(s), -1, p, s, -1);
+    begin_step(1, w_.var[s], -1, p, s, -1);
     const std::int64_t header = out_.ints() - 1;
     const double dinv = 1.0 / d;
     out_.real(dinv);
-    const double* cs = front_.column(s);
-    rows_.clear();
-    l1_.clear();
-    for (int i = 0; i < f; ++i) {
-      if (i == s || cs[i] == 0.0) continue;
-      rows_.push_back(i);
-      l1_.push_back(cs[i] * dinv);
-    }
-    const int m = static_cast<int>(rows_.size());
-    for (int k = 0; k < m; ++k) out_.integer(front_.var(rows_[k]));
-    for (int k = 0; k < m; ++k) out_.real(l1_[k]);
-    out_.set_integer(header, m);
+    const double* cs = column(s);
+    const int* rows = w_.rows.data();
+    double* l = w_.l1.data();
+    for (int k = 0; k < m; ++k) l[k] = cs[rows[k]] * dinv;
+    write_rows(header, m, 1);
     // Schur update where the pivot's column is non-zero: F(i, j) -= l(i) * F(s, j).
     for (int kj = 0; kj < m; ++kj) {
-      const int j = rows_[kj];
+      const int j = rows[kj];
       const double c = cs[j];
-      double* col = front_.column(j);
-      for (int ki = 0; ki < m; ++ki) col[rows_[ki]] -= l1_[ki] * c;
-      front_.set_dirty(j, true);
+      double* col = column(j);
+      for (int ki = 0; ki < m; ++ki) col[rows[ki]] -= l[ki] * c;
+      w_.dirty[j] = 1;
     }
     retire(s);
   }
 
   void pivot2(int s, int t, int p) {
-    const int f = front_.size();
-    const double a = front_.at(s, s), b = front_.at(t, s), d = front_.at(t, t);
+    const double a = at(s, s), b = at(t, s), d = at(t, t);
     const double det = a * d - b * b;
     if (det < 0) {
       ++stats_.negative;
@@ -306,34 +361,30 @@ class Factoriser {
       stats_.negative += 2;
     }
     ++stats_.two_by_two;
-    begin_step(2, front_.var(s), front_.var(t), p, s, t);
+    begin_step(2, w_.var[s], w_.var[t], p, s, t);
     const std::int64_t header = out_.ints() - 1;
     const double i00 = d / det, i01 = -b / det, i11 = a / det;
-    out_.real(i00);
-    out_.real(i01);
-    out_.real(i11);
-    const double* cs = front_.column(s);
-    const double* ct = front_.column(t);
-    rows_.clear();
-    l1_.clear();
-    l2_.clear();
-    for (int i = 0; i < f; ++i) {
+    if (double* r = out_.reals(3)) r[0] = i00, r[1] = i01, r[2] = i11;
+    const double* cs = column(s);
+    const double* ct = column(t);
+    int* rows = w_.rows.data();
+    double* l1 = w_.l1.data();
+    double* l2 = w_.l2.data();
+    int m = 0;
+    for (int i = 0; i < size_; ++i) {
       if (i == s || i == t || (cs[i] == 0.0 && ct[i] == 0.0)) continue;
-      rows_.push_back(i);
-      l1_.push_back(cs[i] * i00 + ct[i] * i01);
-      l2_.push_back(cs[i] * i01 + ct[i] * i11);
+      rows[m] = i;
+      l1[m] = cs[i] * i00 + ct[i] * i01;
+      l2[m] = cs[i] * i01 + ct[i] * i11;
+      ++m;
     }
-    const int m = static_cast<int>(rows_.size());
-    for (int k = 0; k < m; ++k) out_.integer(front_.var(rows_[k]));
-    for (int k = 0; k < m; ++k) out_.real(l1_[k]);
-    for (int k = 0; k < m; ++k) out_.real(l2_[k]);
-    out_.set_integer(header, m);
+    write_rows(header, m, 2);
     for (int kj = 0; kj < m; ++kj) {
-      const int j = rows_[kj];
+      const int j = rows[kj];
       const double c1 = cs[j], c2 = ct[j];
-      double* col = front_.column(j);
-      for (int ki = 0; ki < m; ++ki) col[rows_[ki]] -= l1_[ki] * c1 + l2_[ki] * c2;
-      front_.set_dirty(j, true);
+      double* col = column(j);
+      for (int ki = 0; ki < m; ++ki) col[rows[ki]] -= l1[ki] * c1 + l2[ki] * c2;
+      w_.dirty[j] = 1;
     }
     if (s > t) std::swap(s, t);
     retire(t);
@@ -344,69 +395,71 @@ class Factoriser {
   double u_, ztol_;
   Sink& out_;
   FactorStats& stats_;
-  std::vector<int> slot_of_;
-  Front front_;
-  std::vector<int> table_, pending_, rows_;
-  std::vector<double> l1_, l2_;
+  FactorWorkspace::Impl& w_;
+  int cap_ = 0, size_ = 0;
 };
 
 }  // namespace
 
-FactorSize factorize_into(const Coordinates& mat, const double* values, const std::vector<int>& order,
-                          const LdlOptions& options, double* reals, std::int64_t reals_capacity, int* ints,
-                          std::int64_t ints_capacity, FactorStats& stats) {
+void prepare_assembly(const Coordinates& mat, const std::vector<int>& order, Assembly& out) {
   const int n = mat.n;
-  Sink out(reals, reals_capacity, ints, ints_capacity);
-  if (n <= 0) {
-    Factoriser empty(0, options, out, stats);
-    empty.finish();
-    return {out.reals(), out.ints(), out.fits()};
-  }
+  out.n = std::max(0, n);
+  out.order = order;
+  out.start.assign(static_cast<size_t>(out.n) + 1, 0);
+  out.other.clear();
+  out.entry.clear();
+  if (n <= 0) return;
   std::vector<int> pos(static_cast<size_t>(n));
   for (int k = 0; k < n; ++k) pos[order[k]] = k;
-  // Entries by the assembly step of the first of their two variables.
-  std::vector<int> start(static_cast<size_t>(n) + 1, 0);
+  std::vector<int>& start = out.start;
   for (int e = 0; e < mat.nz; ++e) {
     const int i = mat.row[e] - mat.base, j = mat.col[e] - mat.base;
     if (i < 0 || i >= n || j < 0 || j >= n) continue;
     ++start[std::min(pos[i], pos[j]) + 1];
   }
   for (int k = 0; k < n; ++k) start[k + 1] += start[k];
-  std::vector<int> other(static_cast<size_t>(start[n]));
-  std::vector<double> value(static_cast<size_t>(start[n]));
-  {
-    std::vector<int> fill(start.begin(), start.end() - 1);
-    for (int e = 0; e < mat.nz; ++e) {
-      const int i = mat.row[e] - mat.base, j = mat.col[e] - mat.base;
-      if (i < 0 || i >= n || j < 0 || j >= n) continue;
-      const int k = std::min(pos[i], pos[j]);
-      const int at = fill[k]++;
-      other[at] = order[k] == i ? j : i;
-      value[at] = values[e];
-    }
+  out.other.resize(static_cast<size_t>(start[n]));
+  out.entry.resize(static_cast<size_t>(start[n]));
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (int e = 0; e < mat.nz; ++e) {
+    const int i = mat.row[e] - mat.base, j = mat.col[e] - mat.base;
+    if (i < 0 || i >= n || j < 0 || j >= n) continue;
+    const int k = std::min(pos[i], pos[j]);
+    const int at = fill[k]++;
+    out.other[at] = order[k] == i ? j : i;
+    out.entry[at] = e;
   }
-  // Only now may the factor be written (`values` may alias `reals`).
+}
+
+FactorSize factorize_assembled(const Assembly& assembly, const double* values, const LdlOptions& options,
+                               double* reals, std::int64_t reals_capacity, int* ints, std::int64_t ints_capacity,
+                               FactorStats& stats, FactorWorkspace& workspace) {
+  const int n = assembly.n;
+  FactorWorkspace::Impl& w = workspace.impl();
+  Sink out(reals, reals_capacity, ints, ints_capacity);
+  // The values, in bucket order, are read before the factor is written (`values` may alias `reals`).
+  const size_t entries = assembly.entry.size();
+  w.value.resize(entries);
+  for (size_t at = 0; at < entries; ++at) w.value[at] = values[assembly.entry[at]];
   LdlOptions o = options;
   o.front_hint = std::clamp(o.front_hint, 0, n);
-  Factoriser fz(n, o, out, stats);
-  Front& front = fz.front();
-  std::vector<int>& slot_of = fz.slot_of();
+  Factoriser fz(n, o, out, stats, w);
   for (int p = 0; p < n; ++p) {
-    const int v = order[p];
-    const int s = slot_of[v] >= 0 ? slot_of[v] : front.add(v, slot_of);
-    front.set_when(s, p);
-    for (int e = start[p]; e < start[p + 1]; ++e) {
-      const int w = other[e];
-      const int sw = slot_of[w] >= 0 ? slot_of[w] : front.add(w, slot_of);
-      front.at(s, sw) += value[e];
-      if (sw != s) front.at(sw, s) += value[e];
-      front.set_dirty(sw, true);
-    }
-    fz.assembled(v, s);
+    const int b = assembly.start[p];
+    fz.assemble(p, assembly.order[p], assembly.other.data() + b, w.value.data() + b, assembly.start[p + 1] - b);
     fz.eliminate(p, p + 1 == n);
   }
   fz.finish();
   return {out.reals(), out.ints(), out.fits()};
+}
+
+FactorSize factorize_into(const Coordinates& mat, const double* values, const std::vector<int>& order,
+                          const LdlOptions& options, double* reals, std::int64_t reals_capacity, int* ints,
+                          std::int64_t ints_capacity, FactorStats& stats) {
+  Assembly assembly;
+  prepare_assembly(mat, order, assembly);
+  FactorWorkspace workspace;
+  return factorize_assembled(assembly, values, options, reals, reals_capacity, ints, ints_capacity, stats, workspace);
 }
 
 void factorize(const Coordinates& matrix, const double* values, const std::vector<int>& order,

@@ -28,6 +28,54 @@ std::vector<int> order_from(const int* keep, int n) {
   return order;
 }
 
+// Ipopt analyses and factorises one pattern again and again: every factorisation of a solve has
+// the same pattern, and a re-optimisation (every warm MPC step) rebuilds Ipopt's linear solver and
+// analyses the same pattern once more. Each thread keeps the last pattern it saw with its analysis
+// and with the assembly (entry buckets) of its factorisation; another pattern replaces them. Per
+// thread, so Ipopt instances in several threads share nothing. A cached result is the one
+// recomputing would give: the analysis is a function of the pattern, the assembly of the pattern
+// and the order.
+struct Pattern {
+  int n = -1, nz = -1;
+  std::vector<int> irn, jcn;
+
+  bool is(int n_, int nz_, const int* irn_, const int* jcn_) const {
+    return n == n_ && nz == nz_ && std::equal(irn.begin(), irn.end(), irn_) && std::equal(jcn.begin(), jcn.end(), jcn_);
+  }
+  void set(int n_, int nz_, const int* irn_, const int* jcn_) {
+    n = -1;  // invalid until complete (an allocation may throw)
+    irn.assign(irn_, irn_ + nz_);
+    jcn.assign(jcn_, jcn_ + nz_);
+    nz = nz_;
+    n = n_;
+  }
+  void clear() { n = -1; }
+};
+
+struct AnalysisCache {
+  Pattern pattern;
+  std::vector<int> ikeep;  // 3N
+  int info[20] = {};
+  double ops = 0.0;
+};
+
+struct FactorCache {
+  Pattern pattern;
+  std::vector<int> keep_order;  // IKEEP(:, 2) the assembly was prepared for
+  Assembly assembly;
+  FactorWorkspace workspace;
+};
+
+AnalysisCache& analysis_cache() {
+  thread_local AnalysisCache cache;
+  return cache;
+}
+
+FactorCache& factor_cache() {
+  thread_local FactorCache cache;
+  return cache;
+}
+
 }  // namespace
 
 void ma27_defaults(int* icntl, double* cntl) {
@@ -52,6 +100,14 @@ void ma27_analyse(int n, int nz, const int* irn, const int* jcn, int* ikeep, int
   if (nz < 0) {
     info[0] = -2;
     info[1] = nz;
+    return;
+  }
+  AnalysisCache& cache = analysis_cache();
+  if (iflag != 1 && cache.pattern.is(n, nz, irn, jcn)) {
+    std::copy(cache.ikeep.begin(), cache.ikeep.end(), ikeep);
+    *nsteps = n;
+    std::copy(cache.info, cache.info + 20, info);
+    if (ops) *ops = cache.ops;
     return;
   }
   try {
@@ -93,7 +149,15 @@ void ma27_analyse(int n, int nz, const int* irn, const int* jcn, int* ikeep, int
       info[0] = 1;  // warning, as MA27: those entries are ignored
       info[1] = out_of_range;
     }
+    if (iflag != 1) {
+      cache.pattern.clear();
+      cache.ikeep.assign(ikeep, ikeep + 3 * static_cast<size_t>(n));
+      std::copy(info, info + 20, cache.info);
+      cache.ops = est.flops;
+      cache.pattern.set(n, nz, irn, jcn);
+    }
   } catch (const std::bad_alloc&) {
+    cache.pattern.clear();
     info[0] = kOutOfMemory;
   }
 }
@@ -117,10 +181,18 @@ void ma27_factor(int n, int nz, const int* irn, const int* jcn, double* a, int l
     return;
   }
   try {
-    const std::vector<int> order = order_from(ikeep + n, n);
-    if (order.empty()) {
-      info[0] = kBadPivotOrder;
-      return;
+    FactorCache& cache = factor_cache();
+    const int* keep_order = ikeep + n;
+    if (!cache.pattern.is(n, nz, irn, jcn) || !std::equal(cache.keep_order.begin(), cache.keep_order.end(), keep_order)) {
+      cache.pattern.clear();
+      const std::vector<int> order = order_from(keep_order, n);
+      if (order.empty()) {
+        info[0] = kBadPivotOrder;
+        return;
+      }
+      prepare_assembly(Coordinates{n, nz, irn, jcn, 1}, order, cache.assembly);
+      cache.keep_order.assign(keep_order, keep_order + n);
+      cache.pattern.set(n, nz, irn, jcn);
     }
     LdlOptions options;
     options.pivot_threshold = std::max(cntl[0], cntl[3]);
@@ -128,7 +200,7 @@ void ma27_factor(int n, int nz, const int* irn, const int* jcn, double* a, int l
     options.front_hint = ikeep[2 * n];  // the analysis' largest front
     FactorStats stats;
     // The values are read (into the entry buckets) before the factor overwrites A.
-    const FactorSize size = factorize_into(Coordinates{n, nz, irn, jcn, 1}, a, order, options, a, la, iw, liw, stats);
+    const FactorSize size = factorize_assembled(cache.assembly, a, options, a, la, iw, liw, stats, cache.workspace);
     // -4 before -3: Ipopt grows the other array by its factor in either case.
     if (size.reals > la) {
       info[0] = -4;
@@ -151,6 +223,7 @@ void ma27_factor(int n, int nz, const int* irn, const int* jcn, double* a, int l
     info[13] = stats.two_by_two;
     info[14] = stats.negative;
   } catch (const std::bad_alloc&) {
+    factor_cache().pattern.clear();
     info[0] = kOutOfMemory;
   }
 }

@@ -82,6 +82,41 @@ FactorSize factorize_into(const Coordinates& matrix, const double* values, const
                           const LdlOptions& options, double* reals, std::int64_t reals_capacity, int* ints,
                           std::int64_t ints_capacity, FactorStats& stats);
 
+// The pattern-only part of a factorisation in a given order: every entry bucketed by the assembly
+// step of the first of its two variables. Ipopt factorises one pattern many times with new values;
+// built once, it turns each factorisation's O(NZ + N) bucket sort into a gather.
+struct Assembly {
+  int n = 0;
+  std::vector<int> order;  // order[p]: the variable assembled p-th
+  std::vector<int> start;  // n + 1: the entries of step p are start[p] .. start[p + 1] - 1
+  std::vector<int> other;  // per bucketed entry: the variable that is not order[p]
+  std::vector<int> entry;  // per bucketed entry: its index in the coordinate list (values)
+};
+// Precondition: order is a permutation of 0 .. n-1 (n = matrix.n).
+void prepare_assembly(const Coordinates& matrix, const std::vector<int>& order, Assembly& out);
+
+// Memory a factorisation works in (the dense front, scratch lists), kept between factorisations so
+// that they allocate nothing once warm. It carries no state that affects a result. Not shared:
+// one per thread (or per concurrent caller).
+class FactorWorkspace {
+ public:
+  FactorWorkspace();
+  ~FactorWorkspace();
+  FactorWorkspace(const FactorWorkspace&) = delete;
+  FactorWorkspace& operator=(const FactorWorkspace&) = delete;
+  struct Impl;
+  Impl& impl() { return *impl_; }
+
+ private:
+  Impl* impl_;
+};
+
+// factorize_into with a prepared assembly; `values` has one value per coordinate entry of the
+// matrix the assembly was prepared from.
+FactorSize factorize_assembled(const Assembly& assembly, const double* values, const LdlOptions& options,
+                               double* reals, std::int64_t reals_capacity, int* ints, std::int64_t ints_capacity,
+                               FactorStats& stats, FactorWorkspace& workspace);
+
 // Solves A x = b in place (rhs holds b on entry, x on return; zero pivots give x = 0 there).
 // Returns false when the arrays do not hold a factorisation.
 bool solve(const double* reals, const int* ints, double* rhs);
