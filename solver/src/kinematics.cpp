@@ -7,15 +7,6 @@
 namespace armplan {
 namespace {
 
-Eigen::Vector3d unit(Axis axis) {
-  switch (axis) {
-    case Axis::x: return Eigen::Vector3d::UnitX();
-    case Axis::y: return Eigen::Vector3d::UnitY();
-    case Axis::z: break;
-  }
-  return Eigen::Vector3d::UnitZ();
-}
-
 // A joint-driven rotation as seen in the world frame: every derivative of the end-effector
 // position is a cross product with these (the chain is revolute-only in its joints).
 struct JointAxis {
@@ -31,24 +22,43 @@ struct ChainPose {
   int axis_count = 0;
 };
 
+int axis_index(Axis axis) {
+  switch (axis) {
+    case Axis::x: return 0;
+    case Axis::y: return 1;
+    case Axis::z: break;
+  }
+  return 2;
+}
+
+// rotation <- rotation * R_axis(angle). Every elementary rotation is about a coordinate axis, so
+// only the two other columns change (a third of a general 3x3 product, and no axis-angle setup).
+void rotate_about(Eigen::Matrix3d& rotation, int axis, double angle) {
+  const double c = std::cos(angle), s = std::sin(angle);
+  const int i = (axis + 1) % 3, j = (axis + 2) % 3;  // R_axis maps e_i -> c e_i + s e_j
+  const Eigen::Vector3d ci = rotation.col(i), cj = rotation.col(j);
+  rotation.col(i) = c * ci + s * cj;
+  rotation.col(j) = c * cj - s * ci;
+}
+
 ChainPose walk_chain(const KinematicChain& chain, const JointVector& q, bool record_axes) {
   ChainPose pose;
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   for (const ElementaryTransform& t : chain.transforms) {
-    const Eigen::Vector3d local_axis = unit(t.axis);
+    const int a = axis_index(t.axis);
     if (t.kind == ElementaryTransform::Kind::translation) {
-      origin += rotation * (local_axis * t.value_m);
+      origin += rotation.col(a) * t.value_m;
       continue;
     }
     double angle = t.offset_rad;
     if (t.joint >= 0) {
       angle += t.sign * q[t.joint];
       if (record_axes && pose.axis_count < static_cast<int>(pose.axes.size())) {
-        pose.axes[static_cast<size_t>(pose.axis_count++)] = {rotation * local_axis, origin, t.joint, t.sign};
+        pose.axes[static_cast<size_t>(pose.axis_count++)] = {rotation.col(a), origin, t.joint, t.sign};
       }
     }
-    rotation = rotation * Eigen::AngleAxisd(angle, local_axis).toRotationMatrix();
+    rotate_about(rotation, a, angle);
   }
   pose.position = origin;
   return pose;

@@ -10,7 +10,8 @@
 //   - libhsl.so, which Ipopt dlopen()s by name, is installed where the worker will find it in the
 //     image: in a directory of Debian's library path (with ldconfig after the COPY), or where an
 //     $ORIGIN-relative RPATH of the worker points (else every plan would fall back to MUMPS);
-//   - no RPATH has an empty entry (which would search the working directory).
+//   - no RPATH has an empty entry (which would search the working directory);
+//   - the planning executables (armplan-worker, the armplan CLI) link tcmalloc.
 // A new library dependency, or an install rule that moves a file, fails here in CI rather than in a
 // container. (docker/check-steps goes further by hand: the real image steps, ldd in the root.)
 import { execFileSync } from "node:child_process";
@@ -112,6 +113,10 @@ try {
       if (rpath) {
         console.log(`info  ${name}: ${rpath[1]} ${rpath[2]}`);
         checks.ok(!dirs.includes(""), `${name}: no empty ${rpath[1]} entry (it would search the working directory)`, rpath[2]);
+      }
+      if (/bin\/armplan(-worker)?$/.test(name)) {
+        // The planning executables' malloc (top-level CMakeLists.txt: a fifth of a warm MPC step).
+        checks.ok(needed.includes("libtcmalloc_minimal.so.4"), `${name}: links tcmalloc`, needed.join(" "));
       }
       if (/armplan-worker$/.test(name)) {
         const viaRpath = rpath?.[1] === "RPATH" && dirs.some((d) => d.startsWith("$ORIGIN") &&
