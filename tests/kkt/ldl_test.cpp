@@ -476,10 +476,11 @@ TEST(Ldl, PatternCachesNeverChangeAResult) {
   const Triplets other = to_triplets(random_kkt(rng, 30, 12, false, true), rng);
   Triplets moved = t1;  // the same sizes, one entry moved (a new pattern in an equal-sized array)
   for (size_t e = 0; e < moved.irn.size(); ++e)
-    if (moved.irn[e] != moved.jcn[e]) {
-      moved.irn[e] = moved.jcn[e] == 1 ? 2 : 1;
+    if (moved.irn[e] != moved.jcn[e] && moved.irn[e] > 2 && moved.jcn[e] > 2) {
+      moved.irn[e] = 1;
       break;
     }
+  ASSERT_FALSE(moved.irn == t1.irn);
   const Eigen::VectorXd b1 = Eigen::VectorXd::Random(t1.n), b2 = Eigen::VectorXd::Random(other.n);
   const std::vector<std::pair<const Triplets*, const Eigen::VectorXd*>> sequence = {
       {&t1, &b1}, {&other, &b2}, {&t2, &b1}, {&t1, &b1}, {&t2, &b1}, {&moved, &b1}, {&t1, &b1}};

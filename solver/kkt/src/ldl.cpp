@@ -30,6 +30,14 @@ struct FactorWorkspace::Impl {
 
 FactorWorkspace::FactorWorkspace() : impl_(new Impl) {}
 FactorWorkspace::~FactorWorkspace() { delete impl_; }
+void FactorWorkspace::release() { *impl_ = Impl{}; }
+std::size_t FactorWorkspace::bytes() const {
+  const Impl& w = *impl_;
+  return w.f.capacity() * sizeof(double) + w.value.capacity() * sizeof(double) +
+         (w.var.capacity() + w.when.capacity() + w.slot_of.capacity() + w.pending.capacity() + w.rows.capacity() +
+          w.table.capacity()) * sizeof(int) +
+         (w.l1.capacity() + w.l2.capacity()) * sizeof(double) + w.dirty.capacity();
+}
 
 namespace {
 
@@ -155,30 +163,34 @@ class Factoriser {
   double& at(int i, int j) { return w_.f[static_cast<size_t>(i) + static_cast<size_t>(j) * cap_]; }
   double* column(int j) { return w_.f.data() + static_cast<size_t>(j) * cap_; }
 
+  // Exception-safe: the workspace's capacity changes only once its front and lists have it, so a
+  // std::bad_alloc leaves it consistent for the next factorisation.
   void reserve(int cap) {
-    cap_ = w_.cap;
-    if (cap_ < cap) {
+    if (w_.cap < cap) {
       // Nothing outside the live front is ever read: the old contents need not survive.
-      cap_ = w_.cap = cap;
-      w_.f.assign(static_cast<size_t>(cap) * cap, 0.0);
+      resize_lists(static_cast<size_t>(cap));
+      std::vector<double> f(static_cast<size_t>(cap) * cap, 0.0);
+      w_.f.swap(f);
+      w_.cap = cap;
     }
-    resize_lists();
+    cap_ = w_.cap;
+    resize_lists(static_cast<size_t>(cap_));
   }
 
   void grow() {
     const int cap = std::max(16, 2 * cap_);
+    resize_lists(static_cast<size_t>(cap));
     std::vector<double> f(static_cast<size_t>(cap) * cap, 0.0);
     for (int j = 0; j < size_; ++j) std::copy(column(j), column(j) + size_, f.data() + static_cast<size_t>(j) * cap);
     w_.f.swap(f);
     cap_ = w_.cap = cap;
-    resize_lists();
   }
 
-  void resize_lists() {
-    const size_t cap = static_cast<size_t>(cap_);
-    if (w_.var.size() >= cap) return;
-    w_.var.resize(cap), w_.when.resize(cap), w_.dirty.resize(cap), w_.rows.resize(cap);
-    w_.l1.resize(cap), w_.l2.resize(cap);
+  void resize_lists(size_t cap) {
+    auto at_least = [cap](auto& v) {
+      if (v.size() < cap) v.resize(cap);
+    };
+    at_least(w_.var), at_least(w_.when), at_least(w_.dirty), at_least(w_.rows), at_least(w_.l1), at_least(w_.l2);
   }
 
   int add(int v) {

@@ -59,6 +59,10 @@ struct AnalysisCache {
   double ops = 0.0;
 };
 
+// A thread keeps at most this much front memory between factorisations (a KKT system of ours needs
+// ~100 KiB; a rare huge one should not pin its memory for the thread's lifetime).
+constexpr std::size_t kKeptWorkspaceBytes = 16u << 20;
+
 struct FactorCache {
   Pattern pattern;
   std::vector<int> keep_order;  // IKEEP(:, 2) the assembly was prepared for
@@ -201,6 +205,7 @@ void ma27_factor(int n, int nz, const int* irn, const int* jcn, double* a, int l
     FactorStats stats;
     // The values are read (into the entry buckets) before the factor overwrites A.
     const FactorSize size = factorize_assembled(cache.assembly, a, options, a, la, iw, liw, stats, cache.workspace);
+    if (cache.workspace.bytes() > kKeptWorkspaceBytes) cache.workspace.release();
     // -4 before -3: Ipopt grows the other array by its factor in either case.
     if (size.reals > la) {
       info[0] = -4;
@@ -224,6 +229,7 @@ void ma27_factor(int n, int nz, const int* irn, const int* jcn, double* a, int l
     info[14] = stats.negative;
   } catch (const std::bad_alloc&) {
     factor_cache().pattern.clear();
+    factor_cache().workspace.release();
     info[0] = kOutOfMemory;
   }
 }

@@ -22,6 +22,7 @@
 //
 // Everything here is reentrant: no globals, all state in the arguments.
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -106,6 +107,8 @@ class FactorWorkspace {
   FactorWorkspace& operator=(const FactorWorkspace&) = delete;
   struct Impl;
   Impl& impl() { return *impl_; }
+  void release();             // frees everything (the next factorisation allocates again)
+  std::size_t bytes() const;  // memory held
 
  private:
   Impl* impl_;
