@@ -20,7 +20,8 @@
 // O(sum f^2) = O(N f^2) and storage O(N f); for the shooting KKT f is a couple of stages (~20-60),
 // independent of the horizon K, so both are linear in K.
 //
-// Everything here is reentrant: no globals, all state in the arguments.
+// Everything here is reentrant: no globals, all state in the arguments (the MA27 layer at the end
+// keeps per-thread caches of the last pattern, see ma27.cpp; a result never depends on them).
 
 #include <cstddef>
 #include <cstdint>
