@@ -11,6 +11,19 @@
 
 namespace armplan::bench {
 
+// The upper median (of an even count, the larger middle value), as every table in the README reads.
+inline double median_of(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// The median solve time of a rollout's warm-started steps (the first carries the starting strategy).
+inline double warm_step_median_ms(const PlanResult& r) {
+  if (r.step_solve_ms.size() < 2) return 0.0;
+  return median_of(std::vector<double>(r.step_solve_ms.begin() + 1, r.step_solve_ms.end()));
+}
+
 inline void report_iterations(benchmark::State& state, const PlanResult& r) {
   state.counters["iterations"] = r.iterations;
   state.counters["cost"] = r.cost;
@@ -40,12 +53,7 @@ inline void run_mpc(benchmark::State& state, const PlanRequest& request) {
   state.counters["steps"] = r.steps;
   const std::vector<double>& ms = r.step_solve_ms;
   state.counters["step_ms"] = ms.empty() ? 0.0 : std::accumulate(ms.begin(), ms.end(), 0.0) / static_cast<double>(ms.size());
-  // The first step carries the starting strategy; the rest are the warm-started steps.
-  if (ms.size() > 1) {
-    std::vector<double> warm(ms.begin() + 1, ms.end());
-    std::nth_element(warm.begin(), warm.begin() + static_cast<std::ptrdiff_t>(warm.size() / 2), warm.end());
-    state.counters["warm_step_median_ms"] = warm[warm.size() / 2];
-  }
+  if (ms.size() > 1) state.counters["warm_step_median_ms"] = warm_step_median_ms(r);
   state.counters["step_iterations"] = r.steps > 0 ? static_cast<double>(r.iterations) / r.steps : 0.0;
   state.counters["reached"] = r.reached ? 1 : 0;
 }

@@ -49,17 +49,6 @@ BENCHMARK(BM_MpcSeedMumps)->Name("mpc/seed_mumps")->Unit(benchmark::kMillisecond
 // which separate benchmarks run seconds apart do not cancel; the median of per-iteration ratios
 // does. Counters: per-solver medians (ms) and the median ratio MUMPS / armplan_ldl; for MPC the
 // same of each rollout's median warm-step time.
-double median_of(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
-
-double warm_step_median(const PlanResult& r) {
-  if (r.step_solve_ms.size() < 2) return 0.0;
-  return median_of(std::vector<double>(r.step_solve_ms.begin() + 1, r.step_solve_ms.end()));
-}
-
 void run_paired(benchmark::State& state, const PlanRequest& request) {
   const PlanRequest with_mumps = mumps(request);
   Planner ldl_planner, mumps_planner;
@@ -86,7 +75,7 @@ void run_paired(benchmark::State& state, const PlanRequest& request) {
          rb.linear_solver == LinearSolver::mumps && ra.iterations == rb.iterations;
     ldl_ms.push_back(a), mumps_ms.push_back(b), ratio.push_back(b / a);
     if (request.method == Method::mpc) {
-      const double sa = warm_step_median(ra), sb = warm_step_median(rb);
+      const double sa = bench::warm_step_median_ms(ra), sb = bench::warm_step_median_ms(rb);
       ldl_step.push_back(sa), mumps_step.push_back(sb), step_ratio.push_back(sb / sa);
     }
     benchmark::DoNotOptimize(ra.steps);
@@ -94,13 +83,13 @@ void run_paired(benchmark::State& state, const PlanRequest& request) {
   }
   // ok: both planned, each with its solver, in the same number of Ipopt iterations.
   state.counters["ok"] = ok ? 1 : 0;
-  state.counters["ldl_ms"] = median_of(ldl_ms);
-  state.counters["mumps_ms"] = median_of(mumps_ms);
-  state.counters["ratio"] = median_of(ratio);
+  state.counters["ldl_ms"] = bench::median_of(ldl_ms);
+  state.counters["mumps_ms"] = bench::median_of(mumps_ms);
+  state.counters["ratio"] = bench::median_of(ratio);
   if (request.method == Method::mpc) {
-    state.counters["ldl_warm_step_ms"] = median_of(ldl_step);
-    state.counters["mumps_warm_step_ms"] = median_of(mumps_step);
-    state.counters["warm_step_ratio"] = median_of(step_ratio);
+    state.counters["ldl_warm_step_ms"] = bench::median_of(ldl_step);
+    state.counters["mumps_warm_step_ms"] = bench::median_of(mumps_step);
+    state.counters["warm_step_ratio"] = bench::median_of(step_ratio);
   }
 }
 

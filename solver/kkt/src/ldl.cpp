@@ -233,13 +233,15 @@ class Factoriser {
     remove(s);
   }
 
-  // The rows k != skip (and k != c) where column c is non-zero, into w_.rows; their count.
-  int nonzero_rows(int c, int skip) {
+  // The off-diagonal rows where column c is non-zero, into w_.rows, and the largest |F(k, c)|
+  // among them (one pass serves the threshold test and the pivot); their count.
+  int nonzero_rows(int c, double& max_abs) {
     const double* col = column(c);
     int* rows = w_.rows.data();
     int m = 0;
+    max_abs = 0.0;
     for (int k = 0; k < size_; ++k)
-      if (col[k] != 0.0 && k != c && k != skip) rows[m++] = k;
+      if (col[k] != 0.0 && k != c) rows[m++] = k, max_abs = std::max(max_abs, std::fabs(col[k]));
     return m;
   }
 
@@ -254,11 +256,9 @@ class Factoriser {
 
   bool try_pivot(int c, int p) {
     const double* cc = column(c);
-    int* rows = w_.rows.data();
-    int m = 0;
-    double g = 0.0;  // the largest off-diagonal |F(k, c)|
-    for (int k = 0; k < size_; ++k)
-      if (cc[k] != 0.0 && k != c) rows[m++] = k, g = std::max(g, std::fabs(cc[k]));
+    double g = 0.0;
+    const int m = nonzero_rows(c, g);
+    const int* rows = w_.rows.data();
     const double a = cc[c];
     if (std::max(std::fabs(a), g) <= ztol_) {
       zero_pivot(c, p);
@@ -305,7 +305,8 @@ class Factoriser {
     if (std::max(a0, b0) <= ztol_) {
       zero_pivot(i0, p);
     } else if (a0 >= kBunchParlettAlpha * b0) {
-      pivot1(i0, p, nonzero_rows(i0, -1));
+      double g = 0.0;
+      pivot1(i0, p, nonzero_rows(i0, g));
     } else {
       pivot2(t0, r0, p);
     }
@@ -477,13 +478,17 @@ FactorSize factorize_into(const Coordinates& mat, const double* values, const st
 void factorize(const Coordinates& matrix, const double* values, const std::vector<int>& order,
                const LdlOptions& options, std::vector<double>& reals, std::vector<int>& ints, FactorStats& stats) {
   const SymbolicEstimate est = estimate(matrix, order);
+  // The pattern work once, however many times the arrays have to grow.
+  Assembly assembly;
+  prepare_assembly(matrix, order, assembly);
+  FactorWorkspace workspace;
   reals.resize(static_cast<size_t>(std::max<std::int64_t>(16, 2 * est.reals)));
   ints.resize(static_cast<size_t>(std::max<std::int64_t>(16, 2 * est.ints)));
   LdlOptions o = options;
   o.front_hint = std::max(o.front_hint, est.max_front);
   for (;;) {
-    const FactorSize size = factorize_into(matrix, values, order, o, reals.data(), static_cast<std::int64_t>(reals.size()),
-                                           ints.data(), static_cast<std::int64_t>(ints.size()), stats);
+    const FactorSize size = factorize_assembled(assembly, values, o, reals.data(), static_cast<std::int64_t>(reals.size()),
+                                                ints.data(), static_cast<std::int64_t>(ints.size()), stats, workspace);
     if (size.fits) {
       reals.resize(static_cast<size_t>(size.reals));
       ints.resize(static_cast<size_t>(size.ints));
