@@ -6,6 +6,10 @@ add_executable(armplan_starts_study starts_study.cpp)
 target_link_libraries(armplan_starts_study PRIVATE armplan_solver armplan_test_support)
 armplan_warnings(armplan_starts_study)
 
+add_executable(armplan_mpc_study mpc_study.cpp)
+target_link_libraries(armplan_mpc_study PRIVATE armplan_solver armplan_test_support)
+armplan_warnings(armplan_mpc_study)
+
 add_executable(armplan_load load_generator.cpp)
 target_link_libraries(armplan_load PRIVATE PkgConfig::CPPHTTPLIB nlohmann_json::nlohmann_json Threads::Threads)
 target_include_directories(armplan_load PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # common/percentile.hpp
@@ -17,7 +21,7 @@ armplan_warnings(armplan_workers_study)
 
 # The same problems with MUMPS, beside the default (armplan_ldl) figures, in the same run.
 target_sources(armplan_bench PRIVATE mumps_bench.cpp)
-foreach(planning armplan_bench armplan_starts_study armplan_workers_study)
+foreach(planning armplan_bench armplan_starts_study armplan_mpc_study armplan_workers_study)
   armplan_use_hsl(${planning})
 endforeach()
 

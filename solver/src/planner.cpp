@@ -2,6 +2,7 @@
 
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <mutex>
@@ -215,10 +216,12 @@ struct Planner::Impl {
       o->SetNumericValue("warm_start_slack_bound_push", 1e-6);
       o->SetNumericValue("warm_start_slack_bound_frac", 1e-6);
       o->SetNumericValue("warm_start_mult_bound_push", 1e-6);
-      // Measured (README, "Performance"): the seed's 142 warm steps take 2.71 Ipopt iterations a
-      // step from mu_init 1e-4, 3.15 from 1e-5, 2.51 from 1e-6 and 2.57 from 1e-7, with the same
-      // steps and cost; a shifted optimum is close to the next one, so a small barrier fits.
-      o->SetNumericValue("mu_init", 1e-6);
+      // A shifted optimum is close to the next one, so a warm step starts at the barrier parameter
+      // it must end at: with the monotone update Ipopt never lets mu fall below about tol/11, and
+      // converges once mu is there. Measured on the seed's 142 warm steps (README, "MPC: warm
+      // starts"): 2.16 Ipopt iterations a step from mu_init 1e-6, 1.30 from tol/10, same steps and
+      // cost. mu_min (1e-11 by default) is the floor Ipopt would impose anyway.
+      o->SetNumericValue("mu_init", std::max(s.tolerance / 10.0, 1e-11));
     } else {
       o->SetStringValue("warm_start_init_point", "no");
       o->SetNumericValue("mu_init", 0.1);

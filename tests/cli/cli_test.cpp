@@ -44,8 +44,10 @@ fs::path timed(const fs::path& request) {
   if (std::getenv("ARMPLAN_TEST_SANITIZED") == nullptr) return request;
   json j = json::parse(read_text(request));
   j["solver"]["time_limit_ms"] = 60000;
-  const fs::path copy = fs::temp_directory_path() /
-                        ("armplan-cli-" + std::to_string(::getpid()) + "-" + request.filename().string());
+  // In the build tree, not /tmp: the sanitizer runs left one copy per test process behind there.
+  fs::create_directories(ARMPLAN_CLI_TEST_TMP);
+  const fs::path copy = fs::path(ARMPLAN_CLI_TEST_TMP) /
+                        ("timed-" + std::to_string(::getpid()) + "-" + request.filename().string());
   write_text(copy, j.dump());
   return copy;
 }

@@ -135,6 +135,24 @@ TEST(Planner, MpcAlreadyThereAppliesNoControl) {
   for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << why;
 }
 
+// A warm MPC step starts from the last step's shifted optimum, primal and dual: at any tolerance
+// it should cost about one Newton step, not a barrier schedule (Ipopt's monotone update needs two
+// or more iterations to bring mu down to tol / 11 when a step starts above it).
+TEST(Planner, WarmMpcStepsTakeAboutOneIteration) {
+  for (const double tolerance : {1e-6, 1e-8}) {
+    PlanRequest r = testing::with_test_time_limit(testing::seed_request(Method::mpc));
+    r.solver.tolerance = tolerance;
+    const PlanResult result = Planner().plan(r);
+    ASSERT_EQ(result.status, PlanStatus::reached) << tolerance;
+    ASSERT_GT(result.step_iterations.size(), 100u);
+    double warm_iterations = 0.0;
+    for (size_t k = 1; k < result.step_iterations.size(); ++k) warm_iterations += result.step_iterations[k];
+    const double per_step = warm_iterations / static_cast<double>(result.step_iterations.size() - 1);
+    EXPECT_LE(per_step, 1.5) << "tolerance " << tolerance;
+    for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << why;
+  }
+}
+
 TEST(Planner, MultiStartNeverWorseThanZeroControls) {
   for (const auto& entry : testing::problem_catalogue()) {
     PlanRequest r = testing::with_test_time_limit(entry.request);
