@@ -125,6 +125,10 @@ PlanStatus plan_status_of(Ipopt::ApplicationReturnStatus s, bool deadline_passed
 // violations near its tolerance, and anything far above it is not a plan whatever Ipopt says.
 constexpr double kFeasibilityTolerance = 1e-6;
 
+// Ipopt's compl_inf_tol, which the planner leaves at its default: the complementarity a solve must
+// reach whatever tol is, and so a floor of the barrier parameter.
+constexpr double kComplementarityTolerance = 1e-4;
+
 struct SolveOutcome {
   Ipopt::ApplicationReturnStatus ipopt = Ipopt::Internal_Error;
   PlanStatus status = PlanStatus::numerical_failure;
@@ -217,11 +221,12 @@ struct Planner::Impl {
       o->SetNumericValue("warm_start_slack_bound_frac", 1e-6);
       o->SetNumericValue("warm_start_mult_bound_push", 1e-6);
       // A shifted optimum is close to the next one, so a warm step starts at the barrier parameter
-      // it must end at: with the monotone update Ipopt never lets mu fall below about tol/11, and
-      // converges once mu is there. Measured on the seed's 142 warm steps (README, "MPC: warm
-      // starts"): 2.16 Ipopt iterations a step from mu_init 1e-6, 1.30 from tol/10, same steps and
-      // cost. mu_min (1e-11 by default) is the floor Ipopt would impose anyway.
-      o->SetNumericValue("mu_init", std::max(s.tolerance / 10.0, 1e-11));
+      // it must end at: the monotone update never lets mu fall below min(tol, compl_inf_tol) / 11
+      // (compl_inf_tol: 1e-4 by default), and a step converges once mu is there. Measured on the
+      // seed's 142 warm steps (README, "MPC: warm starts"): 2.16 Ipopt iterations a step from
+      // mu_init 1e-6, 1.30 from tol/10, same steps and cost. mu_min (1e-11 by default) is the
+      // floor Ipopt would impose anyway.
+      o->SetNumericValue("mu_init", std::max(std::min(s.tolerance, kComplementarityTolerance) / 10.0, 1e-11));
     } else {
       o->SetStringValue("warm_start_init_point", "no");
       o->SetNumericValue("mu_init", 0.1);
