@@ -1,7 +1,9 @@
 // armplan_mpc_study: how MPC rollouts behave over the test catalogue and seeded random PUMA 560
-// scenarios — outcome, steps, executed cost, Ipopt iterations per warm step, the median warm step,
-// linear-solver fallbacks, and whether the executed trajectory passes the tests' plan checks.
-// For comparing solver settings between builds (the output is stable per build and seed).
+// scenarios — outcome, steps, executed cost, Ipopt iterations per warm step (steps after the
+// first, cold one; a failed rollout's failing step is not among them), the median warm step,
+// linear-solver fallbacks (all steps), and whether the executed trajectory passes the tests' plan
+// checks. For comparing solver settings between builds: everything but the times is the same in
+// every run of one build.
 // Usage: armplan_mpc_study [RANDOM_COUNT] [SEED]
 #include <algorithm>
 #include <cstdio>

@@ -224,9 +224,9 @@ struct Planner::Impl {
       // it must end at: the monotone update never lets mu fall below min(tol, compl_inf_tol) / 11
       // (compl_inf_tol: 1e-4 by default), and a step converges once mu is there. Measured on the
       // seed's 142 warm steps (README, "MPC: warm starts"): 2.16 Ipopt iterations a step from
-      // mu_init 1e-6, 1.30 from tol/10, same steps and cost. mu_min (1e-11 by default) is the
-      // floor Ipopt would impose anyway.
-      o->SetNumericValue("mu_init", std::max(std::min(s.tolerance, kComplementarityTolerance) / 10.0, 1e-11));
+      // mu_init 1e-6, 1.30 from tol/10, same steps and cost; no lower clamp (at tol 1e-12 one at
+      // 1e-11 took 3.10 a step against 2.15). tolerance > 0 is a precondition of every request.
+      o->SetNumericValue("mu_init", std::min(s.tolerance, kComplementarityTolerance) / 10.0);
     } else {
       o->SetStringValue("warm_start_init_point", "no");
       o->SetNumericValue("mu_init", 0.1);

@@ -14,6 +14,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <system_error>
+#include <vector>
 
 #include "client/scripted_server.hpp"
 
@@ -44,11 +46,21 @@ fs::path timed(const fs::path& request) {
   if (std::getenv("ARMPLAN_TEST_SANITIZED") == nullptr) return request;
   json j = json::parse(read_text(request));
   j["solver"]["time_limit_ms"] = 60000;
-  // In the build tree, not /tmp: the sanitizer runs left one copy per test process behind there.
+  // In the build tree, and removed when the test process ends (one process per test under ctest:
+  // a name per process keeps parallel tests apart).
+  struct Copies {
+    std::vector<fs::path> paths;
+    ~Copies() {
+      std::error_code ignored;
+      for (const fs::path& p : paths) fs::remove(p, ignored);
+    }
+  };
+  static Copies copies;
   fs::create_directories(ARMPLAN_CLI_TEST_TMP);
   const fs::path copy = fs::path(ARMPLAN_CLI_TEST_TMP) /
                         ("timed-" + std::to_string(::getpid()) + "-" + request.filename().string());
   write_text(copy, j.dump());
+  if (std::find(copies.paths.begin(), copies.paths.end(), copy) == copies.paths.end()) copies.paths.push_back(copy);
   return copy;
 }
 

@@ -135,9 +135,10 @@ TEST(Planner, MpcAlreadyThereAppliesNoControl) {
   for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << why;
 }
 
-// A warm MPC step starts from the last step's shifted optimum, primal and dual: at any tolerance
-// it should cost about one Newton step, not a barrier schedule (Ipopt's monotone update needs two
-// or more iterations to bring mu down to tol / 11 when a step starts above it).
+// A warm MPC step starts from the last step's shifted optimum, primal and dual: at the default
+// tolerance and a looser one it should cost about one Newton step, not a barrier schedule
+// (Ipopt's monotone update needs two or more iterations to bring mu down to tol / 11 when a step
+// starts above it).
 TEST(Planner, WarmMpcStepsTakeAboutOneIteration) {
   for (const double tolerance : {1e-6, 1e-8}) {
     PlanRequest r = testing::with_test_time_limit(testing::seed_request(Method::mpc));
