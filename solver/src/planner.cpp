@@ -125,6 +125,11 @@ PlanStatus plan_status_of(Ipopt::ApplicationReturnStatus s, bool deadline_passed
 // violations near its tolerance, and anything far above it is not a plan whatever Ipopt says.
 constexpr double kFeasibilityTolerance = 1e-6;
 
+// The unscaled constraint violation Ipopt may stop at: obstacle rows are in squared metres
+// (r^2 - |T - p|^2), so 1e-8 there is ~5e-8 / r in distance, well inside kFeasibilityTolerance
+// for every radius above a few millimetres.
+constexpr double kIpoptConstraintViolation = 1e-8;
+
 // Ipopt's compl_inf_tol, which the planner leaves at its default: the complementarity a solve must
 // reach whatever tol is, and so a floor of the barrier parameter.
 constexpr double kComplementarityTolerance = 1e-4;
@@ -195,6 +200,13 @@ struct Planner::Impl {
     // Options persist in a reused application: every solve sets all that it relies on.
     Ipopt::SmartPtr<Ipopt::OptionsList> o = app->Options();
     o->SetNumericValue("tol", s.tolerance);
+    // Ipopt's own absolute test on the unscaled constraint violation (1e-4 by default, 0.01 for
+    // "acceptable") must be stricter than the planner's check of the returned trajectory
+    // (kFeasibilityTolerance): otherwise, at a loose tol, Ipopt reports success on a point that the
+    // check rejects, and the step is counted as a linear-solver fallback and solved three times
+    // (measured on the seed's MPC rollout at tol 1e-3: 88 such steps in 129).
+    o->SetNumericValue("constr_viol_tol", kIpoptConstraintViolation);
+    o->SetNumericValue("acceptable_constr_viol_tol", kIpoptConstraintViolation);
     o->SetIntegerValue("max_iter", s.max_iterations);
     o->SetIntegerValue("print_level", 0);
     o->SetStringValue("sb", "yes");

@@ -154,6 +154,22 @@ TEST(Planner, WarmMpcStepsTakeAboutOneIteration) {
   }
 }
 
+// A loose tolerance is a request for a quick plan, not a failure of the linear solver: Ipopt must
+// not stop on a point the planner's own feasibility check rejects (each such step was counted as a
+// linear-solver fallback and solved three times).
+TEST(Planner, LooseToleranceNeverCountsAFallback) {
+  for (const double tolerance : {1e-3, 0.1}) {
+    for (Method m : {Method::direct, Method::mpc}) {
+      PlanRequest r = testing::with_test_time_limit(testing::seed_request(m));
+      r.solver.tolerance = tolerance;
+      const PlanResult result = Planner().plan(r);
+      ASSERT_TRUE(is_plan(result.status)) << to_string(m) << " " << tolerance << ": " << result.message;
+      EXPECT_EQ(result.linear_solver_fallbacks, 0) << to_string(m) << " " << tolerance;
+      for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << why;
+    }
+  }
+}
+
 TEST(Planner, MultiStartNeverWorseThanZeroControls) {
   for (const auto& entry : testing::problem_catalogue()) {
     PlanRequest r = testing::with_test_time_limit(entry.request);
