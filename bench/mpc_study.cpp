@@ -64,13 +64,13 @@ int main(int argc, char** argv) {
     violated += problems.empty() ? 0 : 1;
     std::printf("%-28s %-13s %5d %12.8f %9.3f %8.3f %4d %s\n", row.name.c_str(), to_string(r.status),
                 static_cast<int>(r.step_iterations.size()), r.cost, warm ? static_cast<double>(it) / warm : 0.0,
-                ms.empty() ? 0.0 : testing::percentile(ms, 50.0), r.linear_solver_fallbacks,
+                testing::percentile(ms, 50.0), r.linear_solver_fallbacks,
                 problems.empty() ? "ok" : problems.front().c_str());
   }
   std::printf("\n%zu rollouts: %d not a plan, %d failing the plan checks, %d linear-solver fallbacks; %d warm steps, "
               "%.3f Ipopt iterations per warm step, median warm step %.3f ms\n",
               rows.size(), failed, violated, fallbacks, warm_steps,
               warm_steps ? static_cast<double>(warm_iterations) / warm_steps : 0.0,
-              all_warm_ms.empty() ? 0.0 : testing::percentile(all_warm_ms, 50.0));
+              testing::percentile(all_warm_ms, 50.0));
   return 0;
 }

@@ -163,8 +163,9 @@ class Factoriser {
   double& at(int i, int j) { return w_.f[static_cast<size_t>(i) + static_cast<size_t>(j) * cap_]; }
   double* column(int j) { return w_.f.data() + static_cast<size_t>(j) * cap_; }
 
-  // Exception-safe: the workspace's capacity changes only once its front and lists have it, so a
-  // std::bad_alloc leaves it consistent for the next factorisation.
+  // Exception-safe: the workspace's capacity changes only once its front and lists have it (here
+  // and in grow), so the lists always hold w_.cap entries and a std::bad_alloc leaves the workspace
+  // consistent for the next factorisation.
   void reserve(int cap) {
     if (w_.cap < cap) {
       // Nothing outside the live front is ever read: the old contents need not survive.
@@ -174,7 +175,6 @@ class Factoriser {
       w_.cap = cap;
     }
     cap_ = w_.cap;
-    resize_lists(static_cast<size_t>(cap_));
   }
 
   void grow() {
