@@ -153,9 +153,14 @@ def long_direct(source, time_limit_ms):
 def endless_mpc(source, time_limit_ms):
     """An MPC rollout that only its time limit ends (504 with the executed trajectory)."""
     req = example(source, "seed-mpc.json")
-    # A long horizon: 10000 steps never fit in the time limit, even with the fast linear solver.
+    # Every step must stay expensive once the arm is at rest (a warm step there is one Ipopt
+    # iteration): 60 stages and 60 far-away spheres, ~10 ms a step in a release build, so 10000
+    # steps take ~100 s. Without the spheres they took 5.8 s, near the blocker's 4 s limit.
     req["mpc"].update(stop_distance=1e-12, max_steps=10000, horizon=60)
-    req.setdefault("solver", {})["time_limit_ms"] = time_limit_ms
+    req["obstacles"] = req["obstacles"] + [
+        {"center": [5.0 + 0.3 * (i % 10), 5.0 + 0.3 * (i // 10), 5.0], "radius": 0.1} for i in range(60)]
+    req.setdefault("solver", {})["starting_strategy"] = "zero_controls"
+    req["solver"]["time_limit_ms"] = time_limit_ms
     return req
 
 

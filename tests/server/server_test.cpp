@@ -51,8 +51,13 @@ json endless_mpc(double time_limit_ms) {
   json j = example("seed-mpc.json");
   j["mpc"]["stop_distance"] = 1e-12;
   j["mpc"]["max_steps"] = 10000;
-  // Long enough that 10000 steps never fit in the time limit, even with the fast linear solver.
+  // Every step must stay expensive once the arm is at rest (a warm step there is one Ipopt
+  // iteration): 60 stages and 60 far-away spheres, ~10 ms a step in a release build, so 10000
+  // steps take ~100 s. Without the spheres they took 5.8 s, inside some tests' limits.
   j["mpc"]["horizon"] = 60;
+  for (int i = 0; i < 60; ++i)
+    j["obstacles"].push_back({{"center", {5.0 + 0.3 * (i % 10), 5.0 + 0.3 * (i / 10), 5.0}}, {"radius", 0.1}});
+  j["solver"]["starting_strategy"] = "zero_controls";
   j["solver"]["time_limit_ms"] = std::min(time_limit_ms, 60000.0);
   return j;
 }

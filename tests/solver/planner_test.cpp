@@ -104,6 +104,7 @@ TEST(Planner, MpcTimeLimitCarriesTheExecutedTrajectory) {
   PlanRequest r = testing::seed_request(Method::mpc);
   r.mpc.stop_distance_m = 1e-12;
   r.mpc.max_steps = 10000;
+  r.mpc.horizon = 60;  // 10000 warm steps at rest take ~6 s (at the seed's horizon 10: ~4 s)
   r.solver.time_limit_ms = 2000;
   r.solver.starting_strategy = StartingStrategy::zero_controls;
   const PlanResult result = Planner().plan(r);
