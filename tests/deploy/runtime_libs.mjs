@@ -11,7 +11,8 @@
 //     image: in a directory of Debian's library path (with ldconfig after the COPY), or where an
 //     $ORIGIN-relative RPATH of the worker points (else every plan would fall back to MUMPS);
 //   - no RPATH has an empty entry (which would search the working directory);
-//   - the planning executables (armplan-worker, the armplan CLI) link tcmalloc.
+//   - the planning executables (armplan-worker, the armplan CLI) link tcmalloc and export their own
+//     Ipopt::CpuTime / Ipopt::SysTime.
 // A new library dependency, or an install rule that moves a file, fails here in CI rather than in a
 // container. (docker/check-steps goes further by hand: the real image steps, ldd in the root.)
 import { execFileSync } from "node:child_process";
@@ -117,6 +118,12 @@ try {
       if (/bin\/armplan(-worker)?$/.test(name)) {
         // The planning executables' malloc (top-level CMakeLists.txt: a fifth of a warm MPC step).
         checks.ok(needed.includes("libtcmalloc_minimal.so.4"), `${name}: links tcmalloc`, needed.join(" "));
+        // Ipopt's getrusage clocks replaced (solver/src/ipopt_clocks.cpp): only an exported
+        // definition interposes on libipopt's calls.
+        const dynsyms = run("readelf", ["--dyn-syms", "-W", f]);
+        for (const sym of ["_ZN5Ipopt7CpuTimeEv", "_ZN5Ipopt7SysTimeEv"])
+          checks.ok(new RegExp(`\\sFUNC\\s+GLOBAL\\s+DEFAULT\\s+\\d+\\s+${sym}$`, "m").test(dynsyms),
+            `${name}: defines and exports ${sym}`);
       }
       if (/armplan-worker$/.test(name)) {
         const viaRpath = rpath?.[1] === "RPATH" && dirs.some((d) => d.startsWith("$ORIGIN") &&

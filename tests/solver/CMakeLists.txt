@@ -2,7 +2,8 @@ add_executable(solver_tests
   kinematics_test.cpp
   catalogue_test.cpp
   planner_test.cpp
-  property_test.cpp)
+  property_test.cpp
+  ipopt_clocks_test.cpp)
 target_link_libraries(solver_tests PRIVATE armplan_solver armplan_test_support GTest::gtest_main)
 armplan_use_hsl(solver_tests)
 armplan_warnings(solver_tests)
