@@ -2,18 +2,19 @@
 //
 // Why: Ipopt times every phase of every iteration (TimedTask Start/End around evaluations, the
 // search direction, the line search ...) with CpuTime() and SysTime(), each a getrusage(RUSAGE_SELF)
-// system call: ~380 calls per direct seed solve, ~1.4-1.8 us each on this project's virtual
-// machines, i.e. 15-20% of a direct solve's wall time and more of a warm MPC step's. Nothing reads
-// those figures: armplan prints no Ipopt statistics, takes its timings with steady_clock and
-// enforces its time limits from the intermediate callback (Ipopt's max_cpu_time stays at its
-// default of 10^6 s).
+// system call: 1146 calls in one seed direct plan (strace -c), ~1.4-1.8 us each on this project's
+// virtual machines, about half of that plan's wall time (callgrind, which counts user-space
+// instructions only, does not see it). Nothing reads those figures: armplan prints no Ipopt
+// statistics, takes its timings with steady_clock and enforces its time limits from the
+// intermediate callback (Ipopt's max_cpu_time stays at its default of 10^6 s).
 //
 // How: libipopt calls its own exported Ipopt::CpuTime / Ipopt::SysTime through the PLT, so a
 // definition in the executable interposes on them (the linker exports it because libipopt, a
-// dynamic object in the link, defines the same symbol; `Solver.IpoptProcessClocksAreReplaced`
-// checks that the process resolves them here). CpuTime answers monotonic wall-clock seconds
-// (a vDSO read, ~30 ns): Ipopt's phase timings become wall timings and max_cpu_time, were it ever
-// set, a limit on wall time. SysTime answers 0. WallclockTime is Ipopt's own and already cheap.
+// dynamic object in the link, defines the same symbol; tests/solver/ipopt_clocks_test.cpp checks
+// that the process resolves them here, tests/deploy/runtime_libs.mjs that the installed worker and
+// CLI export them). CpuTime answers monotonic wall-clock seconds (a vDSO read, ~30 ns): Ipopt's
+// phase timings become wall timings and max_cpu_time, were it ever set, a limit on wall time.
+// SysTime answers 0. WallclockTime is Ipopt's own and already cheap. Plans are bit-identical.
 #include "ipopt_clocks.hpp"
 
 #include <IpUtils.hpp>
