@@ -104,7 +104,13 @@ TEST(Planner, MpcTimeLimitCarriesTheExecutedTrajectory) {
   PlanRequest r = testing::seed_request(Method::mpc);
   r.mpc.stop_distance_m = 1e-12;
   r.mpc.max_steps = 10000;
-  r.mpc.horizon = 60;  // 10000 warm steps at rest take ~6 s (at the seed's horizon 10: ~4 s)
+  // Every step must stay expensive once the arm is at rest (a warm step there is one Ipopt
+  // iteration): 60 stages and 60 far-away spheres, ~10 ms a step in a release build, so 10000
+  // steps take ~100 s (without the spheres ~4-6 s, at the seed's horizon 10 ~3 s: too close to
+  // the 2 s limit).
+  r.mpc.horizon = 60;
+  for (int i = 0; i < 60; ++i)
+    r.problem.obstacles.push_back({Eigen::Vector3d(5.0 + 0.3 * (i % 10), 5.0 + 0.3 * (i / 10), 5.0), 0.1});
   r.solver.time_limit_ms = 2000;
   r.solver.starting_strategy = StartingStrategy::zero_controls;
   const PlanResult result = Planner().plan(r);
