@@ -9,6 +9,8 @@
 #include <httplib.h>
 #include <spdlog/spdlog.h>
 
+#include <sys/socket.h>
+
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -17,6 +19,12 @@ namespace {
 
 constexpr const char* kJson = "application/json";
 constexpr int kRetryAfterSeconds = 1;
+// cpp-httplib listens with a backlog of 5 and closes a keep-alive connection after 5 requests
+// (both compiled into Debian's libcpp-httplib). Clients that reconnect together then overflow the
+// accept queue, and each SYN dropped costs that client a 1 s retransmission timeout (the load
+// table's p99 at concurrency 8 and 32). The kernel caps the backlog at net.core.somaxconn.
+constexpr int kListenBacklog = 1024;
+constexpr size_t kKeepAliveMaxRequests = 1000;
 // At shutdown, the listener stays open until no request has arrived for this long: connections a
 // client opened before the signal (still in the accept backlog, or being read) are answered -- a
 // plan, or a retriable 503 -- instead of being reset when the listening socket closes.
@@ -87,13 +95,26 @@ bool PlanServer::start(std::string& error) {
   http_->set_tcp_nodelay(true);
   http_->set_read_timeout(30, 0);
   http_->set_write_timeout(30, 0);
+  http_->set_keep_alive_max_count(kKeepAliveMaxRequests);
+  // Only the listening socket goes through these options (accepted sockets do not); its
+  // descriptor is what the backlog is raised on once cpp-httplib has called listen().
+  int listening_fd = -1;
+  http_->set_socket_options([&listening_fd](socket_t fd) {
+    httplib::default_socket_options(fd);
+    listening_fd = fd;
+  });
   install_routes();
   port_ = config_.port == 0 ? http_->bind_to_any_port(config_.host) : (http_->bind_to_port(config_.host, config_.port) ? config_.port : -1);
+  http_->set_socket_options(httplib::default_socket_options);  // the lambda's reference dies here
   if (port_ < 0) {
     error = "cannot listen on " + config_.host + ":" + std::to_string(config_.port);
     pool_->stop();
     return false;
   }
+  // listen() on a listening socket only changes its backlog (Linux). Should it fail, the server
+  // still works, with cpp-httplib's backlog.
+  if (listening_fd < 0 || ::listen(listening_fd, kListenBacklog) != 0)
+    spdlog::warn("could not raise the listen backlog to {}; it stays at cpp-httplib's 5", kListenBacklog);
   listener_ = std::thread([this] { http_->listen_after_bind(); });
   return true;
 }

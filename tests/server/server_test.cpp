@@ -1,6 +1,9 @@
 // The server in-process on an ephemeral port, spoken to over real HTTP.
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <signal.h>
+#include <sys/socket.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -266,6 +269,41 @@ TEST(Server, OperationalEndpoints) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   for (const std::string& name : names) EXPECT_NE(text.find(name), std::string::npos) << name;
+}
+
+// cpp-httplib's own listen backlog (5) and keep-alive limit (5 requests) made clients that
+// reconnect together overflow the accept queue, each dropped SYN costing a 1 s retransmission.
+// A listening socket's TCP_INFO reports its backlog in tcpi_sacked (what `ss -ltn` shows).
+TEST(Server, ListensWithALargeBacklogAndKeepsConnectionsAlive) {
+  Running s(test_config(1, 4));
+  ASSERT_TRUE(s.started);
+  int backlog = -1;
+  for (int fd = 0; fd < 4096 && backlog < 0; ++fd) {
+    int accepting = 0;
+    socklen_t len = sizeof accepting;
+    if (::getsockopt(fd, SOL_SOCKET, SO_ACCEPTCONN, &accepting, &len) != 0 || !accepting) continue;
+    sockaddr_in address{};
+    socklen_t address_len = sizeof address;
+    if (::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &address_len) != 0 || address.sin_family != AF_INET ||
+        ntohs(address.sin_port) != s.server.port())
+      continue;
+    tcp_info info{};
+    socklen_t info_len = sizeof info;
+    ASSERT_EQ(::getsockopt(fd, IPPROTO_TCP, TCP_INFO, &info, &info_len), 0);
+    backlog = static_cast<int>(info.tcpi_sacked);
+  }
+  int somaxconn = 4096;
+  std::ifstream("/proc/sys/net/core/somaxconn") >> somaxconn;
+  EXPECT_EQ(backlog, std::min(1024, somaxconn)) << "the listening socket's backlog";
+
+  httplib::Client c = s.client();
+  c.set_keep_alive(true);
+  for (int i = 0; i < 12; ++i) {
+    const httplib::Result r = c.Get("/healthz");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200);
+    EXPECT_NE(r->get_header_value("Connection"), "close") << "request " << i << " closed the connection";
+  }
 }
 
 TEST(Server, OverloadIsRefusedAtOnceAndNothingIsLost) {
