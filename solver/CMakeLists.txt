@@ -1,4 +1,5 @@
-add_library(armplan_solver
+# STATIC: solver/src/ipopt_clocks.cpp must end up in each planning executable, which exports it.
+add_library(armplan_solver STATIC
   src/kinematics.cpp
   src/arm.cpp
   src/problem.cpp

@@ -19,12 +19,13 @@ namespace {
 
 constexpr const char* kJson = "application/json";
 constexpr int kRetryAfterSeconds = 1;
-// cpp-httplib listens with a backlog of 5 and closes a keep-alive connection after 5 requests
-// (both compiled into Debian's libcpp-httplib). Clients that reconnect together then overflow the
-// accept queue, and each SYN dropped costs that client a 1 s retransmission timeout (the load
-// table's p99 at concurrency 8 and 32). The kernel caps the backlog at net.core.somaxconn.
+// cpp-httplib listens with a backlog of 5 (compiled into Debian's libcpp-httplib) and closes a
+// keep-alive connection after 5 requests, so clients reconnect often and together; an accept
+// queue of 5 then overflows, and each SYN dropped costs its client a 1 s retransmission timeout
+// (the load table's p99 at concurrency 8 and 32). The kernel caps the backlog at
+// net.core.somaxconn. The 5 requests per connection stay: cpp-httplib holds a pool thread for a
+// connection's whole life, and closing often is what lets connections beyond the pool take turns.
 constexpr int kListenBacklog = 1024;
-constexpr size_t kKeepAliveMaxRequests = 1000;
 // At shutdown, the listener stays open until no request has arrived for this long: connections a
 // client opened before the signal (still in the accept backlog, or being read) are answered -- a
 // plan, or a retriable 503 -- instead of being reset when the listening socket closes.
@@ -95,7 +96,6 @@ bool PlanServer::start(std::string& error) {
   http_->set_tcp_nodelay(true);
   http_->set_read_timeout(30, 0);
   http_->set_write_timeout(30, 0);
-  http_->set_keep_alive_max_count(kKeepAliveMaxRequests);
   // Only the listening socket goes through these options (accepted sockets do not); its
   // descriptor is what the backlog is raised on once cpp-httplib has called listen().
   int listening_fd = -1;

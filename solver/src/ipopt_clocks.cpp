@@ -12,8 +12,11 @@
 // definition in the executable interposes on them (the linker exports it because libipopt, a
 // dynamic object in the link, defines the same symbol; tests/solver/ipopt_clocks_test.cpp checks
 // that the process resolves them here, tests/deploy/runtime_libs.mjs that the installed worker and
-// CLI export them). CpuTime answers monotonic wall-clock seconds (a vDSO read, ~30 ns): Ipopt's
-// phase timings become wall timings and max_cpu_time, were it ever set, a limit on wall time.
+// CLI export them, tests/solver/ipopt_clocks_test.cpp also that Ipopt's own statistics count a
+// sleep in an evaluation). CpuTime answers monotonic wall-clock seconds (a vDSO read, ~30 ns):
+// Ipopt's phase timings become wall timings. Its only other use in 3.11 is max_cpu_time, checked
+// only when set below its default of 10^6 s, which the planner never does (it would now limit the
+// wall time since the application's first solve: Ipopt keeps that start across re-optimisations).
 // SysTime answers 0. WallclockTime is Ipopt's own and already cheap. Plans are bit-identical.
 #include "ipopt_clocks.hpp"
 
@@ -33,6 +36,5 @@ Number SysTime() { return 0.0; }
 namespace armplan::detail {
 
 IpoptClock ipopt_cpu_clock() { return &Ipopt::CpuTime; }
-IpoptClock ipopt_sys_clock() { return &Ipopt::SysTime; }
 
 }  // namespace armplan::detail

@@ -242,7 +242,8 @@ bool ShootingNlp::intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index, Ipop
                                         Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number,
                                         Ipopt::Number, Ipopt::Index, const Ipopt::IpoptData*,
                                         Ipopt::IpoptCalculatedQuantities*) {
-  // Ipopt 3.11 has no wall-clock limit (max_cpu_time counts the whole process): stop from here.
+  // Ipopt 3.11 has no wall-clock limit of a solve (max_cpu_time counts from the application's
+  // first solve, and is wall time with armplan's clocks, ipopt_clocks.cpp): stop from here.
   if (Clock::now() >= deadline_) {
     deadline_hit_ = true;
     return false;

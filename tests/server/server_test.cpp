@@ -271,10 +271,10 @@ TEST(Server, OperationalEndpoints) {
   for (const std::string& name : names) EXPECT_NE(text.find(name), std::string::npos) << name;
 }
 
-// cpp-httplib's own listen backlog (5) and keep-alive limit (5 requests) made clients that
-// reconnect together overflow the accept queue, each dropped SYN costing a 1 s retransmission.
-// A listening socket's TCP_INFO reports its backlog in tcpi_sacked (what `ss -ltn` shows).
-TEST(Server, ListensWithALargeBacklogAndKeepsConnectionsAlive) {
+// cpp-httplib's own listen backlog (5) overflowed when clients reconnected together, each dropped
+// SYN costing a 1 s retransmission. A listening socket's TCP_INFO reports its backlog in
+// tcpi_sacked (what `ss -ltn` shows as Send-Q).
+TEST(Server, ListensWithALargeBacklog) {
   Running s(test_config(1, 4));
   ASSERT_TRUE(s.started);
   int backlog = -1;
@@ -295,15 +295,10 @@ TEST(Server, ListensWithALargeBacklogAndKeepsConnectionsAlive) {
   int somaxconn = 4096;
   std::ifstream("/proc/sys/net/core/somaxconn") >> somaxconn;
   EXPECT_EQ(backlog, std::min(1024, somaxconn)) << "the listening socket's backlog";
-
-  httplib::Client c = s.client();
-  c.set_keep_alive(true);
-  for (int i = 0; i < 12; ++i) {
-    const httplib::Result r = c.Get("/healthz");
-    ASSERT_TRUE(r);
-    EXPECT_EQ(r->status, 200);
-    EXPECT_NE(r->get_header_value("Connection"), "close") << "request " << i << " closed the connection";
-  }
+  // And it serves.
+  const httplib::Result r = s.client().Get("/healthz");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200);
 }
 
 TEST(Server, OverloadIsRefusedAtOnceAndNothingIsLost) {

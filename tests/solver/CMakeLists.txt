@@ -4,7 +4,7 @@ add_executable(solver_tests
   planner_test.cpp
   property_test.cpp
   ipopt_clocks_test.cpp)
-target_link_libraries(solver_tests PRIVATE armplan_solver armplan_test_support GTest::gtest_main)
+target_link_libraries(solver_tests PRIVATE armplan_solver armplan_test_support PkgConfig::IPOPT GTest::gtest_main)
 armplan_use_hsl(solver_tests)
 armplan_warnings(solver_tests)
 gtest_discover_tests(solver_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

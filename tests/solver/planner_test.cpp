@@ -111,7 +111,9 @@ TEST(Planner, MpcTimeLimitCarriesTheExecutedTrajectory) {
   r.mpc.horizon = 60;
   for (int i = 0; i < 60; ++i)
     r.problem.obstacles.push_back({Eigen::Vector3d(5.0 + 0.3 * (i % 10), 5.0 + 0.3 * (i / 10), 5.0), 0.1});
-  r.solver.time_limit_ms = 2000;
+  // The cold first step (60 stages, 60 spheres) takes ~0.3 s in a release build: the limit scales
+  // with the sanitizers' slowdown so that it still ends the rollout after some executed steps.
+  r.solver.time_limit_ms = 2000 * slowdown();
   r.solver.starting_strategy = StartingStrategy::zero_controls;
   const PlanResult result = Planner().plan(r);
   EXPECT_EQ(result.status, PlanStatus::time_limit);
@@ -119,7 +121,7 @@ TEST(Planner, MpcTimeLimitCarriesTheExecutedTrajectory) {
   EXPECT_EQ(result.steps, static_cast<int>(result.controls_rad_s.size()));
   EXPECT_EQ(result.joints_rad.size(), result.controls_rad_s.size() + 1);
   EXPECT_NE(result.message.find("mpc step"), std::string::npos);
-  EXPECT_LT(result.total_ms, 2000.0 + 100.0 * slowdown());
+  EXPECT_LT(result.total_ms, r.solver.time_limit_ms + 100.0 * slowdown());
 }
 
 TEST(Planner, MpcFirstStepFailureNamesTheStep) {
