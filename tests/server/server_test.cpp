@@ -98,6 +98,15 @@ class Running {
   bool started = false;
 };
 
+// Waits until n workers are planning: a fixed sleep is not enough under the sanitizers, where the
+// listener may not have handed a request to a worker yet (then a later request could overtake it).
+bool wait_until_busy(Running& s, int n) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (s.server.pool().busy() != n && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  return s.server.pool().busy() == n;
+}
+
 json body_of(const httplib::Result& r) {
   EXPECT_TRUE(r) << "no response";
   if (!r) return json::object();
@@ -330,7 +339,7 @@ TEST(Server, OverloadIsRefusedAtOnceAndNothingIsLost) {
 TEST(Server, DeadlineInTheQueueIsAnswered504WithoutSolving) {
   Running s(test_config(1, 4));
   auto blocker = std::async(std::launch::async, [&] { return s.post(endless_mpc(2000 * slowdown())); });
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ASSERT_TRUE(wait_until_busy(s, 1));
   json quick = example("seed-direct.json");
   quick["solver"]["time_limit_ms"] = 300;
   const httplib::Result r = s.post(quick);
@@ -350,7 +359,7 @@ TEST(Server, DeadlineInTheSolveIsAnswered504) {
 TEST(Server, AKilledWorkerCostsOnlyItsOwnRequest) {
   Running s(test_config(1, 4));
   auto victim = std::async(std::launch::async, [&] { return s.post(endless_mpc(20000 * slowdown())); });
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_TRUE(wait_until_busy(s, 1));
   const pid_t pid = s.server.pool().worker_pids().at(0);
   ASSERT_GT(pid, 0);
   ::kill(pid, SIGKILL);
@@ -370,7 +379,7 @@ TEST(Server, AHungWorkerIsKilledAtItsDeadline) {
   json request = example("seed-mpc.json");
   request["solver"]["time_limit_ms"] = 500;
   auto victim = std::async(std::launch::async, [&] { return s.post(endless_mpc(500)); });
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(wait_until_busy(s, 1));
   const pid_t pid = s.server.pool().worker_pids().at(0);
   ::kill(pid, SIGSTOP);  // the worker stops answering, as if it hung
   const httplib::Result r = victim.get();
