@@ -2,6 +2,8 @@
 add_library(armplan_solver STATIC
   src/kinematics.cpp
   src/arm.cpp
+  src/collision.cpp
+  src/clearance_rows.cpp
   src/problem.cpp
   src/trajectory.cpp
   src/initial_guess.cpp

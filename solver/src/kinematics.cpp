@@ -163,4 +163,70 @@ JointMatrix end_effector_hessian_contracted(const KinematicChain& chain, const J
   return h;
 }
 
+void walk_chain_poses(const KinematicChain& chain, const JointVector& q, ChainPoses& out) {
+  const size_t frames = chain.transforms.size() + 1;
+  out.rotation.resize(frames);
+  out.origin.resize(frames);
+  out.axes_before.resize(frames);
+  out.axes.clear();
+  out.joint_count = chain.joint_count;
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  out.rotation[0] = rotation;
+  out.origin[0] = origin;
+  out.axes_before[0] = 0;
+  for (size_t i = 0; i < chain.transforms.size(); ++i) {
+    const ElementaryTransform& t = chain.transforms[i];
+    const int a = axis_index(t.axis);
+    if (t.kind == ElementaryTransform::Kind::translation) {
+      origin += rotation.col(a) * t.value_m;
+    } else {
+      double angle = t.offset_rad;
+      if (t.joint >= 0) {
+        angle += t.sign * q[t.joint];
+        out.axes.push_back({rotation.col(a), origin, t.joint, t.sign});
+      }
+      rotate_about(rotation, a, angle);
+    }
+    out.rotation[i + 1] = rotation;
+    out.origin[i + 1] = origin;
+    out.axes_before[i + 1] = static_cast<int>(out.axes.size());
+  }
+}
+
+Eigen::Vector3d point_position(const ChainPoses& poses, int frame, const Eigen::Vector3d& local_m) {
+  const size_t f = static_cast<size_t>(frame);
+  return poses.origin[f] + poses.rotation[f] * local_m;
+}
+
+Jacobian point_jacobian(const ChainPoses& poses, int frame, const Eigen::Vector3d& p_world) {
+  Jacobian jac = Jacobian::Zero(3, poses.joint_count);
+  const int count = poses.axes_before[static_cast<size_t>(frame)];
+  for (int a = 0; a < count; ++a) {
+    const JointAxisPose& ax = poses.axes[static_cast<size_t>(a)];
+    jac.col(ax.joint) += ax.sign * ax.axis_world.cross(p_world - ax.origin_world);
+  }
+  return jac;
+}
+
+// The same identity as end_effector_hessians(), restricted to the axes that move the frame.
+JointMatrix point_hessian_contracted(const ChainPoses& poses, int frame, const Eigen::Vector3d& p_world,
+                                     const Eigen::Vector3d& w) {
+  JointMatrix h = JointMatrix::Zero(poses.joint_count, poses.joint_count);
+  const int count = poses.axes_before[static_cast<size_t>(frame)];
+  for (int u = 0; u < count; ++u) {
+    const JointAxisPose& later = poses.axes[static_cast<size_t>(u)];
+    const Eigen::Vector3d lever = later.axis_world.cross(p_world - later.origin_world);
+    // w . (w_t x lever) = lever . (w x w_t): one cross product per pair less.
+    const Eigen::Vector3d w_cross_lever = lever.cross(w);
+    for (int t = 0; t <= u; ++t) {
+      const JointAxisPose& earlier = poses.axes[static_cast<size_t>(t)];
+      const double v = earlier.sign * later.sign * earlier.axis_world.dot(w_cross_lever);
+      h(earlier.joint, later.joint) += v;
+      if (t != u) h(later.joint, earlier.joint) += v;
+    }
+  }
+  return h;
+}
+
 }  // namespace armplan

@@ -269,8 +269,8 @@ struct Planner::Impl {
     out.iterations = IsValid(stats) ? stats->IterationCount() : 0;
     out.status = plan_status_of(out.ipopt, nlp->deadline_passed() || Clock::now() >= deadline);
     if (nlp->solution().size() == static_cast<size_t>(nlp->variable_count())) {
-      out.violation = detail::worst_violation(problem, start, nlp->solution().data(), nlp->steps(),
-                                              0.0, kFeasibilityTolerance);
+      out.violation = detail::worst_violation(problem, nlp->clearance_rows(), nlp->start_clearance(), start,
+                                              nlp->solution().data(), nlp->steps(), kFeasibilityTolerance);
       // A solve that claims success but hands back a trajectory breaking the constraints is a failure.
       if (out.violation && is_plan(out.status)) {
         out.status = PlanStatus::numerical_failure;
@@ -429,7 +429,6 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
     previous_lambda = nlp->lambda();
   };
   const size_t stage_vars = static_cast<size_t>(2 * n);
-  const size_t stage_rows = static_cast<size_t>(n) + problem.obstacles.size();
   bool failed = false;
   SolveOutcome failure;
 
@@ -475,7 +474,7 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
       const bool duals = mpc.warm_start_duals && !previous_lambda.empty();
       if (duals) {
         nlp->set_initial_duals(shifted(previous_zl, stage_vars), shifted(previous_zu, stage_vars),
-                               shifted(previous_lambda, stage_rows));
+                               shifted(previous_lambda, static_cast<size_t>(nlp->stage_rows())));
       }
       out = solve(problem, state, request.solver, deadline, duals, true);
       result.linear_solver_fallbacks += out.fallbacks;

@@ -1,6 +1,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "armplan/solver/collision.hpp"
 #include "armplan/solver/planner.hpp"
 #include "armplan/solver/problem.hpp"
 #include "armplan/solver/result.hpp"
@@ -45,7 +46,8 @@ bool is_plan(PlanStatus status) {
 
 namespace {
 
-PlanResult refusal(const PlanRequest& request, PlanStatus status, std::string message, int index = -1) {
+PlanResult refusal(const PlanRequest& request, PlanStatus status, std::string message, int index = -1,
+                   int body = -1) {
   PlanResult r;
   r.method = request.method;
   r.status = status;
@@ -54,10 +56,32 @@ PlanResult refusal(const PlanRequest& request, PlanStatus status, std::string me
   if (index >= 0) {
     ConstraintViolation v;
     v.index = index;
+    v.body = body;
     v.kind = status == PlanStatus::start_out_of_limits ? "joint_limit" : "obstacle";
     r.violation = v;
   }
   return r;
+}
+
+// Unit quaternions and normals are allowed this much rounding.
+constexpr double kUnitTolerance = 1e-6;
+
+std::string obstacle_problem(const Obstacle& o) {
+  if (!o.center_m.allFinite()) return "needs a finite centre (point)";
+  switch (o.kind) {
+    case Obstacle::Kind::sphere:
+      if (!(o.radius_m > 0.0) || !std::isfinite(o.radius_m)) return "needs a positive radius";
+      break;
+    case Obstacle::Kind::box:
+      if (!o.size_m.allFinite() || !(o.size_m.minCoeff() > 0.0)) return "needs positive side lengths";
+      if (!o.orientation.coeffs().allFinite() || std::abs(o.orientation.norm() - 1.0) > kUnitTolerance)
+        return "needs a unit quaternion orientation";
+      break;
+    case Obstacle::Kind::plane:
+      if (!o.normal.allFinite() || std::abs(o.normal.norm() - 1.0) > kUnitTolerance) return "needs a unit normal";
+      break;
+  }
+  return {};
 }
 
 bool all_finite(const std::vector<double>& v) {
@@ -88,10 +112,14 @@ std::optional<PlanResult> check_request(const PlanRequest& request) {
   if (!w.R.empty() && w.R.size() != n) return invalid("R must have one entry per joint");
   if (!all_non_negative(w.Q) || !all_non_negative(w.R) || !all_non_negative(w.Q_terminal))
     return invalid("weights must be finite and non-negative");
-  for (const Obstacle& o : p.obstacles) {
-    if (!o.center_m.allFinite() || !(o.radius_m > 0.0) || !std::isfinite(o.radius_m))
-      return invalid("obstacles need a finite centre and a positive radius");
+  for (size_t i = 0; i < p.obstacles.size(); ++i) {
+    if (std::string why = obstacle_problem(p.obstacles[i]); !why.empty())
+      return invalid("obstacle " + std::to_string(i) + " " + why);
   }
+  if (p.collision.model == CollisionModel::arm && p.arm.collision_spheres.empty() && !p.obstacles.empty())
+    return invalid("collision model \"arm\" needs the arm's collision spheres");
+  if (p.collision.substeps < 0 || p.collision.substeps > kMaxSubsteps)
+    return invalid("collision substeps must be in 0.." + std::to_string(kMaxSubsteps));
   const SolverSettings& s = request.solver;
   if (!(s.tolerance > 0.0) || !(s.time_limit_ms > 0.0) || s.max_iterations < 1 || s.max_starts < 1 ||
       !(s.obstacle_margin_m >= 0.0) || !std::isfinite(s.time_limit_ms))
@@ -107,6 +135,20 @@ std::optional<PlanResult> check_request(const PlanRequest& request) {
       return invalid("mpc settings out of range");
   }
 
+  {
+    // Rows of the largest NLP, before pruning: bounded so that memory stays bounded.
+    const int steps = request.method == Method::direct ? direct_horizon_steps(request.direct.terminal_time_s, p.dt_s)
+                                                       : request.mpc.horizon;
+    const double bodies = static_cast<double>(collision_bodies(p.arm, p.collision.model).size());
+    const double rows = static_cast<double>(steps) * std::max(1, substeps_for(p)) * bodies *
+                        static_cast<double>(p.obstacles.size());
+    if (rows > kMaxClearanceRows) {
+      std::ostringstream why;
+      why << "the collision constraints would need " << rows << " rows (steps x samples per step x bodies x obstacles), more than "
+          << kMaxClearanceRows;
+      return invalid(why.str());
+    }
+  }
   for (size_t j = 0; j < n; ++j) {
     if (p.start_rad[j] < p.arm.joint_min_rad[j] || p.start_rad[j] > p.arm.joint_max_rad[j]) {
       std::ostringstream why;
@@ -115,21 +157,26 @@ std::optional<PlanResult> check_request(const PlanRequest& request) {
       return refusal(request, PlanStatus::start_out_of_limits, why.str(), static_cast<int>(j));
     }
   }
-  JointVector q0 = Eigen::Map<const Eigen::VectorXd>(p.start_rad.data(), static_cast<Eigen::Index>(n));
-  const Eigen::Vector3d start_position = end_effector_position(p.arm.chain, q0);
+  if (const std::optional<Clearance> c = configuration_clearance(p, p.start_rad); c && c->value_m < 0.0) {
+    std::ostringstream why;
+    why << "at the start, " << (c->at.body < 0 ? std::string("the end effector") : "collision sphere " + std::to_string(c->at.body))
+        << " is " << -c->value_m << " m inside obstacle " << c->at.obstacle;
+    return refusal(request, PlanStatus::start_in_collision, why.str(), c->at.obstacle, c->at.body);
+  }
+  // The tool can only reach the target inside an obstacle when the target point itself is inside
+  // (with the margin), or, with the arm model, when a sphere centred on the tool point would be.
+  double tool_radius = 0.0;
+  if (p.collision.model == CollisionModel::arm) {
+    for (const CollisionSphere& c : p.arm.collision_spheres)
+      if (c.frame == static_cast<int>(p.arm.chain.transforms.size()) && c.center_m.isZero(0.0))
+        tool_radius = std::max(tool_radius, c.radius_m);
+  }
   for (size_t i = 0; i < p.obstacles.size(); ++i) {
-    const Obstacle& o = p.obstacles[i];
-    const double start_gap = (start_position - o.center_m).norm() - o.radius_m;
-    if (start_gap < 0.0) {
-      std::ostringstream why;
-      why << "the start's end effector is " << -start_gap << " m inside obstacle " << i;
-      return refusal(request, PlanStatus::start_in_collision, why.str(), static_cast<int>(i));
-    }
-    const double target_gap = (p.target_m - o.center_m).norm() - o.radius_m - s.obstacle_margin_m;
+    const double target_gap = signed_distance(p.obstacles[i], p.target_m) - tool_radius - s.obstacle_margin_m;
     if (target_gap < 0.0) {
       std::ostringstream why;
       why << "the target is inside obstacle " << i << " (by " << -target_gap
-          << " m, margin included): it can never be reached";
+          << " m, margin" << (tool_radius > 0.0 ? " and the tool's sphere" : "") << " included): it can never be reached";
       return refusal(request, PlanStatus::target_in_collision, why.str(), static_cast<int>(i));
     }
   }

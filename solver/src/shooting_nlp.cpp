@@ -10,18 +10,23 @@ constexpr double kInfinity = 2e19;  // Ipopt's default nlp_upper_bound_inf is 1e
 bool ShootingNlp::configure(const Problem& problem, int steps, const Eigen::Vector3d& terminal_diagonal,
                             double margin_m) {
   const int n = problem.arm.joint_count();
-  const int obstacle_count = static_cast<int>(problem.obstacles.size());
-  const bool same_shape = n == n_ && steps == steps_ && obstacle_count == obstacle_count_;
+  ClearanceRows rows = make_clearance_rows(problem, margin_m);
+  const int stage_rows = n + rows.rows_per_step();
+  const bool same_shape = n == n_ && steps == steps_ && stage_rows == stage_rows_ &&
+                          rows.continuous == rows_.continuous && rows.samples_per_step == rows_.samples_per_step;
   problem_ = &problem;
   n_ = n;
   steps_ = steps;
-  obstacle_count_ = obstacle_count;
+  stage_rows_ = stage_rows;
+  rows_ = std::move(rows);
   for (int m = 0; m < 3; ++m) running_weight_[m] = problem.dt_s * problem.weights.Q[static_cast<size_t>(m)];
   terminal_weight_ = terminal_diagonal;
   velocity_cost_.assign(static_cast<size_t>(n), problem.dt_s);
   for (size_t j = 0; j < problem.weights.R.size(); ++j) velocity_cost_[j] = problem.dt_s * problem.weights.R[j];
-  obstacle_bound_.clear();
-  for (const Obstacle& o : problem.obstacles) obstacle_bound_.push_back((o.radius_m + margin_m) * (o.radius_m + margin_m));
+  const int per_step = rows_.rows_per_step();
+  row_bound_.resize(static_cast<size_t>(steps) * static_cast<size_t>(per_step));
+  row_value_.assign(row_bound_.size(), 0.0);
+  row_gradient_.assign(row_bound_.size(), JointVector::Zero(n));
   position_.resize(static_cast<size_t>(steps));
   jacobian_.resize(static_cast<size_t>(steps));
   deadline_ = Clock::time_point::max();
@@ -38,6 +43,20 @@ void ShootingNlp::set_start(const std::vector<double>& start_rad) {
   JointVector q0 = Eigen::Map<const Eigen::VectorXd>(start_.data(), n_);
   const Eigen::Vector3d e0 = end_effector_position(problem_->arm.chain, q0) - problem_->target_m;
   constant_cost_ = e0.dot(running_weight_.cwiseProduct(e0));
+  // Only the first sample next to the start depends on it; every other bound is the same each solve.
+  start_clearance_ = pair_clearances(*problem_, rows_, start_);
+  const int pairs = static_cast<int>(rows_.pairs.size());
+  for (int k = 0; k < steps_; ++k) {
+    for (int j = 0; j < rows_.samples_per_step; ++j) {
+      for (int p = 0; p < pairs; ++p) {
+        const ClearancePair& pair = rows_.pairs[static_cast<size_t>(p)];
+        const double required = rows_.bodies[static_cast<size_t>(pair.body)].radius_m +
+                                required_clearance(rows_, p, k, j, start_clearance_);
+        row_bound_[static_cast<size_t>((k * rows_.samples_per_step + j) * pairs + p)] =
+            constraint_lower_bound(problem_->obstacles[static_cast<size_t>(pair.obstacle)], required);
+      }
+    }
+  }
 }
 
 void ShootingNlp::set_initial_duals(std::vector<double> z_lower, std::vector<double> z_upper,
@@ -51,12 +70,31 @@ const Eigen::Vector3d& ShootingNlp::stage_weight(int k) const {
   return k + 1 == steps_ ? terminal_weight_ : running_weight_;
 }
 
+bool ShootingNlp::is_end_effector_point(int body) const {
+  const CollisionBody& b = rows_.bodies[static_cast<size_t>(body)];
+  return b.frame == static_cast<int>(problem_->arm.chain.transforms.size()) && b.center_m.isZero(0.0);
+}
+
+JointVector ShootingNlp::sample_configuration(const Ipopt::Number* x, int k, int j, double& sigma) const {
+  if (!rows_.continuous) {
+    sigma = 0.0;
+    return Eigen::Map<const Eigen::VectorXd>(x + 2 * n_ * k + n_, n_);
+  }
+  sigma = rows_.fraction(j) * problem_->dt_s;
+  const Ipopt::Number* from = k == 0 ? start_.data() : x + 2 * n_ * k - n_;
+  return Eigen::Map<const Eigen::VectorXd>(from, n_) + sigma * Eigen::Map<const Eigen::VectorXd>(x + 2 * n_ * k, n_);
+}
+
 bool ShootingNlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
                                IndexStyleEnum& index_style) {
   n = variable_count();
   m = row_count();
-  nnz_jac_g = steps_ * 2 * n_ + (steps_ - 1) * n_ + steps_ * obstacle_count_ * n_;
-  nnz_h_lag = steps_ * (n_ + n_ * (n_ + 1) / 2);
+  const int per_step = rows_.rows_per_step();
+  // At the steps a clearance row touches X_{k+1}; along the motion X_k and a_k (a_0 alone).
+  const int clearance_entries = rows_.continuous ? (2 * steps_ - 1) * per_step * n_ : steps_ * per_step * n_;
+  nnz_jac_g = steps_ * 2 * n_ + (steps_ - 1) * n_ + clearance_entries;
+  const int triangle = n_ * (n_ + 1) / 2;
+  nnz_h_lag = rows_.continuous ? steps_ * (2 * triangle) + (steps_ - 1) * n_ * n_ : steps_ * (n_ + triangle);
   index_style = C_STYLE;
   return true;
 }
@@ -64,6 +102,7 @@ bool ShootingNlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& n
 bool ShootingNlp::get_bounds_info(Ipopt::Index, Ipopt::Number* x_l, Ipopt::Number* x_u, Ipopt::Index,
                                   Ipopt::Number* g_l, Ipopt::Number* g_u) {
   const Arm& arm = problem_->arm;
+  const int per_step = rows_.rows_per_step();
   for (int k = 0; k < steps_; ++k) {
     Ipopt::Number* a_l = x_l + 2 * n_ * k;
     Ipopt::Number* a_u = x_u + 2 * n_ * k;
@@ -74,15 +113,15 @@ bool ShootingNlp::get_bounds_info(Ipopt::Index, Ipopt::Number* x_l, Ipopt::Numbe
       a_l[n_ + j] = arm.joint_min_rad[uj];
       a_u[n_ + j] = arm.joint_max_rad[uj];
     }
-    const int row0 = k * (n_ + obstacle_count_);
+    const int row0 = k * stage_rows_;
     for (int j = 0; j < n_; ++j) {
       const double rhs = k == 0 ? start_[static_cast<size_t>(j)] : 0.0;
       g_l[row0 + j] = rhs;
       g_u[row0 + j] = rhs;
     }
-    for (int i = 0; i < obstacle_count_; ++i) {
-      g_l[row0 + n_ + i] = obstacle_bound_[static_cast<size_t>(i)];
-      g_u[row0 + n_ + i] = kInfinity;
+    for (int r = 0; r < per_step; ++r) {
+      g_l[row0 + n_ + r] = row_bound_[static_cast<size_t>(k * per_step + r)];
+      g_u[row0 + n_ + r] = kInfinity;
     }
   }
   return true;
@@ -113,6 +152,37 @@ void ShootingNlp::update_kinematics(const Ipopt::Number* x) {
     position_[static_cast<size_t>(k)] = kin.position;
     jacobian_[static_cast<size_t>(k)] = kin.jacobian;
   }
+  if (rows_.pairs.empty()) return;
+  const int pairs = static_cast<int>(rows_.pairs.size());
+  for (int k = 0; k < steps_; ++k) {
+    for (int j = 0; j < rows_.samples_per_step; ++j) {
+      double sigma = 0.0;
+      const JointVector q = sample_configuration(x, k, j, sigma);
+      bool walked = false;
+      int last_body = -1;
+      Eigen::Vector3d p;
+      Jacobian jac;
+      for (int r = 0; r < pairs; ++r) {
+        const ClearancePair& pair = rows_.pairs[static_cast<size_t>(r)];
+        if (pair.body != last_body) {
+          last_body = pair.body;
+          if (!rows_.continuous && is_end_effector_point(pair.body)) {
+            p = position_[static_cast<size_t>(k)];
+            jac = jacobian_[static_cast<size_t>(k)];
+          } else {
+            if (!walked) walk_chain_poses(problem_->arm.chain, q, poses_), walked = true;
+            const CollisionBody& b = rows_.bodies[static_cast<size_t>(pair.body)];
+            p = point_position(poses_, b.frame, b.center_m);
+            jac = point_jacobian(poses_, b.frame, p);
+          }
+        }
+        const ConstraintFunction f = constraint_function(problem_->obstacles[static_cast<size_t>(pair.obstacle)], p);
+        const size_t row = static_cast<size_t>((k * rows_.samples_per_step + j) * pairs + r);
+        row_value_[row] = f.value;
+        row_gradient_[row] = jac.transpose() * f.gradient;
+      }
+    }
+  }
 }
 
 bool ShootingNlp::eval_f(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt::Number& obj_value) {
@@ -140,18 +210,19 @@ bool ShootingNlp::eval_grad_f(Ipopt::Index, const Ipopt::Number* x, bool new_x, 
   return true;
 }
 
+
 bool ShootingNlp::eval_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt::Index, Ipopt::Number* g) {
   if (new_x) update_kinematics(x);
+  const int per_step = rows_.rows_per_step();
   for (int k = 0; k < steps_; ++k) {
     const Ipopt::Number* a = x + 2 * n_ * k;
     const Ipopt::Number* next = a + n_;
-    Ipopt::Number* row = g + k * (n_ + obstacle_count_);
+    Ipopt::Number* row = g + k * stage_rows_;
     for (int j = 0; j < n_; ++j) {
       row[j] = next[j] - problem_->dt_s * a[j];
       if (k > 0) row[j] -= x[2 * n_ * (k - 1) + n_ + j];
     }
-    for (int i = 0; i < obstacle_count_; ++i)
-      row[n_ + i] = (position_[static_cast<size_t>(k)] - problem_->obstacles[static_cast<size_t>(i)].center_m).squaredNorm();
+    for (int r = 0; r < per_step; ++r) row[n_ + r] = row_value_[static_cast<size_t>(k * per_step + r)];
   }
   return true;
 }
@@ -159,32 +230,47 @@ bool ShootingNlp::eval_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
 bool ShootingNlp::eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt::Index, Ipopt::Index,
                              Ipopt::Index* iRow, Ipopt::Index* jCol, Ipopt::Number* values) {
   // The order of entries below is the same in both branches: structure and values stay in step.
+  const int per_step = rows_.rows_per_step();
   int e = 0;
   if (values == nullptr) {
     for (int k = 0; k < steps_; ++k) {
-      const int row0 = k * (n_ + obstacle_count_);
+      const int row0 = k * stage_rows_;
       const int a0 = 2 * n_ * k, x0 = a0 + n_, prev0 = a0 - n_;
       for (int j = 0; j < n_; ++j) {
         iRow[e] = row0 + j, jCol[e++] = x0 + j;
         iRow[e] = row0 + j, jCol[e++] = a0 + j;
         if (k > 0) iRow[e] = row0 + j, jCol[e++] = prev0 + j;
       }
-      for (int i = 0; i < obstacle_count_; ++i)
-        for (int j = 0; j < n_; ++j) iRow[e] = row0 + n_ + i, jCol[e++] = x0 + j;
+      for (int r = 0; r < per_step; ++r) {
+        if (!rows_.continuous) {
+          for (int j = 0; j < n_; ++j) iRow[e] = row0 + n_ + r, jCol[e++] = x0 + j;
+          continue;
+        }
+        if (k > 0)
+          for (int j = 0; j < n_; ++j) iRow[e] = row0 + n_ + r, jCol[e++] = prev0 + j;
+        for (int j = 0; j < n_; ++j) iRow[e] = row0 + n_ + r, jCol[e++] = a0 + j;
+      }
     }
     return true;
   }
   if (new_x) update_kinematics(x);
+  const int pairs = static_cast<int>(rows_.pairs.size());
   for (int k = 0; k < steps_; ++k) {
     for (int j = 0; j < n_; ++j) {
       values[e++] = 1.0;
       values[e++] = -problem_->dt_s;
       if (k > 0) values[e++] = -1.0;
     }
-    const Jacobian& jac = jacobian_[static_cast<size_t>(k)];
-    for (int i = 0; i < obstacle_count_; ++i) {
-      const Eigen::Vector3d d = 2.0 * (position_[static_cast<size_t>(k)] - problem_->obstacles[static_cast<size_t>(i)].center_m);
-      for (int j = 0; j < n_; ++j) values[e++] = d.dot(jac.col(j));
+    for (int r = 0; r < per_step; ++r) {
+      const JointVector& grad = row_gradient_[static_cast<size_t>(k * per_step + r)];
+      if (!rows_.continuous) {
+        for (int j = 0; j < n_; ++j) values[e++] = grad[j];
+        continue;
+      }
+      const double sigma = rows_.fraction(pairs > 0 ? r / pairs : 0) * problem_->dt_s;
+      if (k > 0)
+        for (int j = 0; j < n_; ++j) values[e++] = grad[j];
+      for (int j = 0; j < n_; ++j) values[e++] = sigma * grad[j];
     }
   }
   return true;
@@ -193,34 +279,119 @@ bool ShootingNlp::eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, I
 bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt::Number obj_factor, Ipopt::Index,
                          const Ipopt::Number* lambda, bool, Ipopt::Index, Ipopt::Index* iRow, Ipopt::Index* jCol,
                          Ipopt::Number* values) {
+  const int triangle_rows = n_;
   int e = 0;
   if (values == nullptr) {
     for (int k = 0; k < steps_; ++k) {
-      const int a0 = 2 * n_ * k, x0 = a0 + n_;
-      for (int j = 0; j < n_; ++j) iRow[e] = a0 + j, jCol[e++] = a0 + j;
-      for (int r = 0; r < n_; ++r)
+      const int a0 = 2 * n_ * k, x0 = a0 + n_, prev0 = a0 - n_;
+      if (rows_.continuous) {
+        for (int r = 0; r < n_; ++r)
+          for (int c = 0; c <= r; ++c) iRow[e] = a0 + r, jCol[e++] = a0 + c;
+        if (k > 0)
+          for (int r = 0; r < n_; ++r)
+            for (int c = 0; c < n_; ++c) iRow[e] = a0 + r, jCol[e++] = prev0 + c;
+      } else {
+        for (int j = 0; j < n_; ++j) iRow[e] = a0 + j, jCol[e++] = a0 + j;
+      }
+      for (int r = 0; r < triangle_rows; ++r)
         for (int c = 0; c <= r; ++c) iRow[e] = x0 + r, jCol[e++] = x0 + c;
     }
     return true;
   }
   if (new_x) update_kinematics(x);
+  const int pairs = static_cast<int>(rows_.pairs.size());
+  const int per_step = rows_.rows_per_step();
+  // Half Hessians (the values written are 2 h) of the clearance rows, per block: h_x[k] on X_{k+1},
+  // and along the motion h_a[k] on a_k and h_c[k] on (a_k, X_k).
+  hessian_x_.assign(static_cast<size_t>(steps_), JointMatrix::Zero(n_, n_));
+  if (rows_.continuous) {
+    hessian_a_.assign(static_cast<size_t>(steps_), JointMatrix::Zero(n_, n_));
+    hessian_c_.assign(static_cast<size_t>(steps_), JointMatrix::Zero(n_, n_));
+  }
+  // The end effector's own rows at the steps fold into the objective's metric below (the seed's
+  // formulation, computed exactly as before).
+  ee_metric_.assign(static_cast<size_t>(steps_), Eigen::Vector3d::Zero());
+  ee_contraction_.assign(static_cast<size_t>(steps_), Eigen::Vector3d::Zero());
+  for (int k = 0; k < steps_ && pairs > 0; ++k) {
+    const Ipopt::Number* lam = lambda + k * stage_rows_ + n_;
+    for (int j = 0; j < rows_.samples_per_step; ++j) {
+      double sigma = 0.0;
+      const JointVector q = sample_configuration(x, k, j, sigma);
+      bool walked = false;
+      JointMatrix h = JointMatrix::Zero(n_, n_);
+      for (int r = 0; r < pairs;) {
+        const int body = rows_.pairs[static_cast<size_t>(r)].body;
+        const bool ee_at_step = !rows_.continuous && is_end_effector_point(body);
+        const CollisionBody& b = rows_.bodies[static_cast<size_t>(body)];
+        Eigen::Vector3d p;
+        if (ee_at_step) {
+          p = position_[static_cast<size_t>(k)];
+        } else {
+          if (!walked) walk_chain_poses(problem_->arm.chain, q, poses_), walked = true;
+          p = point_position(poses_, b.frame, b.center_m);
+        }
+        Eigen::Vector3d weighted_gradient = Eigen::Vector3d::Zero();
+        Eigen::Matrix3d weighted_hessian = Eigen::Matrix3d::Zero();
+        bool sphere_only = true;
+        for (; r < pairs && rows_.pairs[static_cast<size_t>(r)].body == body; ++r) {
+          const Obstacle& o = problem_->obstacles[static_cast<size_t>(rows_.pairs[static_cast<size_t>(r)].obstacle)];
+          const double l = lam[j * pairs + r];
+          if (ee_at_step && o.kind == Obstacle::Kind::sphere) {
+            // As before this NLP knew other bodies: metric += lambda, contraction += lambda (p - c).
+            ee_metric_[static_cast<size_t>(k)].array() += l;
+            ee_contraction_[static_cast<size_t>(k)] += l * (p - o.center_m);
+            continue;
+          }
+          sphere_only = false;
+          const ConstraintFunction f = constraint_function(o, p);
+          weighted_gradient += l * f.gradient;
+          weighted_hessian += l * f.hessian;
+        }
+        if (sphere_only && ee_at_step) continue;
+        const Jacobian jac = ee_at_step ? jacobian_[static_cast<size_t>(k)] : point_jacobian(poses_, b.frame, p);
+        h += 0.5 * (jac.transpose() * weighted_hessian * jac);
+        h += 0.5 * (ee_at_step ? end_effector_hessian_contracted(problem_->arm.chain, q, weighted_gradient)
+                               : point_hessian_contracted(poses_, b.frame, p, weighted_gradient));
+      }
+      if (!rows_.continuous) {
+        hessian_x_[static_cast<size_t>(k)] += h;
+        continue;
+      }
+      if (k > 0) hessian_x_[static_cast<size_t>(k - 1)] += h;
+      hessian_a_[static_cast<size_t>(k)] += (sigma * sigma) * h;
+      hessian_c_[static_cast<size_t>(k)] += sigma * h;
+    }
+  }
+  static_cast<void>(per_step);
   for (int k = 0; k < steps_; ++k) {
-    for (int j = 0; j < n_; ++j) values[e++] = 2.0 * obj_factor * velocity_cost_[static_cast<size_t>(j)];
-    // Objective sigma * e'We and constraints lambda_i * ||T - c_i||^2 are both squared norms of
-    // T(X) shifted: their Hessians share the form 2 (J' D J + sum_m w_m d2T_m).
+    if (rows_.continuous) {
+      const JointMatrix& ha = hessian_a_[static_cast<size_t>(k)];
+      for (int r = 0; r < n_; ++r)
+        for (int c = 0; c <= r; ++c)
+          values[e++] = 2.0 * ha(r, c) + (r == c ? 2.0 * obj_factor * velocity_cost_[static_cast<size_t>(r)] : 0.0);
+      if (k > 0) {
+        const JointMatrix& hc = hessian_c_[static_cast<size_t>(k)];
+        for (int r = 0; r < n_; ++r)
+          for (int c = 0; c < n_; ++c) values[e++] = 2.0 * hc(r, c);
+      }
+    } else {
+      for (int j = 0; j < n_; ++j) values[e++] = 2.0 * obj_factor * velocity_cost_[static_cast<size_t>(j)];
+    }
+    // Objective sigma * e'We and sphere rows lambda_i * ||T - c_i||^2 of the end effector at the
+    // steps are both squared norms of T(X) shifted: their Hessians share the form 2 (J' D J + sum_m w_m d2T_m).
     const Eigen::Vector3d& p = position_[static_cast<size_t>(k)];
     const Eigen::Vector3d& w = stage_weight(k);
     Eigen::Vector3d metric = obj_factor * w;
     Eigen::Vector3d contraction = obj_factor * w.cwiseProduct(p - problem_->target_m);
-    const Ipopt::Number* lam = lambda + k * (n_ + obstacle_count_) + n_;
-    for (int i = 0; i < obstacle_count_; ++i) {
-      metric.array() += lam[i];
-      contraction += lam[i] * (p - problem_->obstacles[static_cast<size_t>(i)].center_m);
+    if (!rows_.continuous) {
+      metric += ee_metric_[static_cast<size_t>(k)];
+      contraction += ee_contraction_[static_cast<size_t>(k)];
     }
     JointVector q = Eigen::Map<const Eigen::VectorXd>(x + 2 * n_ * k + n_, n_);
     const Jacobian& jac = jacobian_[static_cast<size_t>(k)];
     JointMatrix h = jac.transpose() * metric.asDiagonal() * jac;
     h += end_effector_hessian_contracted(problem_->arm.chain, q, contraction);
+    h += hessian_x_[static_cast<size_t>(k)];
     for (int r = 0; r < n_; ++r)
       for (int c = 0; c <= r; ++c) values[e++] = 2.0 * h(r, c);
   }

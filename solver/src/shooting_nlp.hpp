@@ -4,15 +4,18 @@
 // Variables, stage by stage: z = [a_0, X_1, a_1, X_2, ..., a_{N-1}, X_N] (2n per stage), so the
 // KKT matrix is block-banded in time. Constraints, stage by stage: n dynamics rows
 // X_{k+1} - X_k - dt a_k = 0 (X_0 is data: for k = 0 the row is X_1 - dt a_0 with bounds X_0, so a
-// new start changes bounds only), then one row ||T(X_{k+1}) - c_i||^2 >= (r_i + margin)^2 per obstacle.
-// The sparsity pattern depends on (n, N, obstacle count) alone; it is computed once per shape and
-// values are filled in place.
+// new start changes bounds only), then the clearance rows of the step (clearance_rows.hpp): for
+// each sample and each (body, obstacle) pair, the obstacle's constraint function of the body's centre
+// bounded below. At the steps only, a sample is X_{k+1} itself (the seed's rows, unchanged); along
+// the motion, sample j is q = X_k + s_j dt a_k, s_j = (j + 1) / M, so its rows touch X_k and a_k.
+// The sparsity pattern depends on the shape alone (n, N, rows); values are filled in place.
 
 #include <IpTNLP.hpp>
 #include <chrono>
 #include <vector>
 
 #include "armplan/solver/problem.hpp"
+#include "clearance_rows.hpp"
 
 namespace armplan::detail {
 
@@ -35,7 +38,10 @@ class ShootingNlp : public Ipopt::TNLP {
   }
 
   int variable_count() const { return 2 * n_ * steps_; }
-  int row_count() const { return steps_ * (n_ + obstacle_count_); }
+  int row_count() const { return steps_ * stage_rows_; }
+  int stage_rows() const { return stage_rows_; }
+  const ClearanceRows& clearance_rows() const { return rows_; }
+  const std::vector<double>& start_clearance() const { return start_clearance_; }
   int joints() const { return n_; }
   int steps() const { return steps_; }
   bool deadline_passed() const { return deadline_hit_; }
@@ -75,12 +81,25 @@ class ShootingNlp : public Ipopt::TNLP {
  private:
   void update_kinematics(const Ipopt::Number* x);
   const Eigen::Vector3d& stage_weight(int k) const;  // weight diagonal on X_{k+1}
+  // Joint angles of sample j of step k, and its weight sigma = s_j dt on a_k (0 at the steps).
+  JointVector sample_configuration(const Ipopt::Number* x, int k, int j, double& sigma) const;
+  // True when body b is the end-effector point, whose rows at the steps reuse the state's kinematics.
+  bool is_end_effector_point(int body) const;
 
   const Problem* problem_ = nullptr;
-  int n_ = 0, steps_ = 0, obstacle_count_ = 0;
+  int n_ = 0, steps_ = 0, stage_rows_ = 0;
+  ClearanceRows rows_;
+  std::vector<double> start_clearance_;  // per pair, at X_0
+  std::vector<double> row_bound_;        // per step and clearance row: lower bound of its function
+  // Per clearance row at the current x: its value and gradient in the sample's joint angles.
+  std::vector<double> row_value_;
+  std::vector<JointVector> row_gradient_;
+  ChainPoses poses_;
+  // eval_h's accumulators (kept to reuse their storage).
+  std::vector<JointMatrix> hessian_x_, hessian_a_, hessian_c_;
+  std::vector<Eigen::Vector3d> ee_metric_, ee_contraction_;
   Eigen::Vector3d running_weight_, terminal_weight_;  // dt * Q, and the terminal diagonal
   std::vector<double> velocity_cost_;                 // dt * R
-  std::vector<double> obstacle_bound_;                // (r + margin)^2
   std::vector<double> start_;
   std::vector<double> guess_z_, guess_z_lower_, guess_z_upper_, guess_lambda_;
   double constant_cost_ = 0.0;  // dt * e_0' Q e_0: X_0 is data

@@ -1,5 +1,7 @@
 #include "trajectory.hpp"
 
+#include "armplan/solver/collision.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -38,18 +40,19 @@ void fill_trajectory(PlanResult& result, const Problem& problem, const std::vect
   }
   result.end_effector_m.clear();
   result.distance_to_target_m.clear();
-  double clearance = std::numeric_limits<double>::infinity();
   for (size_t k = 0; k < result.joints_rad.size(); ++k) {
     const Eigen::Vector3d p = end_effector_position(problem.arm.chain, as_joint_vector(result.joints_rad[k]));
     result.end_effector_m.push_back(p);
     result.distance_to_target_m.push_back((p - problem.target_m).norm());
-    if (k >= 1) {
-      for (const Obstacle& o : problem.obstacles) clearance = std::min(clearance, (p - o.center_m).norm() - o.radius_m);
-    }
   }
   result.final_distance_m = result.distance_to_target_m.back();
   result.min_clearance_m.reset();
-  if (!problem.obstacles.empty() && !controls.empty()) result.min_clearance_m = clearance;
+  result.min_clearance_at.reset();
+  result.substeps = substeps_for(problem);
+  if (const std::optional<Clearance> c = motion_clearance(problem, result.joints_rad)) {
+    result.min_clearance_m = c->value_m;
+    result.min_clearance_at = c->at;
+  }
   double cost = 0.0;
   for (size_t k = 0; k < controls.size(); ++k) cost += stage_cost(problem, result.end_effector_m[k], controls[k]);
   const Eigen::Vector3d e = result.end_effector_m.back() - problem.target_m;
@@ -57,15 +60,19 @@ void fill_trajectory(PlanResult& result, const Problem& problem, const std::vect
   result.cost = cost;
 }
 
-std::optional<ConstraintViolation> worst_violation(const Problem& problem, const std::vector<double>& start,
-                                                   const double* z, int steps, double margin_m, double tolerance) {
+std::optional<ConstraintViolation> worst_violation(const Problem& problem, const ClearanceRows& rows,
+                                                   const std::vector<double>& start_clearance,
+                                                   const std::vector<double>& start, const double* z, int steps,
+                                                   double tolerance) {
   const int n = static_cast<int>(start.size());
   ConstraintViolation worst;
   worst.amount = tolerance;
-  auto consider = [&](const char* kind, int step, int index, double amount) {
-    if (amount > worst.amount) worst = {kind, step, index, amount};
+  auto consider = [&](const char* kind, int step, int index, double amount, int body = -1) {
+    if (amount > worst.amount) worst = {kind, step, index, amount, body};
   };
   const Arm& arm = problem.arm;
+  ChainPoses poses;
+  const int pairs = static_cast<int>(rows.pairs.size());
   for (int k = 0; k < steps; ++k) {
     const double* a = z + 2 * n * k;
     const double* x = a + n;
@@ -76,11 +83,18 @@ std::optional<ConstraintViolation> worst_violation(const Problem& problem, const
       consider("velocity_limit", k, j, std::max(a[j] - arm.velocity_max_rad_s[uj], arm.velocity_min_rad_s[uj] - a[j]));
       consider("joint_limit", k + 1, j, std::max(x[j] - arm.joint_max_rad[uj], arm.joint_min_rad[uj] - x[j]));
     }
-    JointVector q = Eigen::Map<const Eigen::VectorXd>(x, n);
-    const Eigen::Vector3d p = end_effector_position(arm.chain, q);
-    for (size_t i = 0; i < problem.obstacles.size(); ++i) {
-      const Obstacle& o = problem.obstacles[i];
-      consider("obstacle", k + 1, static_cast<int>(i), o.radius_m + margin_m - (p - o.center_m).norm());
+    if (pairs == 0) continue;
+    const Eigen::Map<const Eigen::VectorXd> from(x_prev, n), control(a, n), to(x, n);
+    for (int s = 0; s < rows.samples_per_step; ++s) {
+      const JointVector q = rows.continuous ? JointVector(from + rows.fraction(s) * problem.dt_s * control) : JointVector(to);
+      walk_chain_poses(arm.chain, q, poses);
+      for (int p = 0; p < pairs; ++p) {
+        const ClearancePair& pair = rows.pairs[static_cast<size_t>(p)];
+        const CollisionBody& b = rows.bodies[static_cast<size_t>(pair.body)];
+        const double d = signed_distance(problem.obstacles[static_cast<size_t>(pair.obstacle)],
+                                         point_position(poses, b.frame, b.center_m)) - b.radius_m;
+        consider("obstacle", k + 1, pair.obstacle, required_clearance(rows, p, k, s, start_clearance) - d, b.sphere);
+      }
     }
   }
   if (worst.step < 0) return std::nullopt;

@@ -7,6 +7,7 @@
 
 #include "armplan/solver/problem.hpp"
 #include "armplan/solver/result.hpp"
+#include "clearance_rows.hpp"
 
 namespace armplan::detail {
 
@@ -22,9 +23,12 @@ void fill_trajectory(PlanResult& result, const Problem& problem, const std::vect
 double stage_cost(const Problem& problem, const Eigen::Vector3d& position, const std::vector<double>& control);
 
 // Largest violation of the problem's constraints by a stated trajectory of states X_1..X_N and
-// controls (stacked as the NLP's variables), or nullopt if all hold within `tolerance`.
-std::optional<ConstraintViolation> worst_violation(const Problem& problem, const std::vector<double>& start,
-                                                   const double* variables, int steps, double margin_m,
-                                                   double tolerance);
+// controls (stacked as the NLP's variables), or nullopt if all hold within `tolerance`. Clearance
+// is checked as the NLP poses it (`rows`, with the start's clearances): every sample keeps its
+// required clearance, which is what makes the motion between samples clear.
+std::optional<ConstraintViolation> worst_violation(const Problem& problem, const ClearanceRows& rows,
+                                                   const std::vector<double>& start_clearance,
+                                                   const std::vector<double>& start, const double* variables,
+                                                   int steps, double tolerance);
 
 }  // namespace armplan::detail

@@ -53,11 +53,27 @@ PlanRequest puma(std::vector<double> start, Eigen::Vector3d target, std::vector<
 
 }  // namespace
 
+// Spheres of radius r every 1.5 r along the translation that ends at frame `frame` (in the frame
+// before it), so that the link's centreline is covered.
+void spheres_on_link(Arm& arm, int frame, double radius) {
+  const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(frame - 1)];
+  const int count = static_cast<int>(std::ceil(std::abs(t.value_m) / (1.5 * radius))) + 1;
+  const int axis = t.axis == Axis::x ? 0 : t.axis == Axis::y ? 1 : 2;
+  for (int i = 0; i < count; ++i) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    c[axis] = t.value_m * i / (count - 1);
+    arm.collision_spheres.push_back({frame - 1, c, radius});
+  }
+}
+
 Arm planar_two_link_arm() {
   KinematicChain c;
   c.joint_count = 2;
   c.transforms = {rot(Axis::y, 0), tr(Axis::z, 0.5), rot(Axis::y, 1), tr(Axis::z, 0.4)};
-  return limits(c, 2.5, 1.5);
+  Arm arm = limits(c, 2.5, 1.5);
+  spheres_on_link(arm, 2, 0.04);
+  spheres_on_link(arm, 4, 0.03);
+  return arm;
 }
 
 Arm seven_joint_arm() {
@@ -66,11 +82,19 @@ Arm seven_joint_arm() {
   c.transforms = {tr(Axis::z, 0.3), rot(Axis::z, 0), rot(Axis::y, 1),  tr(Axis::z, 0.3), rot(Axis::z, 2),
                   rot(Axis::y, 3, -1.0), tr(Axis::z, 0.3), rot(Axis::z, 4), rot(Axis::y, 5), tr(Axis::x, 0.1),
                   rot(Axis::x, 6), tr(Axis::z, 0.15)};
-  return limits(c, 2.9, 1.0);
+  Arm arm = limits(c, 2.9, 1.0);
+  for (int frame : {4, 7, 10, 12}) spheres_on_link(arm, frame, 0.05);
+  return arm;
 }
 
 PlanRequest with_test_time_limit(PlanRequest request) {
   if (std::getenv("ARMPLAN_TEST_SANITIZED")) request.solver.time_limit_ms = 3.6e6;
+  return request;
+}
+
+PlanRequest with_seed_formulation(PlanRequest request) {
+  request.problem.collision.model = CollisionModel::end_effector;
+  request.problem.collision.continuous = false;
   return request;
 }
 
@@ -110,7 +134,8 @@ std::vector<CatalogueEntry> problem_catalogue() {
     r.direct.terminal_time_s = 6.0;
     r.mpc.max_steps = 400;
     r.solver.time_limit_ms = kCatalogueTimeLimitMs;
-    c.push_back({"planar_two_link", r, false, true, 0.075});
+    // With its links kept clear the MPC reaches the target; at the end effector alone it stalled.
+    c.push_back({"planar_two_link", r, true, true, 0.075});
   }
   {
     PlanRequest r;
@@ -122,7 +147,9 @@ std::vector<CatalogueEntry> problem_catalogue() {
     c.push_back({"seven_joints", r, false, true, 0.09});
   }
   {
-    CatalogueEntry e{"heavy_velocity_weight", seed_request(Method::direct), false, true, 0.22};
+    // Keeping the whole arm clear costs this 3 s horizon most of its way (0.50 m short; 0.22 m at
+    // the end effector alone).
+    CatalogueEntry e{"heavy_velocity_weight", seed_request(Method::direct), false, true, 0.55};
     e.request.problem.weights.R = {5.0, 5.0, 5.0};
     e.request.problem.dt_s = 0.1;
     e.request.direct.terminal_time_s = 3.0;  // K = 31: the floating-point floor of Eq. 8

@@ -33,6 +33,9 @@ PlanRequest seed_request(Method method);
 // on the machine's load. ctest's per-test timeout still catches a hang.
 PlanRequest with_test_time_limit(PlanRequest request);
 
+// The request in the seed's formulation: the end-effector point, at the steps only (Eq. 7).
+PlanRequest with_seed_formulation(PlanRequest request);
+
 // The request with this linear solver.
 PlanRequest with_solver(PlanRequest request, LinearSolver solver);
 

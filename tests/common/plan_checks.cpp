@@ -21,7 +21,71 @@ std::string say(Args&&... args) {
   return s.str();
 }
 
+// Signed distance to an obstacle, written apart from the solver's (quaternion rotation, no
+// smoothing).
+double reference_distance(const Obstacle& o, const Eigen::Vector3d& p) {
+  switch (o.kind) {
+    case Obstacle::Kind::sphere: return (p - o.center_m).norm() - o.radius_m;
+    case Obstacle::Kind::plane: return o.normal.normalized().dot(p - o.center_m);
+    case Obstacle::Kind::box: {
+      const Eigen::Vector3d u = o.orientation.conjugate() * (p - o.center_m);
+      double outside = 0.0, inside = -INFINITY;
+      for (int a = 0; a < 3; ++a) {
+        const double d = std::abs(u[a]) - 0.5 * o.size_m[a];
+        outside += d > 0 ? d * d : 0.0;
+        inside = std::max(inside, d);
+      }
+      return std::sqrt(outside) + std::min(inside, 0.0);
+    }
+  }
+  return 0.0;
+}
+
 }  // namespace
+
+Eigen::Vector3d reference_point(const KinematicChain& chain, int frame, const Eigen::Vector3d& local,
+                                const std::vector<double>& q) {
+  KinematicChain prefix;
+  prefix.joint_count = chain.joint_count;
+  prefix.transforms.assign(chain.transforms.begin(), chain.transforms.begin() + frame);
+  for (Axis a : {Axis::x, Axis::y, Axis::z}) {
+    ElementaryTransform t;
+    t.axis = a;
+    t.value_m = local[a == Axis::x ? 0 : a == Axis::y ? 1 : 2];
+    prefix.transforms.push_back(t);
+  }
+  return reference_position(prefix, q);
+}
+
+std::optional<double> reference_clearance(const Problem& p, const std::vector<std::vector<double>>& joints,
+                                          int samples_per_step) {
+  if (p.obstacles.empty() || joints.size() < 2) return std::nullopt;
+  struct Body {
+    int frame;
+    Eigen::Vector3d local;
+    double radius;
+  };
+  std::vector<Body> bodies;
+  if (p.collision.model == CollisionModel::end_effector) {
+    bodies.push_back({static_cast<int>(p.arm.chain.transforms.size()), Eigen::Vector3d::Zero(), 0.0});
+  } else {
+    for (const CollisionSphere& s : p.arm.collision_spheres) bodies.push_back({s.frame, s.center_m, s.radius_m});
+  }
+  double best = INFINITY;
+  const int samples = p.collision.continuous ? samples_per_step : 1;
+  for (size_t k = 0; k + 1 < joints.size(); ++k) {
+    for (int i = p.collision.continuous ? 0 : 1; i <= samples; ++i) {
+      const double s = static_cast<double>(i) / samples;
+      std::vector<double> q(joints[k].size());
+      for (size_t j = 0; j < q.size(); ++j) q[j] = joints[k][j] + s * (joints[k + 1][j] - joints[k][j]);
+      for (const Body& b : bodies) {
+        const Eigen::Vector3d c = reference_point(p.arm.chain, b.frame, b.local, q);
+        for (const Obstacle& o : p.obstacles) best = std::min(best, reference_distance(o, c) - b.radius);
+      }
+    }
+  }
+  return best;
+}
 
 Eigen::Vector3d reference_position(const KinematicChain& chain, const std::vector<double>& q) {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
@@ -55,7 +119,7 @@ std::vector<std::string> plan_violations(const PlanRequest& request, const PlanR
     bad.push_back("mpc applied more than max_steps controls");
   for (size_t j = 0; j < n; ++j)
     if (r.joints_rad[0][j] != p.start_rad[j]) bad.push_back("joints[0] is not the start");
-  double cost = 0.0, clearance = INFINITY;
+  double cost = 0.0;
   const auto& Q = p.weights.Q;
   for (size_t k = 0; k <= steps; ++k) {
     const std::vector<double>& x = r.joints_rad[k];
@@ -68,12 +132,6 @@ std::vector<std::string> plan_violations(const PlanRequest& request, const PlanR
     if ((t - r.end_effector_m[k]).norm() > kTol) bad.push_back(say("end_effector[", k, "] is not FK(joints)"));
     const Eigen::Vector3d e = t - p.target_m;
     if (std::abs(e.norm() - r.distance_to_target_m[k]) > kTol) bad.push_back(say("distance_to_target[", k, "] wrong"));
-    if (k >= 1)
-      for (size_t i = 0; i < p.obstacles.size(); ++i) {
-        const double c = (t - p.obstacles[i].center_m).norm() - p.obstacles[i].radius_m;
-        clearance = std::min(clearance, c);
-        if (c < -1e-7) bad.push_back(say("state ", k, " is inside obstacle ", i, " by ", -c, " m"));
-      }
     if (k < steps) {
       const std::vector<double>& a = r.controls_rad_s[k];
       double stage = 0.0;
@@ -92,10 +150,16 @@ std::vector<std::string> plan_violations(const PlanRequest& request, const PlanR
   }
   if (std::abs(r.final_distance_m - r.distance_to_target_m.back()) > 0) bad.push_back("final_distance is not the last distance");
   if (std::abs(cost - r.cost) > 1e-9 * std::max(1.0, std::abs(cost))) bad.push_back(say("cost ", r.cost, " recomputes to ", cost));
-  if (p.obstacles.empty() || steps == 0) {
+  // Clearance along the motion as the request defines it, densely sampled: never inside, and the
+  // reported figure is the motion's minimum (which the samples can only overestimate, slightly).
+  const std::optional<double> clearance = reference_clearance(p, r.joints_rad, 128);
+  if (!clearance) {
     if (r.min_clearance_m) bad.push_back("min_clearance reported without obstacles");
-  } else if (!r.min_clearance_m || std::abs(*r.min_clearance_m - clearance) > kTol) {
-    bad.push_back(say("min_clearance does not recompute (", clearance, ")"));
+  } else {
+    if (*clearance < -1e-7) bad.push_back(say("the motion enters an obstacle by ", -*clearance, " m"));
+    const double room = p.collision.continuous ? 1e-4 : kTol;
+    if (!r.min_clearance_m || *r.min_clearance_m > *clearance + 1e-9 || *r.min_clearance_m < *clearance - room)
+      bad.push_back(say("min_clearance ", r.min_clearance_m.value_or(NAN), " does not recompute (", *clearance, ")"));
   }
   if (request.method == Method::mpc) {
     const bool reached = r.final_distance_m < request.mpc.stop_distance_m;

@@ -2,6 +2,7 @@
 // What a user checks of a plan, recomputed from its trajectory with a forward kinematics written
 // separately from the solver's (homogeneous 4x4 products, no derivative machinery).
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -11,6 +12,16 @@ namespace armplan::testing {
 
 // Position of the end effector by multiplying the chain's homogeneous transforms.
 Eigen::Vector3d reference_position(const KinematicChain& chain, const std::vector<double>& q);
+
+// Position of `local` given in frame `frame` (the chain's first `frame` transforms), the same way.
+Eigen::Vector3d reference_point(const KinematicChain& chain, int frame, const Eigen::Vector3d& local,
+                                const std::vector<double>& q);
+
+// The smallest clearance of the motion under the problem's collision setting (every body, every
+// obstacle), from reference_point and distances written apart from the solver's: at the states
+// 1..K, or at samples_per_step + 1 points of every step when continuous.
+std::optional<double> reference_clearance(const Problem& problem, const std::vector<std::vector<double>>& joints,
+                                          int samples_per_step);
 
 // Two trajectories equal bit for bit (determinism checks).
 bool bitwise_equal(const std::vector<std::vector<double>>& a, const std::vector<std::vector<double>>& b);

@@ -1,9 +1,12 @@
 add_executable(solver_tests
   kinematics_test.cpp
+  collision_test.cpp
   catalogue_test.cpp
   planner_test.cpp
   property_test.cpp
   ipopt_clocks_test.cpp)
+# collision_test.cpp checks the NLP's derivatives, an internal of the solver library.
+target_include_directories(solver_tests PRIVATE ${PROJECT_SOURCE_DIR}/solver/src)
 target_link_libraries(solver_tests PRIVATE armplan_solver armplan_test_support PkgConfig::IPOPT GTest::gtest_main)
 armplan_use_hsl(solver_tests)
 armplan_warnings(solver_tests)

@@ -57,8 +57,8 @@ TEST(Planner, RefusesStartAndTargetInCollision) {
 
 TEST(Planner, InfeasibleSaysWhichConstraintAndWhere) {
   // The arm cannot move, and the start sits inside the safety margin of a sphere: X_1 = X_0 cannot
-  // satisfy the obstacle constraint.
-  PlanRequest r = testing::seed_request(Method::direct);
+  // satisfy the obstacle constraint (the seed's formulation: the whole arm's start would be refused).
+  PlanRequest r = testing::with_seed_formulation(testing::seed_request(Method::direct));
   r.problem.arm.velocity_min_rad_s = {0, 0, 0};
   r.problem.arm.velocity_max_rad_s = {0, 0, 0};
   const Eigen::Vector3d start = testing::reference_position(r.problem.arm.chain, r.problem.start_rad);
@@ -100,8 +100,9 @@ TEST(Planner, DirectTimeLimitStopsTheSolve) {
 }
 
 TEST(Planner, MpcTimeLimitCarriesTheExecutedTrajectory) {
-  // A stop distance no rollout reaches and many steps: only the time limit can end this one.
-  PlanRequest r = testing::seed_request(Method::mpc);
+  // A stop distance no rollout reaches and many steps: only the time limit can end this one. (The
+  // seed's formulation: the whole arm's 60 x 60 x 14 x 26 clearance rows would be refused.)
+  PlanRequest r = testing::with_seed_formulation(testing::seed_request(Method::mpc));
   r.mpc.stop_distance_m = 1e-12;
   r.mpc.max_steps = 10000;
   // Every step must stay expensive once the arm is at rest (a warm step there is one Ipopt
@@ -147,10 +148,10 @@ TEST(Planner, MpcAlreadyThereAppliesNoControl) {
 // A warm MPC step starts from the last step's shifted optimum, primal and dual: at the default
 // tolerance and a looser one it should cost about one Newton step, not a barrier schedule
 // (Ipopt's monotone update needs two or more iterations to bring mu down to tol / 11 when a step
-// starts above it).
+// starts above it). In the seed's formulation; the whole arm's rollout below.
 TEST(Planner, WarmMpcStepsTakeAboutOneIteration) {
   for (const double tolerance : {1e-6, 1e-8}) {
-    PlanRequest r = testing::with_test_time_limit(testing::seed_request(Method::mpc));
+    PlanRequest r = testing::with_test_time_limit(testing::with_seed_formulation(testing::seed_request(Method::mpc)));
     r.solver.tolerance = tolerance;
     const PlanResult result = Planner().plan(r);
     ASSERT_EQ(result.status, PlanStatus::reached) << tolerance;
@@ -166,6 +167,18 @@ TEST(Planner, WarmMpcStepsTakeAboutOneIteration) {
 // A loose tolerance is a request for a quick plan, not a failure of the linear solver: Ipopt must
 // not stop on a point the planner's own feasibility check rejects (each such step was counted as a
 // linear-solver fallback and solved three times).
+// With the whole arm kept clear along the motion a warm step still starts at the last optimum: a
+// few iterations, not a cold solve (the seed's cold first step takes ~80).
+TEST(Planner, WarmMpcStepsStayCheapForTheWholeArm) {
+  PlanRequest r = testing::with_test_time_limit(testing::seed_request(Method::mpc));
+  const PlanResult result = Planner().plan(r);
+  ASSERT_EQ(result.status, PlanStatus::reached);
+  double warm_iterations = 0.0;
+  for (size_t k = 1; k < result.step_iterations.size(); ++k) warm_iterations += result.step_iterations[k];
+  EXPECT_LE(warm_iterations / static_cast<double>(result.step_iterations.size() - 1), 4.0);
+  for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << why;
+}
+
 TEST(Planner, LooseToleranceNeverCountsAFallback) {
   for (const double tolerance : {1e-3, 0.1}) {
     for (Method m : {Method::direct, Method::mpc}) {
@@ -199,6 +212,7 @@ TEST(Planner, MultiStartFindsTheBetterOptimumWhereZeroControlsDoNot) {
   PlanRequest r;
   r.method = Method::direct;
   r.problem.arm = puma560_arm();
+  r.problem.collision = {CollisionModel::end_effector, false, 0};  // the study's formulation
   r.problem.start_rad = {0.070259501528442403, 0.94238590496307983, -0.98301569059984195};
   r.problem.target_m = {-0.40743465030260595, 0.28443571038656656, 1.0833400702590787};
   r.solver.time_limit_ms = 600000;  // not a speed test; the sanitizers are slow

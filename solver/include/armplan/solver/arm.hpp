@@ -10,9 +10,18 @@
 
 namespace armplan {
 
+// A sphere rigidly attached to frame `frame` of the chain: frame i is the product of the chain's
+// first i elementary transforms (0 the base, transforms.size() the end-effector frame).
+struct CollisionSphere {
+  int frame = 0;
+  Eigen::Vector3d center_m = Eigen::Vector3d::Zero();  // in that frame
+  double radius_m = 0.0;                               // >= 0
+};
+
 struct Arm {
   std::string name;  // preset name or "custom"
   KinematicChain chain;
+  std::vector<CollisionSphere> collision_spheres;  // the arm's bodies for CollisionModel::arm
   std::vector<double> joint_min_rad, joint_max_rad;
   std::vector<double> velocity_min_rad_s, velocity_max_rad_s;
   int joint_count() const { return chain.joint_count; }
@@ -30,8 +39,13 @@ Arm puma560_arm(const std::array<double, 6>& link_lengths_m = kPuma560LinkLength
 std::vector<std::string> arm_preset_names();
 std::optional<Arm> arm_preset(const std::string& name);
 
+// The puma560 preset's sphere model of its links for the given link lengths (see arm.cpp for the
+// dimensions and their source): spheres follow the links when the lengths change.
+std::vector<CollisionSphere> puma560_collision_spheres(const std::array<double, 6>& link_lengths_m = kPuma560LinkLengthsM);
+
 // Empty when the arm is consistent (chain valid, limit vectors of size n, finite, min <= max,
-// velocity_min <= 0 <= velocity_max so that standing still is possible); otherwise what is wrong.
+// velocity_min <= 0 <= velocity_max so that standing still is possible, collision spheres on
+// existing frames with finite centres and radii >= 0); otherwise what is wrong.
 std::string validate_arm(const Arm& arm);
 
 }  // namespace armplan

@@ -59,4 +59,34 @@ JointMatrix end_effector_hessian_contracted(const KinematicChain& chain, const J
 // The three Hessians d^2 T_m / dq dq', m = x, y, z (for tests and tools).
 std::array<JointMatrix, 3> end_effector_hessians(const KinematicChain& chain, const JointVector& q);
 
+// ---------------------------------------------------------------------------------------------
+// Points attached to frames. Frame f is the product of the chain's first f transforms (0 the base,
+// transforms.size() the end-effector frame). One walk of the chain at q serves every point.
+
+struct JointAxisPose {
+  Eigen::Vector3d axis_world;    // unit axis of a joint-driven rotation
+  Eigen::Vector3d origin_world;  // a point on it
+  int joint = 0;
+  double sign = 1.0;
+};
+
+struct ChainPoses {
+  std::vector<Eigen::Matrix3d> rotation;  // per frame 0..transforms.size()
+  std::vector<Eigen::Vector3d> origin;
+  std::vector<int> axes_before;           // frame f moves with axes[0 .. axes_before[f])
+  std::vector<JointAxisPose> axes;        // in chain order
+  int joint_count = 0;
+};
+
+// Fills `out` (reusing its storage). Precondition: validate_chain(chain) is empty, q.size() == joint_count.
+void walk_chain_poses(const KinematicChain& chain, const JointVector& q, ChainPoses& out);
+
+// World position of `local_m` given in frame `frame`. Precondition: 0 <= frame <= transforms.size().
+Eigen::Vector3d point_position(const ChainPoses& poses, int frame, const Eigen::Vector3d& local_m);
+// d p / dq (3 x n) of the point of frame `frame` now at `p_world`.
+Jacobian point_jacobian(const ChainPoses& poses, int frame, const Eigen::Vector3d& p_world);
+// sum_m w[m] d^2 p_m / dq dq' (n x n, symmetric) of that point.
+JointMatrix point_hessian_contracted(const ChainPoses& poses, int frame, const Eigen::Vector3d& p_world,
+                                     const Eigen::Vector3d& w);
+
 }  // namespace armplan

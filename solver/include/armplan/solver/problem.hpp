@@ -2,15 +2,41 @@
 // The planning problem and the settings of the two methods, as plain structs. Units in names.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <vector>
 
 #include "armplan/solver/arm.hpp"
 
 namespace armplan {
 
+// An obstacle: solid space the modelled bodies keep out of.
+// (Sphere members first: {centre, radius} still makes a sphere.)
 struct Obstacle {
+  enum class Kind { sphere, box, plane };
+  // sphere: its centre; box: its centre; plane: a point on the plane.
   Eigen::Vector3d center_m = Eigen::Vector3d::Zero();
-  double radius_m = 0.0;  // > 0
+  double radius_m = 0.0;                                  // sphere: > 0
+  Kind kind = Kind::sphere;
+  Eigen::Vector3d size_m = Eigen::Vector3d::Zero();       // box: full side lengths, each > 0
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // box: box frame -> world, unit
+  // plane: unit normal; the solid is the half-space on the side opposite the normal.
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+};
+
+// What must stay clear of the obstacles, and when.
+enum class CollisionModel {
+  arm,           // every collision sphere of the arm (Arm::collision_spheres)
+  end_effector,  // the end-effector point (the seed's Eq. 7)
+};
+
+struct CollisionSettings {
+  CollisionModel model = CollisionModel::arm;
+  // true: clearance holds for every t of the executed motion (joints linear in t between steps);
+  // false: at the steps X_1..X_K only (the seed's).
+  bool continuous = true;
+  // Continuous only: samples per step at which the padded constraints are posed; 0 chooses the
+  // fewest that keep every body's padding <= kAutoSubstepPaddingM (see collision.hpp).
+  int substeps = 0;
 };
 
 // Diagonals of the weight matrices of Eqs. 10-12.
@@ -24,9 +50,10 @@ struct Problem {
   Arm arm;
   std::vector<double> start_rad;     // n joint angles X_0
   Eigen::Vector3d target_m = Eigen::Vector3d::Zero();
-  std::vector<Obstacle> obstacles;   // the end effector stays out of each sphere at X_1..X_K
+  std::vector<Obstacle> obstacles;   // what the modelled bodies stay out of (collision)
   double dt_s = 0.2;
   Weights weights;
+  CollisionSettings collision;
 };
 
 enum class StartingStrategy {
@@ -47,8 +74,9 @@ struct SolverSettings {
   double time_limit_ms = 10000;   // wall clock for the whole plan (all starts, all MPC steps)
   StartingStrategy starting_strategy = StartingStrategy::multi_start;
   int max_starts = 4;             // multi_start: at most this many initial guesses (>= 1)
-  // Squared-distance constraints are ||T - c||^2 >= (r + margin)^2; a small margin absorbs the
-  // solver's tolerance so that the reported clearance is never negative.
+  // Every clearance constraint asks for at least this much (m); a small margin absorbs the
+  // solver's tolerance so that the reported clearance is never negative. Larger values are a
+  // safety margin.
   double obstacle_margin_m = 1e-6;
   LinearSolver linear_solver = LinearSolver::armplan_ldl;
 };

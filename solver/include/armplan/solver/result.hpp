@@ -39,7 +39,16 @@ struct ConstraintViolation {
   std::string kind;  // "dynamics" | "obstacle" | "joint_limit" | "velocity_limit"
   int step = -1;     // state index k (1..K) for state constraints, control index for velocities
   int index = -1;    // joint index, or obstacle index for "obstacle"
-  double amount = 0.0;  // rad, rad/s or m (for obstacles: penetration depth r - ||T - c||)
+  double amount = 0.0;  // rad, rad/s or m (for obstacles: how far the required clearance is missed)
+  int body = -1;        // "obstacle": collision sphere index (-1: the end effector)
+};
+
+// Where the motion comes closest to an obstacle.
+struct ClearanceLocation {
+  int step = 0;        // control index k: the motion from joints[k] to joints[k+1]
+  double s = 1.0;      // fraction of that step, in [0, 1]
+  int body = -1;       // collision sphere index; -1 for the end effector (CollisionModel::end_effector)
+  int obstacle = 0;    // obstacle index; the time is (step + s) * dt_s
 };
 
 // One initial guess of the multi-start strategy and how its solve ended.
@@ -65,7 +74,12 @@ struct PlanResult {
   std::vector<Eigen::Vector3d> end_effector_m;      // steps + 1
   std::vector<double> distance_to_target_m;         // steps + 1
   double final_distance_m = 0.0;
-  std::optional<double> min_clearance_m;  // min over k >= 1 and obstacles of ||T(X_k) - c|| - r; none without obstacles
+  // The smallest signed distance (m) between a modelled body's surface and an obstacle's, under the
+  // problem's collision setting: over X_1..X_K, or along the whole executed motion when
+  // continuous (exact to 0.1 mm); none without obstacles or steps.
+  std::optional<double> min_clearance_m;
+  std::optional<ClearanceLocation> min_clearance_at;
+  int substeps = 0;  // samples per step of the continuous constraints (0: at the steps only)
   double cost = 0.0;   // direct: Eq. 9 including the terminal term; mpc: executed stage costs
   bool reached = false;  // mpc: final distance < stop_distance
 

@@ -1,0 +1,96 @@
+#pragma once
+// Collision geometry: the bodies a problem keeps clear of its obstacles, signed distances, the
+// smooth constraint functions the NLP poses, and the bound that makes clearance between sub-steps
+// a guarantee.
+//
+// The guarantee. Let d(t) be the exact signed distance between a body's surface and an obstacle
+// while the joints move linearly in time between steps. A body's centre moves at most v_b m/s
+// whenever every joint stays within its velocity limits (body_speed_bound), and a signed distance is
+// 1-Lipschitz in the point, so |d(t1) - d(t2)| <= v_b |t1 - t2|. Between two samples a, b that are
+// tau apart, d(t) >= max(d_a - v_b (t - t_a), d_b - v_b (t_b - t)) >= (d_a + d_b - v_b tau) / 2.
+// Constraints d >= m + v_b tau / 2 at every sample therefore give d(t) >= m for every t. Next to
+// the start, whose distance d_0 is data, the first sample asks d_1 >= v_b tau + 2 m - d_0 instead
+// when that is more. The constraint functions below are <= the exact distance (boxes) or equal to
+// it (spheres, planes), so a sample that satisfies its constraint satisfies the bound.
+//
+// Units: metres, seconds.
+
+#include <Eigen/Core>
+#include <optional>
+#include <vector>
+
+#include "armplan/solver/problem.hpp"
+#include "armplan/solver/result.hpp"
+
+namespace armplan {
+
+// Continuous clearance with substeps = 0 (auto) uses the fewest samples per step that keep every
+// body's padding v_b dt / (2 M) at or below this.
+inline constexpr double kAutoSubstepPaddingM = 0.02;
+inline constexpr int kMaxSubsteps = 64;
+// Largest number of clearance rows (steps x samples x bodies x obstacles) one NLP may have.
+inline constexpr double kMaxClearanceRows = 400000;
+
+// A sphere of the model: for CollisionModel::end_effector the end-effector point (radius 0,
+// sphere -1); for CollisionModel::arm the arm's collision spheres (sphere = its index).
+struct CollisionBody {
+  int frame = 0;
+  Eigen::Vector3d center_m = Eigen::Vector3d::Zero();  // in the frame
+  double radius_m = 0.0;
+  int sphere = -1;
+};
+
+std::vector<CollisionBody> collision_bodies(const Arm& arm, CollisionModel model);
+
+// Exact signed distance (m) from the point to the obstacle's surface, negative inside.
+double signed_distance(const Obstacle& obstacle, const Eigen::Vector3d& point_m);
+
+// The value, gradient and Hessian (in the point) of the function the NLP bounds from below for
+// one body and obstacle: sphere ||p - c||^2 (bound (r_o + D)^2), plane n'(p - q) (bound D), box a
+// log-sum-exp of its six face planes minus log(6)/beta (bound D), where D is the distance the body's
+// centre must keep (its radius + margin + padding). The box function is smooth and at most the
+// exact distance: it equals the distance to the nearest face plane up to kBoxSmoothingM in front
+// of a face, and keeps sqrt(2) (edges) to sqrt(3) (corners) times D from edges and corners, which is
+// how conservative it is.
+inline constexpr double kBoxSmoothingM = 0.002;  // log(6) / beta
+struct ConstraintFunction {
+  double value = 0.0;
+  Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d hessian = Eigen::Matrix3d::Zero();
+};
+ConstraintFunction constraint_function(const Obstacle& obstacle, const Eigen::Vector3d& point_m);
+// Lower bound of constraint_function for a required centre distance D (m).
+double constraint_lower_bound(const Obstacle& obstacle, double required_m);
+// The distance D that constraint_function's value certifies (the inverse of the bound).
+double certified_distance(const Obstacle& obstacle, double value);
+
+// Largest speed (m/s) of the body's centre for any configuration and any joint velocities within
+// the arm's limits: the sum over the joint rotations that move it of |q_dot|max times an upper
+// bound on the centre's distance from that rotation's origin (the lengths of the translations
+// between them plus |centre|).
+double body_speed_bound(const Arm& arm, const CollisionBody& body);
+
+// Samples per step for continuous clearance (settings.substeps, or the automatic choice).
+int substeps_for(const Problem& problem);
+
+// The point every configuration keeps the body within `reach_m` of (the frame before its first
+// moving rotation), for pruning pairs that can never come close.
+struct BodyReach {
+  Eigen::Vector3d anchor_m;
+  double reach_m;
+};
+BodyReach body_reach(const Arm& arm, const CollisionBody& body);
+
+// The clearance of the executed motion of `joints` (steps + 1 states, dt apart, linear in between)
+// under the problem's collision setting: at the states 1..K, or along the whole motion (sampled,
+// then refined to < 0.1 mm where the minimum may lie). nullopt without obstacles or steps.
+struct Clearance {
+  double value_m = 0.0;
+  ClearanceLocation at;
+};
+std::optional<Clearance> motion_clearance(const Problem& problem, const std::vector<std::vector<double>>& joints);
+
+// Clearance of one configuration: the smallest over bodies and obstacles (for the start check).
+std::optional<Clearance> configuration_clearance(const Problem& problem, const std::vector<double>& q);
+
+}  // namespace armplan

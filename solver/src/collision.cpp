@@ -1,0 +1,268 @@
+#include "armplan/solver/collision.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace armplan {
+namespace {
+
+constexpr double kBoxBeta = 1.791759469228055 / kBoxSmoothingM;  // log(6) / smoothing
+
+JointVector as_joint_vector(const std::vector<double>& v) {
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+double max_speed(const Arm& arm, int joint) {
+  const size_t j = static_cast<size_t>(joint);
+  return std::max(std::abs(arm.velocity_min_rad_s[j]), std::abs(arm.velocity_max_rad_s[j]));
+}
+
+}  // namespace
+
+std::vector<CollisionBody> collision_bodies(const Arm& arm, CollisionModel model) {
+  std::vector<CollisionBody> bodies;
+  if (model == CollisionModel::end_effector) {
+    bodies.push_back({static_cast<int>(arm.chain.transforms.size()), Eigen::Vector3d::Zero(), 0.0, -1});
+    return bodies;
+  }
+  for (size_t i = 0; i < arm.collision_spheres.size(); ++i) {
+    const CollisionSphere& s = arm.collision_spheres[i];
+    bodies.push_back({s.frame, s.center_m, s.radius_m, static_cast<int>(i)});
+  }
+  return bodies;
+}
+
+double signed_distance(const Obstacle& o, const Eigen::Vector3d& p) {
+  switch (o.kind) {
+    case Obstacle::Kind::sphere: return (p - o.center_m).norm() - o.radius_m;
+    case Obstacle::Kind::plane: return o.normal.dot(p - o.center_m);
+    case Obstacle::Kind::box: {
+      const Eigen::Vector3d local = o.orientation.toRotationMatrix().transpose() * (p - o.center_m);
+      const Eigen::Vector3d d = local.cwiseAbs() - 0.5 * o.size_m;
+      return d.cwiseMax(0.0).norm() + std::min(d.maxCoeff(), 0.0);
+    }
+  }
+  return 0.0;
+}
+
+ConstraintFunction constraint_function(const Obstacle& o, const Eigen::Vector3d& p) {
+  ConstraintFunction f;
+  switch (o.kind) {
+    case Obstacle::Kind::sphere: {
+      const Eigen::Vector3d d = p - o.center_m;
+      f.value = d.squaredNorm();
+      f.gradient = 2.0 * d;
+      f.hessian = 2.0 * Eigen::Matrix3d::Identity();
+      break;
+    }
+    case Obstacle::Kind::plane:
+      f.value = o.normal.dot(p - o.center_m);
+      f.gradient = o.normal;
+      break;
+    case Obstacle::Kind::box: {
+      // Six face planes a_i'u - h_i in the box frame; a stabilised log-sum-exp of them.
+      const Eigen::Matrix3d rotation = o.orientation.toRotationMatrix();
+      const Eigen::Vector3d u = rotation.transpose() * (p - o.center_m);
+      std::array<double, 6> plane{};
+      for (int a = 0; a < 3; ++a) {
+        plane[static_cast<size_t>(2 * a)] = u[a] - 0.5 * o.size_m[a];
+        plane[static_cast<size_t>(2 * a + 1)] = -u[a] - 0.5 * o.size_m[a];
+      }
+      const double top = *std::max_element(plane.begin(), plane.end());
+      std::array<double, 6> w{};
+      double sum = 0.0;
+      for (size_t i = 0; i < 6; ++i) sum += (w[i] = std::exp(kBoxBeta * (plane[i] - top)));
+      for (double& wi : w) wi /= sum;
+      f.value = top + std::log(sum) / kBoxBeta - kBoxSmoothingM;
+      Eigen::Vector3d g_local, diag;
+      for (size_t a = 0; a < 3; ++a) {
+        g_local[static_cast<Eigen::Index>(a)] = w[2 * a] - w[2 * a + 1];
+        diag[static_cast<Eigen::Index>(a)] = w[2 * a] + w[2 * a + 1];
+      }
+      const Eigen::Matrix3d h_local = kBoxBeta * (Eigen::Matrix3d(diag.asDiagonal()) - g_local * g_local.transpose());
+      f.gradient = rotation * g_local;
+      f.hessian = rotation * h_local * rotation.transpose();
+      break;
+    }
+  }
+  return f;
+}
+
+double constraint_lower_bound(const Obstacle& o, double required_m) {
+  if (o.kind == Obstacle::Kind::sphere) return (o.radius_m + required_m) * (o.radius_m + required_m);
+  return required_m;
+}
+
+double certified_distance(const Obstacle& o, double value) {
+  if (o.kind == Obstacle::Kind::sphere) return std::sqrt(std::max(value, 0.0)) - o.radius_m;
+  return value;
+}
+
+double body_speed_bound(const Arm& arm, const CollisionBody& body) {
+  // Walk back from the body's frame: `lever` bounds the distance from each rotation's origin to
+  // the centre (translations between them, plus the centre's offset in its frame).
+  double lever = body.center_m.norm(), speed = 0.0;
+  for (int i = body.frame - 1; i >= 0; --i) {
+    const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(i)];
+    if (t.kind == ElementaryTransform::Kind::translation) {
+      lever += std::abs(t.value_m);
+    } else if (t.joint >= 0) {
+      speed += max_speed(arm, t.joint) * lever;
+    }
+  }
+  return speed;
+}
+
+BodyReach body_reach(const Arm& arm, const CollisionBody& body) {
+  ChainPoses poses;
+  walk_chain_poses(arm.chain, JointVector::Zero(arm.joint_count()), poses);
+  int first_moving = -1;
+  for (int i = 0; i < body.frame; ++i) {
+    if (arm.chain.transforms[static_cast<size_t>(i)].joint >= 0) {
+      first_moving = i;
+      break;
+    }
+  }
+  if (first_moving < 0) return {point_position(poses, body.frame, body.center_m), 0.0};
+  double reach = body.center_m.norm();
+  for (int i = first_moving + 1; i < body.frame; ++i) {
+    const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(i)];
+    if (t.kind == ElementaryTransform::Kind::translation) reach += std::abs(t.value_m);
+  }
+  // Everything before the first moving rotation is constant, so its origin is the same at every q.
+  return {poses.origin[static_cast<size_t>(first_moving)], reach};
+}
+
+int substeps_for(const Problem& problem) {
+  const CollisionSettings& c = problem.collision;
+  if (!c.continuous) return 0;
+  if (c.substeps > 0) return c.substeps;
+  double fastest = 0.0;
+  for (const CollisionBody& b : collision_bodies(problem.arm, c.model))
+    fastest = std::max(fastest, body_speed_bound(problem.arm, b));
+  const double needed = std::ceil(fastest * problem.dt_s / (2.0 * kAutoSubstepPaddingM) - 1e-9);
+  return static_cast<int>(std::clamp(needed, 1.0, static_cast<double>(kMaxSubsteps)));
+}
+
+namespace {
+
+// Distances of every body to every obstacle at one configuration; calls visit(body, obstacle, d).
+template <typename Visit>
+void for_each_distance(const Problem& problem, const std::vector<CollisionBody>& bodies, ChainPoses& poses,
+                       const JointVector& q, Visit&& visit) {
+  walk_chain_poses(problem.arm.chain, q, poses);
+  for (size_t b = 0; b < bodies.size(); ++b) {
+    const Eigen::Vector3d p = point_position(poses, bodies[b].frame, bodies[b].center_m);
+    for (size_t o = 0; o < problem.obstacles.size(); ++o)
+      visit(b, o, signed_distance(problem.obstacles[o], p) - bodies[b].radius_m);
+  }
+}
+
+// Clearance of one body and obstacle at fraction s of the step from a to b.
+double pair_clearance_at(const Problem& problem, const CollisionBody& body, const Obstacle& obstacle,
+                         const JointVector& a, const JointVector& b, double s, ChainPoses& poses) {
+  walk_chain_poses(problem.arm.chain, a + s * (b - a), poses);
+  return signed_distance(obstacle, point_position(poses, body.frame, body.center_m)) - body.radius_m;
+}
+
+// Samples per step of the dense pass; minima are then refined by golden-section search.
+constexpr int kDenseSamples = 64;
+
+}  // namespace
+
+std::optional<Clearance> configuration_clearance(const Problem& problem, const std::vector<double>& q) {
+  if (problem.obstacles.empty()) return std::nullopt;
+  const std::vector<CollisionBody> bodies = collision_bodies(problem.arm, problem.collision.model);
+  if (bodies.empty()) return std::nullopt;
+  ChainPoses poses;
+  Clearance best;
+  best.value_m = std::numeric_limits<double>::infinity();
+  for_each_distance(problem, bodies, poses, as_joint_vector(q), [&](size_t b, size_t o, double d) {
+    if (d < best.value_m) best = {d, {0, 0.0, bodies[b].sphere, static_cast<int>(o)}};
+  });
+  return best;
+}
+
+std::optional<Clearance> motion_clearance(const Problem& problem, const std::vector<std::vector<double>>& joints) {
+  if (problem.obstacles.empty() || joints.size() < 2) return std::nullopt;
+  const std::vector<CollisionBody> bodies = collision_bodies(problem.arm, problem.collision.model);
+  if (bodies.empty()) return std::nullopt;
+  ChainPoses poses;
+  Clearance best;
+  best.value_m = std::numeric_limits<double>::infinity();
+  const int steps = static_cast<int>(joints.size()) - 1;
+  if (!problem.collision.continuous) {
+    for (int k = 0; k < steps; ++k) {
+      for_each_distance(problem, bodies, poses, as_joint_vector(joints[static_cast<size_t>(k + 1)]),
+                        [&](size_t b, size_t o, double d) {
+                          if (d < best.value_m) best = {d, {k, 1.0, bodies[b].sphere, static_cast<int>(o)}};
+                        });
+    }
+    return best;
+  }
+  // Dense samples of every step, then a golden-section refinement of each sampled local minimum
+  // that could still undercut the best value: between samples a body moves at most
+  // slack = v_b dt / kDenseSamples, so a minimum that starts more than that above the best cannot.
+  struct Candidate {
+    double value;
+    int step, sample;
+    size_t body, obstacle;
+  };
+  std::vector<Candidate> candidates;
+  const size_t obstacles = problem.obstacles.size(), pairs = bodies.size() * obstacles;
+  std::vector<double> slack(bodies.size());
+  for (size_t b = 0; b < bodies.size(); ++b)
+    slack[b] = body_speed_bound(problem.arm, bodies[b]) * problem.dt_s / kDenseSamples;
+  std::vector<double> dense(static_cast<size_t>(kDenseSamples + 1) * pairs);
+  for (int k = 0; k < steps; ++k) {
+    const JointVector a = as_joint_vector(joints[static_cast<size_t>(k)]);
+    const JointVector b = as_joint_vector(joints[static_cast<size_t>(k + 1)]);
+    for (int i = 0; i <= kDenseSamples; ++i) {
+      const double s = static_cast<double>(i) / kDenseSamples;
+      for_each_distance(problem, bodies, poses, a + s * (b - a), [&](size_t body, size_t o, double d) {
+        dense[static_cast<size_t>(i) * pairs + body * obstacles + o] = d;
+      });
+    }
+    for (size_t pair = 0; pair < pairs; ++pair) {
+      auto at = [&](int i) { return dense[static_cast<size_t>(i) * pairs + pair]; };
+      for (int i = 0; i <= kDenseSamples; ++i) {
+        const double d = at(i);
+        const size_t body = pair / obstacles, o = pair % obstacles;
+        if (d < best.value_m) best = {d, {k, static_cast<double>(i) / kDenseSamples, bodies[body].sphere, static_cast<int>(o)}};
+        const bool local_min = (i == 0 || d <= at(i - 1)) && (i == kDenseSamples || d <= at(i + 1));
+        if (local_min) candidates.push_back({d, k, i, body, o});
+      }
+    }
+  }
+  std::sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) { return x.value < y.value; });
+  for (const Candidate& c : candidates) {
+    if (c.value - slack[c.body] >= best.value_m) continue;
+    const JointVector a = as_joint_vector(joints[static_cast<size_t>(c.step)]);
+    const JointVector b = as_joint_vector(joints[static_cast<size_t>(c.step + 1)]);
+    const CollisionBody& body = bodies[c.body];
+    const Obstacle& obstacle = problem.obstacles[c.obstacle];
+    auto f = [&](double s) { return pair_clearance_at(problem, body, obstacle, a, b, s, poses); };
+    double lo = std::max(0.0, (c.sample - 1.0) / kDenseSamples), hi = std::min(1.0, (c.sample + 1.0) / kDenseSamples);
+    constexpr double kGolden = 0.6180339887498949;
+    double x1 = hi - kGolden * (hi - lo), x2 = lo + kGolden * (hi - lo);
+    double f1 = f(x1), f2 = f(x2);
+    while (hi - lo > 1e-7) {
+      if (f1 < f2) {
+        hi = x2, x2 = x1, f2 = f1;
+        x1 = hi - kGolden * (hi - lo);
+        f1 = f(x1);
+      } else {
+        lo = x1, x1 = x2, f1 = f2;
+        x2 = lo + kGolden * (hi - lo);
+        f2 = f(x2);
+      }
+    }
+    const double s = f1 < f2 ? x1 : x2, d_min = std::min(f1, f2);
+    if (d_min < best.value_m) best = {d_min, {c.step, s, body.sphere, static_cast<int>(c.obstacle)}};
+  }
+  return best;
+}
+
+}  // namespace armplan

@@ -1,0 +1,347 @@
+// Collision geometry and the safe formulation: point kinematics and constraint functions against
+// finite differences, the speed bound against sampled motions, the NLP's derivatives against
+// finite differences of its own values, refusals, and the seed's formulation reproducing the seed.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "armplan/solver/collision.hpp"
+#include "armplan/solver/planner.hpp"
+#include "common/catalogue.hpp"
+#include "common/plan_checks.hpp"
+#include "shooting_nlp.hpp"
+
+namespace armplan {
+namespace {
+
+std::vector<Arm> arms_with_spheres() {
+  Arm offset = puma560_arm();
+  offset.collision_spheres.push_back({9, Eigen::Vector3d(0.03, -0.02, 0.05), 0.02});  // off-centre on the tool
+  return {puma560_arm(), testing::planar_two_link_arm(), testing::seven_joint_arm(),
+          puma560_arm({0.5, 0.1, 0.3, 0.05, 0.02, 0.25}), offset};
+}
+
+JointVector random_q(const Arm& arm, std::mt19937_64& rng) {
+  JointVector q(arm.joint_count());
+  for (int j = 0; j < q.size(); ++j)
+    q[j] = std::uniform_real_distribution<double>(arm.joint_min_rad[static_cast<size_t>(j)],
+                                                  arm.joint_max_rad[static_cast<size_t>(j)])(rng);
+  return q;
+}
+
+std::vector<double> as_vector(const JointVector& q) { return {q.data(), q.data() + q.size()}; }
+
+TEST(PointKinematics, PositionJacobianAndHessianAgreeWithReferenceAndFiniteDifferences) {
+  std::mt19937_64 rng(11);
+  ChainPoses poses, shifted;
+  for (const Arm& arm : arms_with_spheres()) {
+    const int n = arm.joint_count();
+    for (int trial = 0; trial < 10; ++trial) {
+      const JointVector q = random_q(arm, rng);
+      walk_chain_poses(arm.chain, q, poses);
+      for (const CollisionSphere& s : arm.collision_spheres) {
+        const Eigen::Vector3d p = point_position(poses, s.frame, s.center_m);
+        EXPECT_LT((p - testing::reference_point(arm.chain, s.frame, s.center_m, as_vector(q))).norm(), 1e-13);
+        const Jacobian jac = point_jacobian(poses, s.frame, p);
+        const Eigen::Vector3d w(0.3, -1.1, 0.7);
+        const JointMatrix h = point_hessian_contracted(poses, s.frame, p, w);
+        constexpr double kStep = 1e-6;
+        for (int j = 0; j < n; ++j) {
+          JointVector up = q, down = q;
+          up[j] += kStep;
+          down[j] -= kStep;
+          walk_chain_poses(arm.chain, up, shifted);
+          const Eigen::Vector3d p_up = point_position(shifted, s.frame, s.center_m);
+          const Jacobian jac_up = point_jacobian(shifted, s.frame, p_up);
+          walk_chain_poses(arm.chain, down, shifted);
+          const Eigen::Vector3d p_down = point_position(shifted, s.frame, s.center_m);
+          const Jacobian jac_down = point_jacobian(shifted, s.frame, p_down);
+          EXPECT_LT((jac.col(j) - (p_up - p_down) / (2 * kStep)).norm(), 1e-8);
+          const JointVector dh = ((w.transpose() * jac_up) - (w.transpose() * jac_down)).transpose() / (2 * kStep);
+          EXPECT_LT((h.col(j) - dh).norm(), 1e-7);
+        }
+        EXPECT_LT((h - h.transpose()).norm(), 1e-14);
+      }
+    }
+  }
+}
+
+std::vector<Obstacle> obstacle_kinds() {
+  Obstacle sphere{{0.2, -0.1, 0.5}, 0.1};
+  Obstacle box;
+  box.kind = Obstacle::Kind::box;
+  box.center_m = {0.3, 0.2, 0.4};
+  box.size_m = {0.2, 0.1, 0.3};
+  box.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()));
+  Obstacle plane;
+  plane.kind = Obstacle::Kind::plane;
+  plane.center_m = {0.0, 0.0, 0.1};
+  plane.normal = Eigen::Vector3d(0.1, 0.2, 1.0).normalized();
+  return {sphere, box, plane};
+}
+
+TEST(ConstraintFunctions, DerivativesAgreeWithFiniteDifferences) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-0.6, 0.9);
+  for (const Obstacle& o : obstacle_kinds()) {
+    for (int trial = 0; trial < 200; ++trial) {
+      const Eigen::Vector3d p(u(rng), u(rng), u(rng));
+      const ConstraintFunction f = constraint_function(o, p);
+      constexpr double kStep = 1e-6;
+      for (int m = 0; m < 3; ++m) {
+        Eigen::Vector3d up = p, down = p;
+        up[m] += kStep;
+        down[m] -= kStep;
+        const ConstraintFunction fu = constraint_function(o, up), fd = constraint_function(o, down);
+        EXPECT_NEAR(f.gradient[m], (fu.value - fd.value) / (2 * kStep), 1e-6);
+        // The box's log-sum-exp is sharp (beta ~ 900 / m): compare relative to its curvature.
+        EXPECT_LT((f.hessian.col(m) - (fu.gradient - fd.gradient) / (2 * kStep)).norm(),
+                  1e-5 * std::max(1.0, f.hessian.norm()));
+      }
+    }
+  }
+}
+
+TEST(ConstraintFunctions, NeverExceedTheExactDistanceAndBoxesAreTightOnTheirFaces) {
+  std::mt19937_64 rng(6);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (const Obstacle& o : obstacle_kinds()) {
+    for (int trial = 0; trial < 2000; ++trial) {
+      const Eigen::Vector3d p = o.center_m + Eigen::Vector3d(u(rng), u(rng), u(rng));
+      const double exact = signed_distance(o, p);
+      const double certified = certified_distance(o, constraint_function(o, p).value);
+      if (o.kind == Obstacle::Kind::sphere && exact < 0) continue;  // the squared form says nothing inside
+      EXPECT_LE(certified, exact + 1e-12);
+    }
+  }
+  // In front of a face the box function is the distance, less the smoothing at most.
+  const Obstacle box = obstacle_kinds()[1];
+  for (double d : {0.01, 0.05, 0.3}) {
+    const Eigen::Vector3d p = box.center_m + box.orientation * Eigen::Vector3d(0.0, 0.0, 0.15 + d);
+    EXPECT_NEAR(signed_distance(box, p), d, 1e-12);
+    EXPECT_GE(constraint_function(box, p).value, d - kBoxSmoothingM - 1e-12);
+  }
+}
+
+TEST(SpeedBound, NoSampledMotionIsFaster) {
+  std::mt19937_64 rng(8);
+  ChainPoses a, b;
+  for (const Arm& arm : arms_with_spheres()) {
+    for (const CollisionBody& body : collision_bodies(arm, CollisionModel::arm)) {
+      const double bound = body_speed_bound(arm, body);
+      double fastest = 0.0;
+      for (int trial = 0; trial < 300; ++trial) {
+        const JointVector q = random_q(arm, rng);
+        JointVector v(arm.joint_count());
+        for (int j = 0; j < v.size(); ++j)  // the fastest motions are at the velocity limits
+          v[j] = (rng() % 2 ? arm.velocity_max_rad_s : arm.velocity_min_rad_s)[static_cast<size_t>(j)];
+        walk_chain_poses(arm.chain, q, a);
+        const Eigen::Vector3d p = point_position(a, body.frame, body.center_m);
+        fastest = std::max(fastest, (point_jacobian(a, body.frame, p) * v).norm());
+      }
+      EXPECT_LE(fastest, bound + 1e-12);
+      if (bound > 0.0) EXPECT_GT(fastest, 0.3 * bound) << "the bound should not be absurdly loose";
+    }
+  }
+}
+
+// Every Jacobian and Hessian entry of the NLP against central differences of its own values, for
+// the whole arm along the motion and at the steps, with every obstacle kind.
+TEST(ShootingNlp, DerivativesAgreeWithFiniteDifferences) {
+  for (const bool continuous : {true, false}) {
+    for (const CollisionModel model : {CollisionModel::arm, CollisionModel::end_effector}) {
+      PlanRequest r = testing::seed_request(Method::direct);
+      r.problem.obstacles = obstacle_kinds();
+      r.problem.obstacles[0].center_m = {0.55, -0.29, 0.86};
+      r.problem.collision = {model, continuous, 3};
+      r.problem.start_rad = {0.2, -0.3, -0.4};
+      detail::ShootingNlp nlp;
+      const int steps = 4;
+      nlp.configure(r.problem, steps, Eigen::Vector3d(10, 10, 10), 1e-6);
+      Ipopt::Index nv = 0, m = 0, nnz_j = 0, nnz_h = 0;
+      Ipopt::TNLP::IndexStyleEnum style;
+      nlp.get_nlp_info(nv, m, nnz_j, nnz_h, style);
+      ASSERT_GT(m, steps * 3) << "clearance rows expected";
+      std::mt19937_64 rng(3);
+      std::uniform_real_distribution<double> u(-0.8, 0.8);
+      std::vector<double> x(static_cast<size_t>(nv)), lambda(static_cast<size_t>(m));
+      for (double& v : x) v = u(rng);
+      for (double& v : lambda) v = u(rng);
+      std::vector<Ipopt::Index> jr(static_cast<size_t>(nnz_j)), jc(static_cast<size_t>(nnz_j));
+      std::vector<Ipopt::Index> hr(static_cast<size_t>(nnz_h)), hc(static_cast<size_t>(nnz_h));
+      std::vector<double> jv(static_cast<size_t>(nnz_j)), hv(static_cast<size_t>(nnz_h));
+      nlp.eval_jac_g(nv, x.data(), true, m, nnz_j, jr.data(), jc.data(), nullptr);
+      nlp.eval_jac_g(nv, x.data(), true, m, nnz_j, nullptr, nullptr, jv.data());
+      nlp.eval_h(nv, x.data(), true, 0.7, m, lambda.data(), true, nnz_h, hr.data(), hc.data(), nullptr);
+      nlp.eval_h(nv, x.data(), true, 0.7, m, lambda.data(), true, nnz_h, nullptr, nullptr, hv.data());
+      Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(m, nv), hess = Eigen::MatrixXd::Zero(nv, nv);
+      for (size_t e = 0; e < jv.size(); ++e) jac(jr[e], jc[e]) += jv[e];
+      for (size_t e = 0; e < hv.size(); ++e) {
+        ASSERT_GE(hr[e], hc[e]) << "lower triangle";
+        hess(hr[e], hc[e]) += hv[e];
+        if (hr[e] != hc[e]) hess(hc[e], hr[e]) += hv[e];
+      }
+      // Gradient of the Lagrangian 0.7 f + lambda'g at x, for the Hessian's differences.
+      auto lagrangian_gradient = [&](const std::vector<double>& at) {
+        std::vector<double> grad(static_cast<size_t>(nv));
+        nlp.eval_grad_f(nv, at.data(), true, grad.data());
+        std::vector<double> values(static_cast<size_t>(nnz_j));
+        nlp.eval_jac_g(nv, at.data(), true, m, nnz_j, nullptr, nullptr, values.data());
+        Eigen::VectorXd out = 0.7 * Eigen::Map<Eigen::VectorXd>(grad.data(), nv);
+        for (size_t e = 0; e < values.size(); ++e) out[jc[e]] += lambda[static_cast<size_t>(jr[e])] * values[e];
+        return out;
+      };
+      constexpr double kStep = 1e-6;
+      for (int v = 0; v < nv; ++v) {
+        std::vector<double> up = x, down = x;
+        up[static_cast<size_t>(v)] += kStep;
+        down[static_cast<size_t>(v)] -= kStep;
+        std::vector<double> g_up(static_cast<size_t>(m)), g_down(static_cast<size_t>(m));
+        nlp.eval_g(nv, up.data(), true, m, g_up.data());
+        nlp.eval_g(nv, down.data(), true, m, g_down.data());
+        const Eigen::VectorXd dg = (Eigen::Map<Eigen::VectorXd>(g_up.data(), m) - Eigen::Map<Eigen::VectorXd>(g_down.data(), m)) / (2 * kStep);
+        EXPECT_LT((jac.col(v) - dg).lpNorm<Eigen::Infinity>(), 1e-6 * std::max(1.0, dg.lpNorm<Eigen::Infinity>()))
+            << "Jacobian column " << v << " continuous " << continuous;
+        const Eigen::VectorXd dh = (lagrangian_gradient(up) - lagrangian_gradient(down)) / (2 * kStep);
+        EXPECT_LT((hess.col(v) - dh).lpNorm<Eigen::Infinity>(), 2e-5 * std::max(1.0, dh.lpNorm<Eigen::Infinity>()))
+            << "Hessian column " << v << " continuous " << continuous;
+      }
+    }
+  }
+}
+
+// The seed's formulation is the planner as it was before bodies and sub-steps: the same plan, to
+// the last bit (the figures recorded from the planner before the change: one start, 13 iterations).
+TEST(SeedFormulation, ReproducesTheSeedPlanExactly) {
+  PlanRequest r = testing::with_seed_formulation(testing::seed_request(Method::direct));
+  r.solver.max_starts = 1;
+  const PlanResult result = Planner().plan(r);
+  ASSERT_EQ(result.status, PlanStatus::optimal);
+  EXPECT_EQ(result.cost, 1.8780917605788596);
+  EXPECT_EQ(result.iterations, 13);
+  EXPECT_EQ(result.substeps, 0);
+  for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << why;
+}
+
+// The seed scenario in the seed's formulation cuts through obstacles with the arm's links and
+// between steps; the default formulation does not (the finding, as a regression test).
+TEST(SafeFormulation, TheSeedPlanIsClearAlongTheMotionAndTheSeedFormulationIsNot) {
+  for (const Method method : {Method::direct, Method::mpc}) {
+    PlanRequest seed = testing::with_test_time_limit(testing::with_seed_formulation(testing::seed_request(method)));
+    const PlanResult old = Planner().plan(seed);
+    ASSERT_TRUE(is_plan(old.status));
+    PlanRequest safe = testing::with_test_time_limit(testing::seed_request(method));
+    Problem judged = safe.problem;  // the old plan judged by the whole arm along the motion
+    EXPECT_LT(*testing::reference_clearance(judged, old.joints_rad, 200), -0.01) << to_string(method);
+    const PlanResult result = Planner().plan(safe);
+    ASSERT_TRUE(is_plan(result.status)) << result.message;
+    EXPECT_GT(result.substeps, 1);
+    ASSERT_TRUE(result.min_clearance_m && result.min_clearance_at);
+    EXPECT_GE(*result.min_clearance_m, 0.0);
+    EXPECT_GE(result.min_clearance_at->body, 0);
+    for (const std::string& why : testing::plan_violations(safe, result)) ADD_FAILURE() << why;
+  }
+}
+
+TEST(SafeFormulation, BoxesAndPlanesAreKeptClearAlongTheMotion) {
+  for (const Method method : {Method::direct, Method::mpc}) {
+    PlanRequest r = testing::with_test_time_limit(testing::seed_request(method));
+    Obstacle table;
+    table.kind = Obstacle::Kind::plane;
+    table.center_m = {0.0, 0.0, 0.25};
+    table.normal = Eigen::Vector3d::UnitZ();
+    Obstacle box;
+    box.kind = Obstacle::Kind::box;
+    box.center_m = {0.6, -0.12, 0.86};
+    box.size_m = {0.1, 0.1, 0.1};
+    box.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()));
+    r.problem.obstacles = {table, box};
+    const PlanResult result = Planner().plan(r);
+    ASSERT_TRUE(is_plan(result.status)) << result.message;
+    ASSERT_TRUE(result.min_clearance_m);
+    EXPECT_GE(*result.min_clearance_m, 0.0);
+    for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << why;
+  }
+}
+
+TEST(SafeFormulation, RandomProblemsStayClearAlongTheMotion) {
+  std::mt19937_64 rng(2026);
+  int plans = 0;
+  for (int i = 0; i < 12; ++i) {
+    PlanRequest r = testing::with_test_time_limit(testing::random_puma_request(rng, i % 2 ? Method::mpc : Method::direct));
+    if (check_request(r)) continue;  // the whole arm may start inside a sphere placed for the tool
+    r.mpc.max_steps = 200;
+    const PlanResult result = Planner().plan(r);
+    if (!is_plan(result.status)) continue;  // an infeasible draw is reported as such, not planned
+    ++plans;
+    for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << "problem " << i << ": " << why;
+  }
+  EXPECT_GE(plans, 6);
+}
+
+TEST(CollisionRefusals, StartTouchingAnObstacleNamesTheSphere) {
+  PlanRequest r = testing::seed_request(Method::direct);
+  ChainPoses poses;
+  walk_chain_poses(r.problem.arm.chain, Eigen::Map<const Eigen::VectorXd>(r.problem.start_rad.data(), 3), poses);
+  const CollisionSphere& elbow = r.problem.arm.collision_spheres[5];
+  r.problem.obstacles.push_back({point_position(poses, elbow.frame, elbow.center_m), 0.05});
+  const std::optional<PlanResult> refused = check_request(r);
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->status, PlanStatus::start_in_collision);
+  ASSERT_TRUE(refused->violation);
+  EXPECT_EQ(refused->violation->index, 2);
+  EXPECT_GE(refused->violation->body, 0);
+  // At the end effector alone the same start is fine.
+  EXPECT_FALSE(check_request(testing::with_seed_formulation(r)));
+}
+
+TEST(CollisionRefusals, BadShapesAndMissingSpheresAreInvalid) {
+  auto status_of = [](PlanRequest r) {
+    const std::optional<PlanResult> refused = check_request(r);
+    return refused ? refused->status : PlanStatus::optimal;
+  };
+  PlanRequest base = testing::seed_request(Method::direct);
+  {
+    PlanRequest r = base;
+    Obstacle box;
+    box.kind = Obstacle::Kind::box;
+    box.center_m = {2, 2, 2};
+    box.size_m = {0.1, 0.0, 0.1};
+    r.problem.obstacles.push_back(box);
+    EXPECT_EQ(status_of(r), PlanStatus::invalid_problem);
+    r.problem.obstacles.back().size_m = {0.1, 0.1, 0.1};
+    r.problem.obstacles.back().orientation = Eigen::Quaterniond(1.0, 0.1, 0.0, 0.0);
+    EXPECT_EQ(status_of(r), PlanStatus::invalid_problem);
+    r.problem.obstacles.back().orientation = Eigen::Quaterniond::Identity();
+    EXPECT_EQ(status_of(r), PlanStatus::optimal);
+  }
+  {
+    PlanRequest r = base;
+    Obstacle plane;
+    plane.kind = Obstacle::Kind::plane;
+    plane.normal = Eigen::Vector3d::Zero();
+    r.problem.obstacles.push_back(plane);
+    EXPECT_EQ(status_of(r), PlanStatus::invalid_problem);
+  }
+  {
+    PlanRequest r = base;
+    r.problem.arm.collision_spheres.push_back({10, Eigen::Vector3d::Zero(), 0.1});
+    EXPECT_EQ(status_of(r), PlanStatus::invalid_problem);
+    r.problem.arm.collision_spheres.clear();
+    EXPECT_EQ(status_of(r), PlanStatus::invalid_problem);
+    r.problem.collision.model = CollisionModel::end_effector;
+    EXPECT_EQ(status_of(r), PlanStatus::optimal);
+  }
+}
+
+TEST(Substeps, AutomaticChoiceBoundsThePadding) {
+  const Problem p = testing::seed_request(Method::direct).problem;
+  const int m = substeps_for(p);
+  for (const CollisionBody& b : collision_bodies(p.arm, CollisionModel::arm))
+    EXPECT_LE(body_speed_bound(p.arm, b) * p.dt_s / (2.0 * m), kAutoSubstepPaddingM + 1e-12);
+  EXPECT_GT(body_speed_bound(p.arm, collision_bodies(p.arm, CollisionModel::arm).back()) * p.dt_s / (2.0 * (m - 1)),
+            kAutoSubstepPaddingM);
+}
+
+}  // namespace
+}  // namespace armplan
