@@ -18,7 +18,14 @@ info:
     the sizes of `start`, `weights.R`, `arm.joint_min/joint_max/velocity_min/velocity_max` equal the
     arm's joint count n (3 for puma560; for a chain, the highest `joint` index + 1); for the direct
     method K = floor(terminal_time / dt + 1e-9) + 1 must lie in [1, 1000]; `joint_min <= joint_max` per joint;
-    in a chain every joint 0..n-1 must drive at least one rotation; duplicate members are refused.
+    in a chain every joint 0..n-1 must drive at least one rotation; an `arm.collision_spheres` frame is at
+    most the chain's length (9 for puma560); `collision.model` arm (the default) with obstacles needs collision
+    spheres, so a chain without `arm.collision_spheres` is refused (field /arm/collision_spheres, rule
+    required; the schema says so too); a box's `orientation` has norm 1 within 1e-6 (rule unit) and a plane's
+    `normal` length >= 1e-9 (rule non-zero); the clearance constraints, steps (K, or mpc.horizon) x samples
+    per step (collision.substeps, or the automatic number; 1 when not continuous) x bodies (collision
+    spheres, or 1 for end_effector) x obstacles, are at most 400000 (rule clearance_rows, field
+    /collision/substeps when set, else /obstacles); duplicate members are refused.
     A server may be configured with a smaller body limit (`--max-body-bytes`) and a smaller largest
     `solver.time_limit_ms` (`--max-time-limit-ms`) than the contract's; requests above them are refused
     as if the contract said so (413 body_too_large; 400 invalid_request on `/solver/time_limit_ms`).
@@ -321,12 +328,18 @@ components:
           description: Target position of the end effector (m). Must lie outside every obstacle.
           $ref: '#/components/schemas/Vector3'
         obstacles:
-          description: Spheres the end effector must stay out of at X_1..X_K. The start must lie outside them.
+          description: |
+            Solid spheres, boxes and half-spaces that the bodies of `collision.model` keep out of (along the
+            whole motion, or at X_1..X_K, by `collision.continuous`). At the start the arm must be outside
+            them (else start_in_collision, naming the obstacle and the sphere); the target must lie outside
+            them (else target_in_collision).
           type: array
           maxItems: 100
           default: []
           items:
             $ref: '#/components/schemas/Obstacle'
+        collision:
+          $ref: '#/components/schemas/CollisionSettings'
         dt:
           description: Time step (s).
           type: number
@@ -343,6 +356,33 @@ components:
           $ref: '#/components/schemas/MpcSettings'
         solver:
           $ref: '#/components/schemas/SolverSettings'
+      # collision.model arm (the default) with obstacles needs collision spheres: a chain has none of its
+      # own, and a preset given an empty list has none left.
+      if:
+        required: [arm, obstacles]
+        properties:
+          arm:
+            anyOf:
+              - required: [chain]
+              - required: [collision_spheres]
+            properties:
+              collision_spheres:
+                maxItems: 0
+          obstacles:
+            minItems: 1
+          collision:
+            not:
+              required: [model]
+              properties:
+                model:
+                  const: end_effector
+      then:
+        properties:
+          arm:
+            required: [collision_spheres]
+            properties:
+              collision_spheres:
+                minItems: 1
     Vector3:
       type: array
       minItems: 3
@@ -361,10 +401,21 @@ components:
         minimum: -100
         maximum: 100
     Obstacle:
+      description: |
+        A sphere (`type` may be left out), a box or a plane (a half-space). Members of another type are
+        refused (rule unknown field).
+      oneOf:
+        - $ref: '#/components/schemas/SphereObstacle'
+        - $ref: '#/components/schemas/BoxObstacle'
+        - $ref: '#/components/schemas/PlaneObstacle'
+    SphereObstacle:
       type: object
       additionalProperties: false
       required: [center, radius]
       properties:
+        type:
+          const: sphere
+          default: sphere
         center:
           $ref: '#/components/schemas/Vector3'
         radius:
@@ -372,12 +423,115 @@ components:
           type: number
           exclusiveMinimum: 0
           maximum: 100
+    BoxObstacle:
+      description: A solid box (a table, a shelf, a machine), possibly turned.
+      type: object
+      additionalProperties: false
+      required: [type, center, size]
+      properties:
+        type:
+          const: box
+        center:
+          $ref: '#/components/schemas/Vector3'
+        size:
+          description: Full side lengths along the box's own x, y and z axes (m), each > 0.
+          type: array
+          minItems: 3
+          maxItems: 3
+          items:
+            type: number
+            exclusiveMinimum: 0
+            maximum: 100
+        orientation:
+          description: |
+            The box's rotation (box frame -> world) as a unit quaternion [w, x, y, z]: its norm must be 1
+            within 1e-6 (rule unit, which the schema cannot say); the service scales it to norm 1.
+          type: array
+          minItems: 4
+          maxItems: 4
+          default: [1, 0, 0, 0]
+          items:
+            type: number
+            minimum: -1.000001
+            maximum: 1.000001
+    PlaneObstacle:
+      description: |
+        A half-space: the plane through `point` with normal `normal`; everything on the side opposite the
+        normal is solid (a table top, a floor, a wall).
+      type: object
+      additionalProperties: false
+      required: [type, point, normal]
+      properties:
+        type:
+          const: plane
+        point:
+          description: A point on the plane (m).
+          $ref: '#/components/schemas/Vector3'
+        normal:
+          description: |
+            Points out of the solid, into free space. Any length of at least 1e-9 (rule non-zero, which
+            the schema cannot say); the service scales it to length 1.
+          $ref: '#/components/schemas/Vector3'
+    CollisionSphere:
+      description: |
+        A sphere rigidly attached to frame `frame` of the chain, its centre given in that frame. Frame i is
+        the product of the chain's first i elementary transforms: 0 the base, the chain's length the
+        end-effector frame (at most the chain's length: the service refuses a frame the chain does not
+        have, rule maximum).
+      type: object
+      additionalProperties: false
+      required: [frame, center, radius]
+      properties:
+        frame:
+          type: integer
+          minimum: 0
+          maximum: 64
+        center:
+          description: m, in the frame.
+          $ref: '#/components/schemas/Vector3'
+        radius:
+          description: m; 0 is a point.
+          type: number
+          minimum: 0
+          maximum: 100
+    CollisionSettings:
+      description: |
+        What stays clear of the obstacles, and when. The seed's formulation is
+        {"model": "end_effector", "continuous": false}.
+      type: object
+      additionalProperties: false
+      default: {model: arm, continuous: true}
+      properties:
+        model:
+          description: |
+            arm: every collision sphere of the arm (`arm.collision_spheres`, or the preset's own); a chain
+            without spheres is refused when there are obstacles. end_effector: the end-effector point (the
+            seed's Eq. 7).
+          type: string
+          enum: [arm, end_effector]
+          default: arm
+        continuous:
+          description: |
+            true: the clearance holds for every t of the executed motion (joints linear in t between steps),
+            by constraints at sub-steps padded by how far a body can move between them. false: at the
+            steps X_1..X_K only (the seed's).
+          type: boolean
+          default: true
+        substeps:
+          description: |
+            Samples per step of the continuous constraints; absent, the fewest that keep every body's
+            padding at or below 2 cm (at most 64). Ignored when continuous is false.
+          type: integer
+          minimum: 1
+          maximum: 64
     Arm:
       description: |
         A preset (default puma560), optionally with overrides, or a general chain of elementary
         transforms (preset absent or "custom"). With `chain`, joint_min and joint_max are required,
         link_lengths is refused and the velocity limits default to -1 and 1 rad/s; otherwise every
-        limit defaults to the preset's. Each limit vector has n items.
+        limit defaults to the preset's. Each limit vector has n items. collision_spheres are the arm's
+        bodies for `collision.model` arm: a preset has its own (GET /v1/presets lists them; puma560's
+        follow link_lengths), which collision_spheres replaces; a chain has none unless it gives them.
       type: object
       additionalProperties: false
       default: {preset: puma560}
@@ -428,6 +582,14 @@ components:
           maxItems: 64
           items:
             $ref: '#/components/schemas/ElementaryTransform'
+        collision_spheres:
+          description: |
+            The arm's bodies as spheres on the chain's frames (replacing a preset's own). Required, and not
+            empty, when collision.model is arm and there are obstacles (a chain has no default).
+          type: array
+          maxItems: 64
+          items:
+            $ref: '#/components/schemas/CollisionSphere'
       dependentSchemas:
         chain:
           required: [joint_min, joint_max]
@@ -624,7 +786,7 @@ components:
       type: object
       additionalProperties: false
       required: [method, status, steps, dt, controls, joints, end_effector, distance_to_target, final_distance,
-                 min_clearance, cost, solver, timing]
+                 min_clearance, min_clearance_at, arm, collision, cost, solver, timing]
       properties:
         request_id:
           description: Service only; the request's id (also the X-Request-Id header).
@@ -657,8 +819,20 @@ components:
           description: m
           type: number
         min_clearance:
-          description: m; min over k >= 1 and obstacles of ||T(X_k) - c|| - r; null without obstacles.
+          description: |
+            m; the smallest signed distance between a modelled body's surface (the collision spheres, or the
+            end-effector point) and an obstacle's, under the request's collision setting: over X_1..X_K, or
+            along the whole executed motion when continuous (exact to 0.1 mm). Null without obstacles.
           type: [number, 'null']
+        min_clearance_at:
+          description: Where min_clearance is; null exactly when min_clearance is.
+          oneOf:
+            - type: 'null'
+            - $ref: '#/components/schemas/ClearanceLocation'
+        arm:
+          $ref: '#/components/schemas/PlannedArm'
+        collision:
+          $ref: '#/components/schemas/PlannedCollision'
         cost:
           description: direct, Eq. 9 with its terminal term; mpc, the executed stage costs.
           type: number
@@ -743,6 +917,92 @@ components:
           timing:
             not:
               required: [step_solve_ms]
+    ClearanceLocation:
+      description: |
+        Where the motion comes closest to an obstacle: at fraction s of step `step` (the motion from
+        joints[step] to joints[step + 1]), time (step + s) * dt; s is 1 when the setting is not continuous.
+      type: object
+      additionalProperties: false
+      required: [step, s, time, body, obstacle]
+      properties:
+        step:
+          type: integer
+          minimum: 0
+        s:
+          type: number
+          minimum: 0
+          maximum: 1
+        time:
+          description: s from the start.
+          type: number
+          minimum: 0
+        body:
+          description: collision_sphere (model arm; `sphere` says which) or end_effector (model end_effector).
+          type: string
+          enum: [end_effector, collision_sphere]
+        sphere:
+          description: Index into arm.collision_spheres; only for body collision_sphere.
+          type: integer
+          minimum: 0
+        obstacle:
+          description: Index into the request's obstacles.
+          type: integer
+          minimum: 0
+      if:
+        properties:
+          body:
+            const: collision_sphere
+      then:
+        required: [sphere]
+      else:
+        not:
+          required: [sphere]
+    PlannedArm:
+      description: |
+        The arm planned with, resolved: its preset name (or custom), its chain in the request's `arm.chain`
+        format, its limits and its collision spheres, so that a response alone is enough to draw or check
+        the plan. (To send it back as a request's arm, set preset to custom.)
+      type: object
+      additionalProperties: false
+      required: [preset, chain, joint_min, joint_max, velocity_min, velocity_max, collision_spheres]
+      properties:
+        preset:
+          type: string
+        chain:
+          type: array
+          minItems: 1
+          maxItems: 64
+          items:
+            $ref: '#/components/schemas/ElementaryTransform'
+        joint_min:
+          $ref: '#/components/schemas/JointAngles'
+        joint_max:
+          $ref: '#/components/schemas/JointAngles'
+        velocity_min:
+          $ref: '#/components/schemas/JointAngles'
+        velocity_max:
+          $ref: '#/components/schemas/JointAngles'
+        collision_spheres:
+          description: The request's, or the preset's own (which may be more than a request may give).
+          type: array
+          items:
+            $ref: '#/components/schemas/CollisionSphere'
+    PlannedCollision:
+      description: The collision setting planned with.
+      type: object
+      additionalProperties: false
+      required: [model, continuous, substeps]
+      properties:
+        model:
+          type: string
+          enum: [arm, end_effector]
+        continuous:
+          type: boolean
+        substeps:
+          description: Samples per step used (the request's, or the automatic number); 0 when not continuous.
+          type: integer
+          minimum: 0
+          maximum: 64
     StartReport:
       type: object
       additionalProperties: false
@@ -830,9 +1090,12 @@ components:
         Always an object; which members appear depends on the code.
         invalid_json: byte (1-based offset where the parser stopped). invalid_request: rule (a JSON Schema keyword such as type, required, enum, minimum,
         exclusiveMinimum, maximum, minItems, maxItems; or unknown field, duplicate member, maxDepth, finite,
-        horizon_steps, joint_min <= joint_max, not with chain, puma560 only, chain, arm, problem) and, by rule,
-        expected/actual, limit/value, allowed. start_out_of_limits: joint, value, joint_min, joint_max.
-        start_in_collision / target_in_collision: obstacle. infeasible, not_converged, solver_failed,
+        horizon_steps, joint_min <= joint_max, not with chain, puma560 only, chain, arm, unit, non-zero,
+        clearance_rows, problem) and, by rule, expected/actual, limit/value, allowed; unit: norm, tolerance;
+        non-zero: norm, limit; clearance_rows: limit, rows, steps, substeps, bodies, obstacles.
+        start_out_of_limits: joint, value, joint_min, joint_max. start_in_collision: obstacle, body
+        (collision_sphere or end_effector) and, for a collision sphere, sphere (its index in the arm's
+        collision spheres). target_in_collision: obstacle. infeasible, not_converged, solver_failed,
         time_limit_exceeded: ipopt_status, linear_solver, linear_solver_fallbacks, violation (when known), max_iterations (not_converged),
         time_limit_ms (time_limit_exceeded); for mpc also failed_step and trajectory, the part executed
         before the failing step. body_too_large: limit_bytes, actual_bytes (absent when the server refused
@@ -863,6 +1126,26 @@ components:
         obstacle:
           type: integer
           minimum: 0
+        body:
+          type: string
+          enum: [end_effector, collision_sphere]
+        sphere:
+          type: integer
+          minimum: 0
+        norm:
+          type: number
+        tolerance:
+          type: number
+        rows:
+          type: number
+        steps:
+          type: integer
+        substeps:
+          type: integer
+        bodies:
+          type: integer
+        obstacles:
+          type: integer
         ipopt_status:
           type: string
         linear_solver:
@@ -918,6 +1201,14 @@ components:
         amount:
           description: rad, rad/s or m (for obstacles the penetration depth).
           type: number
+        body:
+          description: kind obstacle only; the body that misses its clearance (as in min_clearance_at).
+          type: string
+          enum: [end_effector, collision_sphere]
+        sphere:
+          description: kind obstacle and body collision_sphere only; index into the arm's collision spheres.
+          type: integer
+          minimum: 0
     Trajectory:
       type: object
       additionalProperties: false
@@ -948,10 +1239,12 @@ components:
     Preset:
       description: |
         An arm preset: its chain in the request's `arm.chain` format (a request may send it back as a
-        custom arm), and its default limits. link_lengths only for puma560 (the lengths its chain is built from).
+        custom arm, with its collision_spheres), its default limits and its collision spheres (the bodies of
+        collision.model arm). link_lengths only for puma560 (the lengths its chain is built from; its
+        spheres follow a request's link_lengths).
       type: object
       additionalProperties: false
-      required: [name, joints, chain, joint_min, joint_max, velocity_min, velocity_max]
+      required: [name, joints, chain, joint_min, joint_max, velocity_min, velocity_max, collision_spheres]
       properties:
         name:
           type: string
@@ -979,6 +1272,10 @@ components:
           maxItems: 6
           items:
             type: number
+        collision_spheres:
+          type: array
+          items:
+            $ref: '#/components/schemas/CollisionSphere'
     Health:
       type: object
       additionalProperties: false

@@ -1,6 +1,7 @@
 # armplan_api: the JSON contract (request parsing and validation, response and error bodies, the
 # error-code table). The only library that knows JSON; the server and the CLI both go through it.
 add_library(armplan_api
+  src/arm_json.cpp
   src/error.cpp
   src/json_read.cpp
   src/plan_json.cpp

@@ -2,6 +2,12 @@ add_executable(armplan_bench planner_bench.cpp)
 target_link_libraries(armplan_bench PRIVATE armplan_solver armplan_test_support benchmark::benchmark)
 armplan_warnings(armplan_bench)
 
+# armplan's LDL' alone (no Ipopt) on KKT matrices with many inequality rows (bench/kkt_bench.cpp).
+add_executable(armplan_kkt_bench kkt_bench.cpp)
+target_link_libraries(armplan_kkt_bench PRIVATE armplan_kkt benchmark::benchmark)
+target_include_directories(armplan_kkt_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # kkt/inequality_kkt.hpp
+armplan_warnings(armplan_kkt_bench)
+
 add_executable(armplan_starts_study starts_study.cpp)
 target_link_libraries(armplan_starts_study PRIVATE armplan_solver armplan_test_support)
 armplan_warnings(armplan_starts_study)

@@ -42,10 +42,12 @@ inline PlanResult run_plans(benchmark::State& state, const PlanRequest& request)
   return r;
 }
 
-inline void run_direct(benchmark::State& state, const PlanRequest& request) {
-  const PlanResult r = run_plans(state, request);
+inline PlanResult run_direct(benchmark::State& state, const PlanRequest& request) {
+  PlanResult r = run_plans(state, request);
   state.counters["starts"] = static_cast<double>(r.starts.size());
   state.counters["ms_per_iteration"] = r.iterations > 0 ? r.solve_ms / r.iterations : 0.0;
+  state.counters["clearance_rows"] = r.clearance_rows;
+  return r;
 }
 
 inline void run_mpc(benchmark::State& state, const PlanRequest& request) {

@@ -2,6 +2,8 @@
 // Each benchmark reuses one Planner (its Ipopt application), as a server worker does.
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
 #include "armplan/solver/heap.hpp"
 #include "bench_runs.hpp"
 #include "common/catalogue.hpp"
@@ -57,6 +59,37 @@ void BM_MpcSeedTerminalWeight(benchmark::State& state) {
   bench::run_mpc(state, r);
 }
 BENCHMARK(BM_MpcSeedTerminalWeight)->Name("mpc/seed_terminal_weight_1")->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The seed scenario in the seed's formulation (the end effector at the steps), beside the default
+// above (the whole arm along the motion): one start direct, and the MPC rollout.
+void BM_DirectSeedFormulation(benchmark::State& state) {
+  PlanRequest r = testing::with_seed_formulation(testing::seed_request(Method::direct));
+  r.solver.max_starts = 1;
+  bench::run_direct(state, r);
+}
+BENCHMARK(BM_DirectSeedFormulation)->Name("direct/seed_formulation")->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_MpcSeedFormulation(benchmark::State& state) {
+  bench::run_mpc(state, testing::with_seed_formulation(testing::seed_request(Method::mpc)));
+}
+BENCHMARK(BM_MpcSeedFormulation)->Name("mpc/seed_formulation")->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Time per Ipopt iteration against the number of clearance rows: spheres of 5 cm placed around the
+// seed's path (obstacles 1, 5, 20, 50) and horizons T = 5, 10, 20 s, from zero controls.
+void BM_ClearanceRows(benchmark::State& state) {
+  PlanRequest r = testing::seed_request(Method::direct);
+  r.solver.starting_strategy = StartingStrategy::zero_controls;
+  r.direct.terminal_time_s = static_cast<double>(state.range(1));
+  r.problem.obstacles.clear();
+  const int count = static_cast<int>(state.range(0));
+  for (int i = 0; i < count; ++i) {
+    const double a = 6.283185307179586 * i / count;
+    r.problem.obstacles.push_back({Eigen::Vector3d(0.95 * std::cos(a), 0.95 * std::sin(a), 1.35 + 0.1 * (i % 3)), 0.05});
+  }
+  bench::run_direct(state, r);
+}
+BENCHMARK(BM_ClearanceRows)->Name("direct/clearance_rows")->ArgsProduct({{1, 5, 20, 50}, {5, 10, 20}})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Kinematics(benchmark::State& state) {
   const Arm arm = puma560_arm();

@@ -25,7 +25,7 @@ PlanJsonOutcome plan_json(std::string_view body, Planner& planner, const PlanJso
     PlanResult result = planner.plan(*request);
     PlanJsonOutcome out;
     out.method = request->method;
-    out.response = is_plan(result.status) ? JsonResponse{200, serialize_plan(result), std::nullopt}
+    out.response = is_plan(result.status) ? JsonResponse{200, serialize_plan(result, request->problem), std::nullopt}
                                           : error_response(error_from_result(result, *request));
     result.controls_rad_s.clear();
     result.joints_rad.clear();

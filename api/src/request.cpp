@@ -8,6 +8,8 @@
 
 #include "armplan/api/limits.hpp"
 #include "armplan/api/response.hpp"
+#include "armplan/solver/collision.hpp"
+#include "arm_json.hpp"
 #include "json_read.hpp"
 
 namespace armplan::api {
@@ -126,54 +128,12 @@ std::vector<std::string> known_presets() {
   return names;
 }
 
-KinematicChain read_chain(const json& value, const std::string& ptr) {
-  require_items(value, ptr, 1, lim::kMaxChainTransforms);
-  KinematicChain chain;
-  chain.transforms.reserve(value.size());
-  int max_joint = -1;
-  for (std::size_t i = 0; i < value.size(); ++i) {
-    const std::string p = child(ptr, i);
-    const json& item = value[i];
-    require_object(item, p);
-    ElementaryTransform t;
-    const bool rotation = read_enum(required_member(item, p, "type"), child(p, "type"), {"translation", "rotation"}) == 1;
-    // Members depend on the kind (the schema's oneOf): a translation has no joint, a rotation no value.
-    if (rotation) {
-      require_members(item, p, {"type", "axis", "offset", "joint", "sign"});
-    } else {
-      require_members(item, p, {"type", "axis", "value"});
-    }
-    t.kind = rotation ? ElementaryTransform::Kind::rotation : ElementaryTransform::Kind::translation;
-    t.axis = static_cast<Axis>(read_enum(required_member(item, p, "axis"), child(p, "axis"), {"x", "y", "z"}));
-    if (!rotation) {
-      t.value_m = read_number(required_member(item, p, "value"), child(p, "value"), kLength);
-    } else {
-      if (const json* v = find_member(item, "offset")) t.offset_rad = read_number(*v, child(p, "offset"), kAngle);
-      if (const json* v = find_member(item, "joint")) {
-        t.joint = read_integer(*v, child(p, "joint"), 0, lim::kMaxJoints - 1);
-        max_joint = std::max(max_joint, t.joint);
-      }
-      if (const json* v = find_member(item, "sign")) {
-        t.sign = read_number(*v, child(p, "sign"), closed(-1.0, 1.0));
-        if (t.sign != 1.0 && t.sign != -1.0) {
-          fail(child(p, "sign"), "enum", "must be 1 or -1, got " + number_text(t.sign), {{"allowed", {1, -1}}});
-        }
-      }
-    }
-    chain.transforms.push_back(t);
-  }
-  chain.joint_count = max_joint + 1;
-  if (const std::string why = validate_chain(chain); !why.empty()) {
-    fail(ptr, "chain", why);
-  }
-  return chain;
-}
-
 Arm read_arm(const json* value) {
   if (value == nullptr) return *arm_preset("puma560");
   const std::string ptr = "/arm";
   expect_object(*value, ptr,
-                {"preset", "link_lengths", "joint_min", "joint_max", "velocity_min", "velocity_max", "chain"});
+                {"preset", "link_lengths", "joint_min", "joint_max", "velocity_min", "velocity_max", "chain",
+                 "collision_spheres"});
   const json* chain = find_member(*value, "chain");
   const json* link_lengths = find_member(*value, "link_lengths");
   const json* preset_value = find_member(*value, "preset");
@@ -227,8 +187,75 @@ Arm read_arm(const json* value) {
            {{"joint", j}, {"joint_min", arm.joint_min_rad[j]}, {"joint_max", arm.joint_max_rad[j]}});
     }
   }
+  // A chain has no spheres unless it gives them; given to a preset, they replace the preset's.
+  if (const json* v = find_member(*value, "collision_spheres")) {
+    arm.collision_spheres = read_collision_spheres(*v, "/arm/collision_spheres", arm.chain.transforms.size());
+  }
   if (const std::string why = validate_arm(arm); !why.empty()) fail(ptr, "arm", why);
   return arm;
+}
+
+Eigen::Vector3d read_vector3(const json& object, const std::string& pointer, std::string_view key) {
+  const std::vector<double> v = read_numbers(required_member(object, pointer, key), child(pointer, key), 3, kLength);
+  return {v[0], v[1], v[2]};
+}
+
+// Values within this of norm 1 are kept as given, others are scaled to norm 1: the scaled value stays
+// within it, so that parse(serialize(r)) is r again.
+constexpr double kKeptUnitNorm = 1e-12;
+
+Obstacle read_obstacle(const json& item, const std::string& p) {
+  require_object(item, p);
+  Obstacle o;
+  if (const json* t = find_member(item, "type")) {
+    constexpr Obstacle::Kind kinds[] = {Obstacle::Kind::sphere, Obstacle::Kind::box, Obstacle::Kind::plane};
+    o.kind = kinds[read_enum(*t, child(p, "type"), {"sphere", "box", "plane"})];
+  }
+  // Members depend on the type (the schema's oneOf), as for the chain's elements.
+  switch (o.kind) {
+    case Obstacle::Kind::sphere:
+      require_members(item, p, {"type", "center", "radius"});
+      o.center_m = read_vector3(item, p, "center");
+      o.radius_m = read_number(required_member(item, p, "radius"), child(p, "radius"), left_open(0.0, lim::kMaxRadiusM));
+      break;
+    case Obstacle::Kind::box: {
+      require_members(item, p, {"type", "center", "size", "orientation"});
+      o.center_m = read_vector3(item, p, "center");
+      const std::vector<double> size =
+          read_numbers(required_member(item, p, "size"), child(p, "size"), 3, left_open(0.0, lim::kMaxLengthM));
+      o.size_m = Eigen::Vector3d(size[0], size[1], size[2]);
+      if (const json* v = find_member(item, "orientation")) {
+        const std::string q_ptr = child(p, "orientation");
+        const double bound = 1.0 + lim::kUnitTolerance;  // implied by the norm
+        const std::vector<double> q = read_numbers(*v, q_ptr, 4, closed(-bound, bound));
+        o.orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);  // w, x, y, z
+        const double norm = o.orientation.norm();
+        if (!(std::abs(norm - 1.0) <= lim::kUnitTolerance)) {
+          fail(q_ptr, "unit",
+               "must be a unit quaternion [w, x, y, z] (norm 1 within " + number_text(lim::kUnitTolerance) +
+                   "), got norm " + number_text(norm),
+               {{"norm", norm}, {"tolerance", lim::kUnitTolerance}});
+        }
+        if (std::abs(norm - 1.0) > kKeptUnitNorm) o.orientation.normalize();
+      }
+      break;
+    }
+    case Obstacle::Kind::plane: {
+      require_members(item, p, {"type", "point", "normal"});
+      o.center_m = read_vector3(item, p, "point");
+      o.normal = read_vector3(item, p, "normal");
+      const double norm = o.normal.norm();
+      if (!(norm >= lim::kMinNormalLength)) {
+        fail(child(p, "normal"), "non-zero",
+             "must be a non-zero vector (length at least " + number_text(lim::kMinNormalLength) + "), got length " +
+                 number_text(norm),
+             {{"limit", lim::kMinNormalLength}, {"norm", norm}});
+      }
+      if (std::abs(norm - 1.0) > kKeptUnitNorm) o.normal /= norm;
+      break;
+    }
+  }
+  return o;
 }
 
 std::vector<Obstacle> read_obstacles(const json* value) {
@@ -237,17 +264,58 @@ std::vector<Obstacle> read_obstacles(const json* value) {
   const std::string ptr = "/obstacles";
   require_items(*value, ptr, 0, lim::kMaxObstacles);
   out.reserve(value->size());
-  for (std::size_t i = 0; i < value->size(); ++i) {
-    const std::string p = child(ptr, i);
-    const json& item = (*value)[i];
-    expect_object(item, p, {"center", "radius"});
-    Obstacle o;
-    const std::vector<double> c = read_numbers(required_member(item, p, "center"), child(p, "center"), 3, kLength);
-    o.center_m = Eigen::Vector3d(c[0], c[1], c[2]);
-    o.radius_m = read_number(required_member(item, p, "radius"), child(p, "radius"), left_open(0.0, lim::kMaxRadiusM));
-    out.push_back(o);
-  }
+  for (std::size_t i = 0; i < value->size(); ++i) out.push_back(read_obstacle((*value)[i], child(ptr, i)));
   return out;
+}
+
+CollisionSettings read_collision(const json* value) {
+  CollisionSettings c;
+  if (value == nullptr) return c;
+  const std::string ptr = "/collision";
+  expect_object(*value, ptr, {"model", "continuous", "substeps"});
+  if (const json* v = find_member(*value, "model")) {
+    c.model = read_enum(*v, "/collision/model", {"arm", "end_effector"}) == 0 ? CollisionModel::arm
+                                                                              : CollisionModel::end_effector;
+  }
+  if (const json* v = find_member(*value, "continuous")) c.continuous = read_bool(*v, "/collision/continuous");
+  if (const json* v = find_member(*value, "substeps")) c.substeps = read_integer(*v, "/collision/substeps", 1, lim::kMaxSubsteps);
+  return c;
+}
+
+// collision.model "arm" needs bodies to keep clear: the arm's spheres (a chain has none unless it gives them).
+void check_collision_bodies(const json& body, const Problem& p) {
+  if (p.collision.model != CollisionModel::arm || p.obstacles.empty() || !p.arm.collision_spheres.empty()) return;
+  const json* arm = find_member(body, "arm");
+  const json* given = arm != nullptr ? find_member(*arm, "collision_spheres") : nullptr;
+  const std::string why = "collision.model \"arm\" (the default) keeps the arm's collision spheres clear of the obstacles, "
+                          "and this arm has none: give them, or set collision.model to \"end_effector\"";
+  if (given == nullptr) fail("/arm/collision_spheres", "required", "is required: " + why);
+  fail("/arm/collision_spheres", "minItems", "must not be empty: " + why, {{"limit", 1}, {"actual", 0}});
+}
+
+// The clearance constraints' rows (steps x samples per step x bodies x obstacles, as check_request()
+// counts them), bounded before anything is built.
+void check_clearance_rows(const json& body, const PlanRequest& r) {
+  const Problem& p = r.problem;
+  if (p.obstacles.empty()) return;
+  const int steps = r.method == Method::direct ? direct_horizon_steps(r.direct.terminal_time_s, p.dt_s) : r.mpc.horizon;
+  const int samples = std::max(1, substeps_for(p));
+  const std::size_t bodies = collision_bodies(p.arm, p.collision.model).size();
+  const double rows = static_cast<double>(steps) * samples * static_cast<double>(bodies) * static_cast<double>(p.obstacles.size());
+  if (rows <= lim::kMaxClearanceRows) return;
+  const json* collision = find_member(body, "collision");
+  const bool substeps_given = collision != nullptr && find_member(*collision, "substeps") != nullptr;
+  fail(substeps_given ? "/collision/substeps" : "/obstacles", "clearance_rows",
+       "the collision constraints would need " + number_text(rows) + " rows (" + std::to_string(steps) + " steps x " +
+           std::to_string(samples) + " samples per step x " + std::to_string(bodies) + " bodies x " +
+           std::to_string(p.obstacles.size()) + " obstacles), more than " + number_text(lim::kMaxClearanceRows) +
+           ": fewer obstacles, spheres, steps or substeps, or collision.continuous false",
+       {{"limit", lim::kMaxClearanceRows},
+        {"rows", rows},
+        {"steps", steps},
+        {"substeps", samples},
+        {"bodies", bodies},
+        {"obstacles", p.obstacles.size()}});
 }
 
 Weights read_weights(const json* value, std::size_t n) {
@@ -337,7 +405,8 @@ SolverSettings read_solver(const json* value) {
 }
 
 PlanRequest read_request(const json& body) {
-  expect_object(body, "", {"method", "start", "target", "obstacles", "dt", "arm", "weights", "direct", "mpc", "solver"});
+  expect_object(body, "",
+                {"method", "start", "target", "obstacles", "collision", "dt", "arm", "weights", "direct", "mpc", "solver"});
   PlanRequest r;
   r.method = read_enum(required_member(body, "", "method"), "/method", {"direct", "mpc"}) == 0 ? Method::direct : Method::mpc;
   r.problem.arm = read_arm(find_member(body, "arm"));
@@ -346,12 +415,15 @@ PlanRequest read_request(const json& body) {
   const std::vector<double> target = read_numbers(required_member(body, "", "target"), "/target", 3, kLength);
   r.problem.target_m = Eigen::Vector3d(target[0], target[1], target[2]);
   r.problem.obstacles = read_obstacles(find_member(body, "obstacles"));
+  r.problem.collision = read_collision(find_member(body, "collision"));
+  check_collision_bodies(body, r.problem);
   if (const json* v = find_member(body, "dt")) r.problem.dt_s = read_number(*v, "/dt", left_open(0.0, lim::kMaxDtS));
   r.problem.weights = read_weights(find_member(body, "weights"), n);
   // K only matters (and is only bounded) for the direct method: MPC with a small dt is legitimate.
   r.direct = read_direct(find_member(body, "direct"), r.problem.dt_s, r.method == Method::direct);
   r.mpc = read_mpc(find_member(body, "mpc"));
   r.solver = read_solver(find_member(body, "solver"));
+  check_clearance_rows(body, r);
   return r;
 }
 

@@ -6,23 +6,14 @@
 #include <string>
 #include <vector>
 
+#include "arm_json.hpp"
 #include "armplan/api/request.hpp"
 
 namespace armplan::api {
 namespace {
 
 using nlohmann::json;
-
-json vector3(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
-
-const char* axis_name(Axis axis) {
-  switch (axis) {
-    case Axis::x: return "x";
-    case Axis::y: return "y";
-    case Axis::z: return "z";
-  }
-  return "z";
-}
+using namespace detail;
 
 bool same_transform(const ElementaryTransform& a, const ElementaryTransform& b) {
   return a.kind == b.kind && a.axis == b.axis && a.value_m == b.value_m && a.offset_rad == b.offset_rad &&
@@ -50,39 +41,30 @@ std::optional<std::array<double, 6>> puma560_link_lengths(const KinematicChain& 
   return lengths;
 }
 
-json chain_json(const KinematicChain& chain) {
-  json out = json::array();
-  for (const ElementaryTransform& t : chain.transforms) {
-    if (t.kind == ElementaryTransform::Kind::translation) {
-      out.push_back({{"type", "translation"}, {"axis", axis_name(t.axis)}, {"value", t.value_m}});
-    } else {
-      json r = {{"type", "rotation"}, {"axis", axis_name(t.axis)}, {"offset", t.offset_rad}};
-      if (t.joint >= 0) r["joint"] = t.joint;  // absent = a constant rotation
-      r["sign"] = t.sign;
-      out.push_back(std::move(r));
-    }
-  }
-  return out;
-}
-
 json arm_json(const Arm& arm) {
   json out = json::object();
-  bool preset_form = false;
+  // The spheres the parser gives the arm written here when collision_spheres is absent: the preset's
+  // own (for these link lengths), none for a chain.
+  std::optional<std::vector<CollisionSphere>> implied;
   if (const std::optional<Arm> preset = arm_preset(arm.name)) {
     if (arm.name == "puma560") {
       if (const auto lengths = puma560_link_lengths(arm.chain)) {
         out["preset"] = arm.name;
         out["link_lengths"] = *lengths;
-        preset_form = true;
+        implied = puma560_collision_spheres(*lengths);
       }
     } else if (same_chain(arm.chain, preset->chain)) {
       out["preset"] = arm.name;  // no other preset takes link_lengths
-      preset_form = true;
+      implied = preset->collision_spheres;
     }
   }
-  if (!preset_form) {
+  if (!implied) {
     out["preset"] = "custom";
     out["chain"] = chain_json(arm.chain);
+  }
+  // A chain's spheres are always written; a preset's only when they are not its own.
+  if (!implied || !same_spheres(arm.collision_spheres, *implied)) {
+    out["collision_spheres"] = collision_spheres_json(arm.collision_spheres);
   }
   // Limits are always written: a preset's defaults are then spelled out, a chain requires them anyway.
   out["joint_min"] = arm.joint_min_rad;
@@ -90,6 +72,20 @@ json arm_json(const Arm& arm) {
   out["velocity_min"] = arm.velocity_min_rad_s;
   out["velocity_max"] = arm.velocity_max_rad_s;
   return out;
+}
+
+json obstacle_json(const Obstacle& o) {
+  switch (o.kind) {
+    case Obstacle::Kind::box: {
+      const Eigen::Quaterniond& q = o.orientation;
+      return {{"type", "box"}, {"center", vector3(o.center_m)}, {"size", vector3(o.size_m)},
+              {"orientation", {q.w(), q.x(), q.y(), q.z()}}};
+    }
+    case Obstacle::Kind::plane:
+      return {{"type", "plane"}, {"point", vector3(o.center_m)}, {"normal", vector3(o.normal)}};
+    case Obstacle::Kind::sphere: break;
+  }
+  return {{"type", "sphere"}, {"center", vector3(o.center_m)}, {"radius", o.radius_m}};
 }
 
 }  // namespace
@@ -102,8 +98,12 @@ nlohmann::json serialize_plan_request(const PlanRequest& r) {
   out["start"] = p.start_rad;
   out["target"] = vector3(p.target_m);
   json obstacles = json::array();
-  for (const Obstacle& o : p.obstacles) obstacles.push_back({{"center", vector3(o.center_m)}, {"radius", o.radius_m}});
+  for (const Obstacle& o : p.obstacles) obstacles.push_back(obstacle_json(o));
   out["obstacles"] = std::move(obstacles);
+  json collision = {{"model", p.collision.model == CollisionModel::arm ? "arm" : "end_effector"},
+                    {"continuous", p.collision.continuous}};
+  if (p.collision.substeps > 0) collision["substeps"] = p.collision.substeps;  // absent = automatic
+  out["collision"] = std::move(collision);
   out["dt"] = p.dt_s;
   // Weights::R empty means "all 1"; the parser spells that out as n ones, and so do we.
   const std::vector<double> r_weights =

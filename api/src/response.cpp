@@ -1,8 +1,11 @@
 #include "armplan/api/response.hpp"
 
 #include <array>
+#include <cstdio>
 #include <string>
 
+#include "armplan/api/limits.hpp"
+#include "arm_json.hpp"
 #include "json_read.hpp"
 
 namespace armplan::api {
@@ -18,8 +21,6 @@ constexpr std::array<PlanStatus, 12> kStatuses = {
     PlanStatus::iteration_limit,  PlanStatus::time_limit,          PlanStatus::numerical_failure,
 };
 
-json vector3(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
-
 json points(const std::vector<Eigen::Vector3d>& ps) {
   json out = json::array();
   for (const auto& p : ps) out.push_back(vector3(p));
@@ -33,6 +34,16 @@ void put_trajectory(json& out, const PlanResult& r) {
   out["joints"] = r.joints_rad;
   out["end_effector"] = points(r.end_effector_m);
   out["distance_to_target"] = r.distance_to_target_m;
+}
+
+// Which body an obstacle refusal is about: {"body": "end_effector"} or {"body": "collision_sphere", "sphere": i}.
+void put_body(json& out, int body) {
+  if (body >= 0) {
+    out["body"] = "collision_sphere";
+    out["sphere"] = body;
+  } else {
+    out["body"] = "end_effector";
+  }
 }
 
 std::string status_message(const PlanResult& r, const char* fallback) {
@@ -66,6 +77,88 @@ PlanStatus read_status(const json& v, const std::string& p) {
 
 constexpr int kMaxInt = 2147483647;
 
+// The arm planned with, as the plan's `arm`: its geometry in the request's format and its limits.
+json resolved_arm_json(const Arm& arm) {
+  return {{"preset", arm.name},
+          {"chain", chain_json(arm.chain)},
+          {"joint_min", arm.joint_min_rad},
+          {"joint_max", arm.joint_max_rad},
+          {"velocity_min", arm.velocity_min_rad_s},
+          {"velocity_max", arm.velocity_max_rad_s},
+          {"collision_spheres", collision_spheres_json(arm.collision_spheres)}};
+}
+
+const char* model_name(CollisionModel model) { return model == CollisionModel::arm ? "arm" : "end_effector"; }
+
+json clearance_location_json(const ClearanceLocation& at, double dt_s) {
+  json out = {{"step", at.step}, {"s", at.s}, {"time", (at.step + at.s) * dt_s}, {"obstacle", at.obstacle}};
+  put_body(out, at.body);
+  return out;
+}
+
+Arm read_resolved_arm(const json& body) {
+  const std::string ptr = "/arm";
+  const json& v = required_member(body, "", "arm");
+  expect_object(v, ptr, {"preset", "chain", "joint_min", "joint_max", "velocity_min", "velocity_max", "collision_spheres"});
+  Arm arm;
+  arm.name = read_string(required_member(v, ptr, "preset"), "/arm/preset");
+  arm.chain = read_chain(required_member(v, ptr, "chain"), "/arm/chain");
+  const auto n = static_cast<std::size_t>(arm.chain.joint_count);
+  arm.joint_min_rad = read_any_numbers(required_member(v, ptr, "joint_min"), "/arm/joint_min", n);
+  arm.joint_max_rad = read_any_numbers(required_member(v, ptr, "joint_max"), "/arm/joint_max", n);
+  arm.velocity_min_rad_s = read_any_numbers(required_member(v, ptr, "velocity_min"), "/arm/velocity_min", n);
+  arm.velocity_max_rad_s = read_any_numbers(required_member(v, ptr, "velocity_max"), "/arm/velocity_max", n);
+  // A preset's own spheres may be more than a request may give: no count bound here.
+  const json& spheres = required_member(v, ptr, "collision_spheres");
+  require_array(spheres, "/arm/collision_spheres");
+  for (std::size_t i = 0; i < spheres.size(); ++i) {
+    const std::string p = child(std::string("/arm/collision_spheres"), i);
+    const json& item = spheres[i];
+    expect_object(item, p, {"frame", "center", "radius"});
+    CollisionSphere s;
+    s.frame = read_integer(required_member(item, p, "frame"), child(p, "frame"), 0,
+                           static_cast<int>(arm.chain.transforms.size()));
+    const std::vector<double> c = read_any_numbers(required_member(item, p, "center"), child(p, "center"), 3);
+    s.center_m = Eigen::Vector3d(c[0], c[1], c[2]);
+    s.radius_m = read_number(required_member(item, p, "radius"), child(p, "radius"), closed(0.0, 1e308));
+    arm.collision_spheres.push_back(s);
+  }
+  return arm;
+}
+
+CollisionSettings read_resolved_collision(const json& body, int& substeps) {
+  const std::string ptr = "/collision";
+  const json& v = required_member(body, "", "collision");
+  expect_object(v, ptr, {"model", "continuous", "substeps"});
+  CollisionSettings c;
+  c.model = read_enum(required_member(v, ptr, "model"), "/collision/model", {"arm", "end_effector"}) == 0
+                ? CollisionModel::arm
+                : CollisionModel::end_effector;
+  c.continuous = read_bool(required_member(v, ptr, "continuous"), "/collision/continuous");
+  substeps = read_integer(required_member(v, ptr, "substeps"), "/collision/substeps", 0, limits::kMaxSubsteps);
+  c.substeps = substeps;
+  return c;
+}
+
+ClearanceLocation read_clearance_location(const json& v, int steps) {
+  const std::string ptr = "/min_clearance_at";
+  require_object(v, ptr);
+  const bool sphere = read_enum(required_member(v, ptr, "body"), "/min_clearance_at/body",
+                                {"end_effector", "collision_sphere"}) == 1;
+  if (sphere) {
+    require_members(v, ptr, {"step", "s", "time", "body", "sphere", "obstacle"});
+  } else {
+    require_members(v, ptr, {"step", "s", "time", "body", "obstacle"});
+  }
+  ClearanceLocation at;
+  at.step = read_integer(required_member(v, ptr, "step"), "/min_clearance_at/step", 0, std::max(0, steps - 1));
+  at.s = read_number(required_member(v, ptr, "s"), "/min_clearance_at/s", closed(0.0, 1.0));
+  read_finite(required_member(v, ptr, "time"), "/min_clearance_at/time");  // (step + s) * dt, not stored
+  at.body = sphere ? read_integer(required_member(v, ptr, "sphere"), "/min_clearance_at/sphere", 0, kMaxInt) : -1;
+  at.obstacle = read_integer(required_member(v, ptr, "obstacle"), "/min_clearance_at/obstacle", 0, kMaxInt);
+  return at;
+}
+
 }  // namespace
 
 std::optional<ErrorCode> error_code_for(PlanStatus status) {
@@ -86,7 +179,7 @@ std::optional<ErrorCode> error_code_for(PlanStatus status) {
   return ErrorCode::internal_error;
 }
 
-nlohmann::json serialize_plan(const PlanResult& r) {
+nlohmann::json serialize_plan(const PlanResult& r, const Problem& problem) {
   const bool mpc = r.method == Method::mpc;
   json out = json::object();
   out["method"] = armplan::to_string(r.method);
@@ -95,6 +188,12 @@ nlohmann::json serialize_plan(const PlanResult& r) {
   out["dt"] = r.dt_s;
   out["final_distance"] = r.final_distance_m;
   out["min_clearance"] = r.min_clearance_m ? json(*r.min_clearance_m) : json(nullptr);
+  out["min_clearance_at"] = r.min_clearance_m && r.min_clearance_at ? clearance_location_json(*r.min_clearance_at, r.dt_s)
+                                                                     : json(nullptr);
+  out["arm"] = resolved_arm_json(problem.arm);
+  out["collision"] = {{"model", model_name(problem.collision.model)},
+                      {"continuous", problem.collision.continuous},
+                      {"substeps", r.substeps}};
   out["cost"] = r.cost;
   if (mpc) out["reached"] = r.reached;
 
@@ -123,7 +222,7 @@ nlohmann::json serialize_plan(const PlanResult& r) {
   return out;
 }
 
-Expected<PlanResult> parse_plan_response(const nlohmann::json& body) {
+Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSetting* setting) {
   try {
     require_object(body, "");
     PlanResult r;
@@ -132,11 +231,12 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body) {
     const bool mpc = r.method == Method::mpc;
     if (mpc) {
       require_members(body, "", {"method", "status", "steps", "dt", "controls", "joints", "end_effector",
-                                 "distance_to_target", "final_distance", "min_clearance", "cost", "reached", "solver",
-                                 "timing"});
+                                 "distance_to_target", "final_distance", "min_clearance", "min_clearance_at", "arm",
+                                 "collision", "cost", "reached", "solver", "timing"});
     } else {
       require_members(body, "", {"method", "status", "steps", "dt", "controls", "joints", "end_effector",
-                                 "distance_to_target", "final_distance", "min_clearance", "cost", "solver", "timing"});
+                                 "distance_to_target", "final_distance", "min_clearance", "min_clearance_at", "arm",
+                                 "collision", "cost", "solver", "timing"});
     }
     r.status = read_status(required_member(body, "", "status"), "/status");
     if (!is_plan(r.status)) fail("/status", "enum", "is not the status of a plan");
@@ -154,6 +254,21 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body) {
     r.final_distance_m = read_finite(required_member(body, "", "final_distance"), "/final_distance");
     const json& clearance = required_member(body, "", "min_clearance");
     if (!clearance.is_null()) r.min_clearance_m = read_finite(clearance, "/min_clearance");
+    const json& at = required_member(body, "", "min_clearance_at");
+    // Null when min_clearance is (the service sets both or neither).
+    if (clearance.is_null() && !at.is_null()) {
+      fail("/min_clearance_at", "type", "must be null when min_clearance is", {{"expected", "null"}, {"actual", type_name(at)}});
+    }
+    if (!at.is_null()) r.min_clearance_at = read_clearance_location(at, r.steps);
+    const Arm arm = read_resolved_arm(body);
+    if (arm.joint_count() != static_cast<int>(n)) {
+      fail("/arm/chain", "chain", "has " + std::to_string(arm.joint_count()) + " joints, the trajectory " + std::to_string(n));
+    }
+    const CollisionSettings collision = read_resolved_collision(body, r.substeps);
+    if (setting != nullptr) {
+      setting->arm = arm;
+      setting->collision = collision;
+    }
     r.cost = read_finite(required_member(body, "", "cost"), "/cost");
     if (mpc) r.reached = read_bool(required_member(body, "", "reached"), "/reached");
 
@@ -226,6 +341,21 @@ ApiError error_from_result(const PlanResult& r, const PlanRequest& request) {
     case PlanStatus::invalid_problem:
       e.message = status_message(r, "the problem is inconsistent");
       e.details = {{"rule", "problem"}};
+      // The parser checks these before check_request() does; should the two ever disagree, the
+      // solver's refusal still names the member (by check_request()'s wording).
+      if (r.message.rfind("the collision constraints would need", 0) == 0) {
+        e.field = request.problem.collision.substeps > 0 ? "/collision/substeps" : "/obstacles";
+        e.details = {{"rule", "clearance_rows"}, {"limit", limits::kMaxClearanceRows}};
+      } else if (r.message.rfind("collision model \"arm\" needs", 0) == 0) {
+        e.field = "/arm/collision_spheres";
+        e.details = {{"rule", "required"}};
+      } else if (r.message.rfind("collision substeps", 0) == 0) {
+        e.field = "/collision/substeps";
+      } else if (int i = -1; std::sscanf(r.message.c_str(), "obstacle %d ", &i) == 1 && i >= 0 &&
+                             static_cast<std::size_t>(i) < request.problem.obstacles.size()) {
+        e.field = "/obstacles/" + std::to_string(i);
+      }
+      if (!e.field.empty()) e.message = e.field + ": " + e.message;  // as the parser's messages start
       break;
     case PlanStatus::start_out_of_limits: {
       e.message = status_message(r, "the start is outside the joint limits");
@@ -244,10 +374,11 @@ ApiError error_from_result(const PlanResult& r, const PlanRequest& request) {
       break;
     }
     case PlanStatus::start_in_collision:
-      e.message = status_message(r, "the start's end effector is inside an obstacle");
+      e.message = status_message(r, "at the start, the arm is inside an obstacle");
       if (obstacle_known) {
         e.field = "/obstacles/" + std::to_string(index);
         e.details = {{"obstacle", index}};
+        put_body(e.details, r.violation->body);
       } else {
         e.field = "/start";
       }
@@ -275,10 +406,12 @@ ApiError error_from_result(const PlanResult& r, const PlanRequest& request) {
       e.details["linear_solver"] = armplan::to_string(r.linear_solver);
       e.details["linear_solver_fallbacks"] = r.linear_solver_fallbacks;
       if (r.violation) {
-        e.details["violation"] = {{"kind", r.violation->kind},
-                                  {"step", r.violation->step},
-                                  {"index", r.violation->index},
-                                  {"amount", r.violation->amount}};
+        json v = {{"kind", r.violation->kind},
+                  {"step", r.violation->step},
+                  {"index", r.violation->index},
+                  {"amount", r.violation->amount}};
+        if (r.violation->kind == "obstacle") put_body(v, r.violation->body);
+        e.details["violation"] = std::move(v);
       }
       if (r.status == PlanStatus::iteration_limit) e.details["max_iterations"] = request.solver.max_iterations;
       if (r.status == PlanStatus::time_limit) e.details["time_limit_ms"] = request.solver.time_limit_ms;

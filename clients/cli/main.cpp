@@ -26,6 +26,7 @@
 
 #include "armplan/api/api.hpp"
 #include "armplan/client/client.hpp"
+#include "armplan/solver/collision.hpp"
 #include "armplan/solver/heap.hpp"
 
 namespace {
@@ -68,8 +69,10 @@ constexpr const char* kCompareUsage =
     "usage: armplan compare [--server URL] FILE...\n"
     "\n"
     "Plans each request file (in-process, or on the armplan-server at URL) and prints one table row\n"
-    "per request: method, status, steps, cost, final distance (m), min clearance (m), Ipopt\n"
-    "iterations, solve time (ms).\n"
+    "per request: method, what the plan kept clear (the request's collision setting), status, steps,\n"
+    "cost, final distance (m), min clearance under that setting (m), the clearance of every collision\n"
+    "sphere of the arm along the whole executed motion (m; negative: the arm would hit an obstacle),\n"
+    "Ipopt iterations, solve time (ms).\n"
     "exit code: 0 when every request planned, otherwise the highest exit code of the failures.\n";
 
 // Prints the error body as the last line on stderr; returns the exit code.
@@ -228,17 +231,38 @@ std::string format(const char* spec, double value) {
   return buffer;
 }
 
-std::vector<std::string> row_of(const std::string& file, const Outcome& outcome) {
+// "arm, along the motion" or "end effector, at the steps": what the plan kept clear.
+std::string formulation_of(const armplan::CollisionSettings& c) {
+  return std::string(c.model == armplan::CollisionModel::arm ? "arm" : "end effector") +
+         (c.continuous ? ", along the motion" : ", at the steps");
+}
+
+// The plan judged the way it is executed: every collision sphere of the arm, along the whole motion,
+// whatever the request's own collision setting (so that the seed's formulation can be seen beside
+// the default).
+std::string whole_arm_clearance(const armplan::PlanRequest& request, const nlohmann::json& joints) {
+  armplan::Problem judged = request.problem;
+  judged.collision = armplan::CollisionSettings{};
+  if (judged.arm.collision_spheres.empty()) return "-";
+  const auto c = armplan::motion_clearance(judged, joints.get<std::vector<std::vector<double>>>());
+  return c ? format("%.4f", c->value_m) : "-";
+}
+
+std::vector<std::string> row_of(const std::string& file, const std::optional<armplan::PlanRequest>& request,
+                                const Outcome& outcome) {
   const nlohmann::json& b = outcome.body;
-  if (!outcome.error_code.empty()) return {file, "-", outcome.error_code, "-", "-", "-", "-", "-", "-"};
+  const std::string formulation = request ? formulation_of(request->problem.collision) : "-";
+  if (!outcome.error_code.empty()) return {file, "-", formulation, outcome.error_code, "-", "-", "-", "-", "-", "-", "-"};
   const nlohmann::json& clearance = b.at("min_clearance");
   return {file,
           b.at("method").get<std::string>(),
+          formulation,
           b.at("status").get<std::string>(),
           std::to_string(b.at("steps").get<int>()),
           format("%.6g", b.at("cost").get<double>()),
           format("%.3e", b.at("final_distance").get<double>()),
           clearance.is_null() ? "-" : format("%.4f", clearance.get<double>()),
+          request ? whole_arm_clearance(*request, b.at("joints")) : "-",
           std::to_string(b.at("solver").at("iterations").get<int>()),
           format("%.1f", b.at("timing").at("solve_ms").get<double>())};
 }
@@ -251,9 +275,9 @@ void print_table(const std::vector<std::vector<std::string>>& rows) {
   for (const auto& row : rows) {
     std::string line;
     for (std::size_t c = 0; c < row.size(); ++c) {
-      // Text columns (request, method, status) left-aligned, figures right-aligned.
+      // Text columns (request, method, formulation, status) left-aligned, figures right-aligned.
       const std::string pad(width[c] - row[c].size(), ' ');
-      line += c < 3 ? row[c] + pad : pad + row[c];
+      line += c < 4 ? row[c] + pad : pad + row[c];
       if (c + 1 < row.size()) line += "  ";
     }
     while (!line.empty() && line.back() == ' ') line.pop_back();
@@ -286,8 +310,9 @@ int run_compare(const std::vector<std::string>& args) {
     if (!client) return usage_error("--server: " + why, kCompareUsage);
   }
 
-  std::vector<std::vector<std::string>> rows = {{"request", "method", "status", "steps", "cost", "final distance m",
-                                                 "min clearance m", "iterations", "solve ms"}};
+  std::vector<std::vector<std::string>> rows = {{"request", "method", "kept clear", "status", "steps", "cost",
+                                                 "final distance m", "min clearance m", "whole arm, along motion m",
+                                                 "iterations", "solve ms"}};
   // One planner reused across requests, as a server worker does; none when the server plans.
   std::unique_ptr<armplan::Planner> planner = client ? nullptr : std::make_unique<armplan::Planner>();
   int exit = 0;
@@ -297,7 +322,11 @@ int run_compare(const std::vector<std::string>& args) {
     const Outcome outcome = !body    ? local_outcome(armplan::api::error_response(body.error()))
                             : client ? remote_outcome(client->plan_body(*body))
                                      : local_outcome(armplan::api::plan_json(*body, *planner));
-    rows.push_back(row_of(file, outcome));
+    std::optional<armplan::PlanRequest> request;
+    if (body) {
+      if (Expected<armplan::PlanRequest> parsed = armplan::api::parse_plan_request(*body)) request = std::move(*parsed);
+    }
+    rows.push_back(row_of(file, request, outcome));
     if (!outcome.error_code.empty()) {
       exit = std::max(exit, outcome.exit_code);
       failures.push_back(armplan::api::dump_json(outcome.body));

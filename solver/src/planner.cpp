@@ -550,6 +550,7 @@ PlanResult Planner::plan(const PlanRequest& request) {
   PlanResult r = request.method == Method::direct ? impl_->plan_direct(request, t_begin, deadline)
                                                   : impl_->plan_mpc(request, t_begin, deadline);
   r.linear_solver = effective_linear_solver(request.solver);
+  if (r.iterations > 0) r.clearance_rows = impl_->nlp->row_count() - impl_->nlp->steps() * impl_->nlp->joints();
   return r;
 }
 

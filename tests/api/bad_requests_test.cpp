@@ -69,6 +69,10 @@ TEST(BadRequestCorpus, BaseAndChainAreValid) {
   chain["obstacles"] = nlohmann::json::array();
   const Expected<PlanRequest> with_chain = parse_plan_request(chain.dump());
   EXPECT_TRUE(with_chain.has_value()) << (with_chain ? "" : with_chain.error().message);
+  // With the base's obstacles too: the chain brings its collision spheres.
+  chain["obstacles"] = doc.at("base").at("obstacles");
+  const Expected<PlanRequest> with_obstacles = parse_plan_request(chain.dump());
+  EXPECT_TRUE(with_obstacles.has_value()) << (with_obstacles ? "" : with_obstacles.error().message);
 }
 
 // Whatever the bytes, parse_plan_request answers (no crash, no exception): every prefix of a full

@@ -56,7 +56,13 @@ def check_bounds(doc, source):
     expect = [
         ("kMaxObstacles", req["obstacles"]["maxItems"]),
         ("kMaxDtS", req["dt"]["maximum"]),
-        ("kMaxRadiusM", s["Obstacle"]["properties"]["radius"]["maximum"]),
+        ("kMaxRadiusM", s["SphereObstacle"]["properties"]["radius"]["maximum"]),
+        ("kMaxRadiusM", s["CollisionSphere"]["properties"]["radius"]["maximum"]),
+        ("kMaxLengthM", s["BoxObstacle"]["properties"]["size"]["items"]["maximum"]),
+        ("kMaxChainTransforms", s["CollisionSphere"]["properties"]["frame"]["maximum"]),
+        ("kMaxCollisionSpheres", s["Arm"]["properties"]["collision_spheres"]["maxItems"]),
+        ("kMaxSubsteps", s["CollisionSettings"]["properties"]["substeps"]["maximum"]),
+        ("kMaxSubsteps", s["PlannedCollision"]["properties"]["substeps"]["maximum"]),
         ("kMaxLengthM", s["Vector3"]["items"]["maximum"]),
         ("kMaxLengthM", s["Arm"]["properties"]["link_lengths"]["items"]["maximum"]),
         ("kMaxLengthM", s["Translation"]["properties"]["value"]["maximum"]),
@@ -81,6 +87,14 @@ def check_bounds(doc, source):
     ]
     for name, value in expect:
         check(name in c and c[name] == float(value), f"limits.hpp {name} = {c.get(name)} equals openapi.yaml's {value}")
+    q = s["BoxObstacle"]["properties"]["orientation"]["items"]
+    check("kUnitTolerance" in c and q["maximum"] == 1 + c["kUnitTolerance"] and q["minimum"] == -q["maximum"],
+          f"openapi.yaml's orientation components are within 1 + kUnitTolerance: {q}")
+    # Bounds the schema cannot express are stated in the document's description.
+    description = doc["info"]["description"]
+    for name, text in [("kUnitTolerance", "1e-6"), ("kMinNormalLength", "1e-9"), ("kMaxClearanceRows", "400000")]:
+        check(name in c and float(text) == c[name] and text in description,
+              f"limits.hpp {name} = {c.get(name)} is the {text} of openapi.yaml's description")
     check(s["JointAngles"]["maxItems"] == 7 and s["Rotation"]["properties"]["joint"]["maximum"] == 6,
           "openapi.yaml allows 1..7 joints")
 
@@ -165,6 +179,82 @@ def corpus_bodies(source):
         yield case, json.dumps(req), req
 
 
+def collision_scenarios(source):
+    """Requests that use what issue 12 added: every obstacle kind, the seed's formulation, a chain with spheres."""
+    seed = json.load(open(os.path.join(source, "examples", "seed-direct.json")))
+    kinds = copy.deepcopy(seed)
+    kinds["obstacles"] += [
+        {"type": "box", "center": [-0.6, 0.0, 0.3], "size": [0.2, 0.3, 0.6],
+         "orientation": [0.9238795325112867, 0, 0, 0.3826834323650898]},
+        {"type": "plane", "point": [0, 0, -0.05], "normal": [0, 0, 2]}]
+    seed_formulation = json.load(open(os.path.join(source, "examples", "seed-mpc.json")))
+    seed_formulation["collision"] = {"model": "end_effector", "continuous": False}
+    chain = {
+        "method": "direct",
+        "arm": {"chain": [{"type": "rotation", "axis": "y", "joint": 0},
+                          {"type": "translation", "axis": "z", "value": 0.5},
+                          {"type": "rotation", "axis": "y", "joint": 1},
+                          {"type": "translation", "axis": "z", "value": 0.4}],
+                "joint_min": [-2.5, -2.5], "joint_max": [2.5, 2.5], "velocity_min": [-1.5, -1.5],
+                "velocity_max": [1.5, 1.5],
+                "collision_spheres": [{"frame": 1, "center": [0, 0, 0.5 * i / 6], "radius": 0.04} for i in range(7)]
+                + [{"frame": 3, "center": [0, 0, 0.4 * i / 7], "radius": 0.03} for i in range(8)]},
+        "start": [0.2, 0.4], "target": [-0.5, 0.0, 0.55],
+        "obstacles": [{"center": [-0.05, 0.0, 0.95], "radius": 0.1}],
+        "collision": {"substeps": 8},
+        "direct": {"terminal_time": 6.0},
+    }
+    return [("obstacle kinds", kinds), ("the seed's formulation (mpc)", seed_formulation),
+            ("a chain with collision spheres", chain)]
+
+
+def check_echo(name, req, plan):
+    """The plan echoes the arm and the collision setting it was planned with."""
+    setting = req.get("collision", {})
+    c = plan.get("collision", {})
+    continuous = setting.get("continuous", True)
+    check(c.get("model") == setting.get("model", "arm") and c.get("continuous") == continuous,
+          f"response to {name} echoes the collision setting: {c}")
+    check((c.get("substeps", 0) >= 1) == continuous and c.get("substeps") == setting.get("substeps", c.get("substeps")),
+          f"response to {name}: substeps {c.get('substeps')} (the request's, automatic, or 0 when not continuous)")
+    arm, given = plan.get("arm", {}), req.get("arm", {})
+    if "collision_spheres" in given:
+        check(arm.get("collision_spheres") == given["collision_spheres"], f"response to {name} echoes the request's spheres")
+    for key in ("joint_min", "joint_max", "velocity_min", "velocity_max"):
+        if key in given:
+            check(arm.get(key) == given[key], f"response to {name} echoes arm.{key}")
+    if "chain" in given:
+        # A rotation's defaults (offset 0, sign 1) are spelled out.
+        spelled = [dict({"offset": 0, "sign": 1}, **e) if e["type"] == "rotation" else e for e in given["chain"]]
+        check(arm.get("chain") == spelled and arm.get("preset") == "custom", f"response to {name} echoes arm.chain")
+    at = plan.get("min_clearance_at")
+    check((at is None) == (plan.get("min_clearance") is None) and (not req.get("obstacles") or at is not None),
+          f"response to {name}: min_clearance_at {at} where min_clearance {plan.get('min_clearance')}")
+    if at is not None:
+        check(abs(at["time"] - (at["step"] + at["s"]) * plan["dt"]) < 1e-12, f"response to {name}: min_clearance_at.time")
+        check(at["body"] == ("collision_sphere" if c.get("model") == "arm" else "end_effector"),
+              f"response to {name}: min_clearance_at.body {at['body']} under model {c.get('model')}")
+
+
+def plan_verifier(source):
+    """shared/tools/verify_plan.py (beside the repository) as a function, or None without it or numpy."""
+    tool = os.path.join(source, "..", "shared", "tools", "verify_plan.py")
+    if not os.path.exists(tool) or subprocess.run(["/usr/bin/python3", "-c", "import numpy"],
+                                                  capture_output=True).returncode != 0:
+        print(f"note: {tool} or python3-numpy absent: plans are not verified independently")
+        return None
+
+    def verify(req, plan):
+        with tempfile.TemporaryDirectory() as d:
+            paths = [os.path.join(d, "request.json"), os.path.join(d, "response.json")]
+            for path, doc in zip(paths, (req, plan)):
+                with open(path, "w") as f:
+                    json.dump(doc, f)
+            p = subprocess.run(["/usr/bin/python3", "-B", tool, *paths], capture_output=True, text=True, timeout=600)
+        return [] if p.returncode == 0 else (p.stdout + p.stderr).strip().splitlines()
+    return verify
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--source-dir", required=True)
@@ -199,7 +289,7 @@ def main():
     # Unknown members are refused at every level.
     seed = json.load(open(os.path.join(source, "examples", "seed-direct.json")))
     for pointer in ["/colour", "/arm/colour", "/obstacles/0/colour", "/weights/colour", "/direct/colour",
-                    "/mpc/colour", "/solver/colour"]:
+                    "/mpc/colour", "/solver/colour", "/collision/colour"]:
         r = copy.deepcopy(seed)
         set_pointer(r, pointer, 1)
         check(errors(request_v, r), f"schema refuses unknown member {pointer}")
@@ -212,9 +302,13 @@ def main():
     check(allowed == doc["components"]["schemas"]["Arm"]["properties"]["preset"]["enum"],
           f"preset enum equals the service's presets {allowed}")
 
-    # Real responses.
-    for name in ["seed-direct.json", "seed-mpc.json", "full-request.json"]:
-        req = json.load(open(os.path.join(source, "examples", name)))
+    # Real responses: the examples, and the members of issue 12 (obstacle kinds, the seed's formulation,
+    # a chain with its own collision spheres).
+    planned = [(name, json.load(open(os.path.join(source, "examples", name))))
+               for name in ["seed-direct.json", "seed-mpc.json", "full-request.json"]]
+    planned += [(name, req) for name, req in collision_scenarios(source)]
+    verifier = plan_verifier(source)
+    for name, req in planned:
         if os.environ.get("ARMPLAN_TEST_SANITIZED"):
             # The solver is ~30x slower under the sanitizers: give it the contract's largest limit.
             req.setdefault("solver", {})["time_limit_ms"] = 60000
@@ -225,6 +319,10 @@ def main():
             check(not e, f"response to {name} validates: {e[:5]}")
             check("request_id" not in plan and "queue_ms" not in plan.get("timing", {}),
                   f"response to {name} has no request_id or timing.queue_ms (service only)")
+            check_echo(name, req, plan)
+            if verifier:
+                problems = verifier(req, plan)
+                check(not problems, f"shared/tools/verify_plan.py: the plan of {name} holds: {problems}")
 
     # Real failures of the solver: not_converged, time_limit_exceeded (direct and mpc, with trajectory).
     failing = [

@@ -20,6 +20,33 @@ TEST(PlanJson, SeedDirectPlans) {
   EXPECT_TRUE(result->status == PlanStatus::optimal || result->status == PlanStatus::acceptable);
   EXPECT_EQ(result->steps, direct_horizon_steps(5.0, 0.2));
   EXPECT_TRUE(result->min_clearance_m.has_value());
+  // The default setting, echoed with the arm it planned for.
+  EXPECT_TRUE(result->min_clearance_at.has_value());
+  EXPECT_GE(result->substeps, 1);
+  EXPECT_EQ(r.body.at("collision").at("model"), "arm");
+  EXPECT_EQ(r.body.at("collision").at("continuous"), true);
+  EXPECT_EQ(r.body.at("collision").at("substeps"), result->substeps);
+  EXPECT_EQ(r.body.at("arm").at("preset"), "puma560");
+  EXPECT_EQ(r.body.at("arm").at("collision_spheres").size(), puma560_collision_spheres().size());
+  EXPECT_EQ(r.body.at("min_clearance_at").at("body"), "collision_sphere");
+}
+
+// Every obstacle kind, and the seed's formulation, through the whole path.
+TEST(PlanJson, BoxesPlanesAndTheSeedFormulationPlan) {
+  Planner planner;
+  json j = json::parse(planned_example("seed-direct.json"));
+  j["obstacles"].push_back({{"type", "box"}, {"center", {-0.6, 0.0, 0.3}}, {"size", {0.2, 0.3, 0.6}},
+                            {"orientation", {0.9238795325112867, 0, 0, 0.3826834323650898}}});
+  j["obstacles"].push_back({{"type", "plane"}, {"point", {0, 0, -0.05}}, {"normal", {0, 0, 2}}});
+  JsonResponse r = plan_json(j.dump(), planner);
+  ASSERT_EQ(r.http_status, 200) << r.body.dump();
+  EXPECT_GE(r.body.at("min_clearance").get<double>(), -1e-6);
+  j["collision"] = {{"model", "end_effector"}, {"continuous", false}};
+  r = plan_json(j.dump(), planner);
+  ASSERT_EQ(r.http_status, 200) << r.body.dump();
+  EXPECT_EQ(r.body.at("collision"), (json{{"model", "end_effector"}, {"continuous", false}, {"substeps", 0}}));
+  EXPECT_EQ(r.body.at("min_clearance_at").at("body"), "end_effector");
+  EXPECT_EQ(r.body.at("min_clearance_at").at("s"), 1.0);  // at the steps only
 }
 
 TEST(PlanJson, ErrorsCarryTheirHttpStatus) {

@@ -41,6 +41,7 @@ TEST(Defaults, MinimalRequestEqualsEveryDefaultSpelledOut) {
       {"start", {0.1, 0.2, 0.3}},
       {"target", {0.5, 0.5, 0.5}},
       {"obstacles", json::array()},
+      {"collision", {{"model", "arm"}, {"continuous", true}}},
       {"dt", 0.2},
       {"arm",
        {{"preset", "puma560"},
@@ -140,8 +141,13 @@ TEST(Request, ChainSpellingPuma560IsThePreset) {
     }
   }
   const Arm preset = *arm_preset("puma560");
+  json spheres = json::array();
+  for (const CollisionSphere& c : preset.collision_spheres) {
+    spheres.push_back({{"frame", c.frame}, {"center", {c.center_m.x(), c.center_m.y(), c.center_m.z()}}, {"radius", c.radius_m}});
+  }
   json j = seed();
-  j["arm"] = {{"preset", "custom"}, {"chain", chain}, {"joint_min", preset.joint_min_rad}, {"joint_max", preset.joint_max_rad}};
+  j["arm"] = {{"preset", "custom"}, {"chain", chain}, {"joint_min", preset.joint_min_rad}, {"joint_max", preset.joint_max_rad},
+              {"collision_spheres", spheres}};
   PlanRequest custom = parse_ok(j.dump());
   EXPECT_EQ(custom.problem.arm.name, "custom");
   // Velocity limits default to +-1 rad/s for a chain, which are also the preset's.
@@ -185,8 +191,11 @@ TEST(Request, BoundaryValuesAreAccepted) {
   const PlanRequest r = parse_ok(j.dump());
   EXPECT_EQ(direct_horizon_steps(r.direct.terminal_time_s, r.problem.dt_s), limits::kMaxDirectSteps);
 
+  // As many obstacles as allowed. (With the default setting the clearance rows bound them further:
+  // Obstacles.TooManyClearanceRowsNameWhatToReduce.)
   json many = seed();
   many["obstacles"] = json(std::vector<json>(limits::kMaxObstacles, {{"center", {5, 5, 5}}, {"radius", 0.1}}));
+  many["collision"] = {{"model", "end_effector"}};
   EXPECT_EQ(parse_ok(many.dump()).problem.obstacles.size(), limits::kMaxObstacles);
 
   json far = seed();
@@ -274,6 +283,212 @@ TEST(Request, EveryPresetParsesWithItsOwnSize) {
     j["start"] = start;
     EXPECT_EQ(parse_ok(j.dump()).problem.arm.joint_count(), arm.joint_count()) << name;
   }
+}
+
+// ------------------------------------------------------------------ collision geometry (issue #12)
+
+json two_link_chain() {
+  return {{{"type", "rotation"}, {"axis", "y"}, {"joint", 0}},
+          {{"type", "translation"}, {"axis", "z"}, {"value", 0.5}},
+          {{"type", "rotation"}, {"axis", "y"}, {"joint", 1}},
+          {{"type", "translation"}, {"axis", "z"}, {"value", 0.4}}};
+}
+
+json two_link_request() {
+  return {{"method", "direct"},
+          {"arm", {{"chain", two_link_chain()}, {"joint_min", {-2.5, -2.5}}, {"joint_max", {2.5, 2.5}}}},
+          {"start", {0.2, 0.4}},
+          {"target", {-0.5, 0.0, 0.55}},
+          {"obstacles", {{{"center", {-0.05, 0.0, 0.95}}, {"radius", 0.1}}}}};
+}
+
+TEST(Collision, DefaultsAreTheWholeArmAlongTheMotion) {
+  const PlanRequest r = parse_ok(example("seed-direct.json"));
+  EXPECT_EQ(r.problem.collision.model, CollisionModel::arm);
+  EXPECT_TRUE(r.problem.collision.continuous);
+  EXPECT_EQ(r.problem.collision.substeps, 0);  // automatic
+  // The preset brings its own spheres, for its link lengths.
+  EXPECT_FALSE(r.problem.arm.collision_spheres.empty());
+  EXPECT_EQ(r.problem.arm.collision_spheres.size(), puma560_collision_spheres().size());
+  json j = seed();
+  j["arm"] = {{"link_lengths", {0.7, 0.25, 0.5, 0.02, 0.09, 0.5}}};
+  const std::vector<CollisionSphere> longer = parse_ok(j.dump()).problem.arm.collision_spheres;
+  const std::vector<CollisionSphere> expected = puma560_collision_spheres({0.7, 0.25, 0.5, 0.02, 0.09, 0.5});
+  ASSERT_EQ(longer.size(), expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_EQ(longer[i].center_m, expected[i].center_m) << i;
+}
+
+TEST(Collision, SettingIsRead) {
+  json j = seed();
+  j["collision"] = {{"model", "end_effector"}, {"continuous", false}, {"substeps", 7}};
+  const PlanRequest r = parse_ok(j.dump());
+  EXPECT_EQ(r.problem.collision.model, CollisionModel::end_effector);
+  EXPECT_FALSE(r.problem.collision.continuous);
+  EXPECT_EQ(r.problem.collision.substeps, 7);
+  j["collision"] = {{"substeps", limits::kMaxSubsteps}};
+  EXPECT_EQ(parse_ok(j.dump()).problem.collision.substeps, limits::kMaxSubsteps);
+  j["collision"] = json::object();
+  EXPECT_EQ(parse_ok(j.dump()).problem.collision.model, CollisionModel::arm);
+}
+
+TEST(Collision, SpheresReplaceThePresetsAndSitOnAnyFrame) {
+  json j = seed();
+  j["arm"] = {{"collision_spheres",
+               {{{"frame", 0}, {"center", {0, 0, 0.3}}, {"radius", 0.1}},
+                {{"frame", 9}, {"center", {0, 0, 0}}, {"radius", 0}},  // the end-effector frame; a point
+                {{"frame", 8.0}, {"center", {0, 0.01, 0.2}}, {"radius", 0.05}}}}};
+  const Arm arm = parse_ok(j.dump()).problem.arm;
+  ASSERT_EQ(arm.collision_spheres.size(), 3u);
+  EXPECT_EQ(arm.collision_spheres[1].frame, 9);
+  EXPECT_EQ(arm.collision_spheres[1].radius_m, 0.0);
+  EXPECT_EQ(arm.collision_spheres[2].frame, 8);
+  EXPECT_EQ(arm.collision_spheres[2].center_m, Eigen::Vector3d(0, 0.01, 0.2));
+  // The chain still is the preset's.
+  EXPECT_EQ(arm.chain.transforms.size(), puma560_chain().transforms.size());
+
+  json many = seed();
+  many["arm"] = {{"collision_spheres", json(std::vector<json>(limits::kMaxCollisionSpheres,
+                                                             {{"frame", 8}, {"center", {0, 0, 0.2}}, {"radius", 0.05}}))}};
+  EXPECT_EQ(parse_ok(many.dump()).problem.arm.collision_spheres.size(), limits::kMaxCollisionSpheres);
+}
+
+TEST(Collision, ACustomChainNeedsSpheresOrTheEndEffectorModel) {
+  json j = two_link_request();
+  ApiError e = parse_error(j.dump());
+  EXPECT_EQ(e.code, ErrorCode::invalid_request);
+  EXPECT_EQ(e.field, "/arm/collision_spheres");
+  EXPECT_EQ(e.details.at("rule"), "required");
+  EXPECT_NE(e.message.find("end_effector"), std::string::npos) << e.message;
+
+  // The seed's point model needs no spheres; nor does a chain without obstacles.
+  j["collision"] = {{"model", "end_effector"}};
+  EXPECT_TRUE(parse_ok(j.dump()).problem.arm.collision_spheres.empty());
+  json free = two_link_request();
+  free["obstacles"] = json::array();
+  EXPECT_TRUE(parse_ok(free.dump()).problem.obstacles.empty());
+
+  json with_spheres = two_link_request();
+  with_spheres["arm"]["collision_spheres"] = {{{"frame", 1}, {"center", {0, 0, 0.25}}, {"radius", 0.04}},
+                                              {{"frame", 4}, {"center", {0, 0, 0}}, {"radius", 0.03}}};
+  const PlanRequest r = parse_ok(with_spheres.dump());
+  ASSERT_EQ(r.problem.arm.collision_spheres.size(), 2u);
+  EXPECT_EQ(r.problem.arm.collision_spheres[1].frame, 4);  // = chain length: the end-effector frame
+
+  with_spheres["arm"]["collision_spheres"][1]["frame"] = 5;
+  e = parse_error(with_spheres.dump());
+  EXPECT_EQ(e.field, "/arm/collision_spheres/1/frame");
+  EXPECT_EQ(e.details.at("rule"), "maximum");
+  EXPECT_EQ(e.details.at("limit"), 4);
+  EXPECT_NE(e.message.find("frames 0..4"), std::string::npos) << e.message;
+}
+
+TEST(Obstacles, EveryKindIsRead) {
+  json j = seed();
+  j["obstacles"] = {
+      {{"type", "sphere"}, {"center", {0.55, -0.29, 0.86}}, {"radius", 0.1}},
+      {{"type", "box"}, {"center", {-0.6, 0.0, 0.3}}, {"size", {0.2, 0.3, 0.6}}},
+      {{"type", "box"}, {"center", {-0.6, 0.5, 0.3}}, {"size", {0.2, 0.3, 0.6}},
+       {"orientation", {0.9238795325112867, 0, 0, 0.3826834323650898}}},
+      {{"type", "plane"}, {"point", {0, 0, -0.05}}, {"normal", {0, 0, 1}}}};
+  const std::vector<Obstacle> o = parse_ok(j.dump()).problem.obstacles;
+  ASSERT_EQ(o.size(), 4u);
+  EXPECT_EQ(o[0].kind, Obstacle::Kind::sphere);
+  EXPECT_EQ(o[0].radius_m, 0.1);
+  EXPECT_EQ(o[1].kind, Obstacle::Kind::box);
+  EXPECT_EQ(o[1].center_m, Eigen::Vector3d(-0.6, 0.0, 0.3));
+  EXPECT_EQ(o[1].size_m, Eigen::Vector3d(0.2, 0.3, 0.6));
+  EXPECT_EQ(o[1].orientation.coeffs(), Eigen::Quaterniond::Identity().coeffs());  // the default
+  EXPECT_EQ(o[2].orientation.w(), 0.9238795325112867);  // already unit: kept as given
+  EXPECT_EQ(o[2].orientation.z(), 0.3826834323650898);
+  EXPECT_EQ(o[3].kind, Obstacle::Kind::plane);
+  EXPECT_EQ(o[3].center_m, Eigen::Vector3d(0, 0, -0.05));  // the plane's point
+  EXPECT_EQ(o[3].normal, Eigen::Vector3d(0, 0, 1));
+}
+
+TEST(Obstacles, NormalsAndQuaternionsAreScaledToUnitLength) {
+  json j = seed();
+  j["obstacles"] = {{{"type", "plane"}, {"point", {0, 0, -0.05}}, {"normal", {0, 3, 4}}},
+                    {{"type", "box"}, {"center", {-0.6, 0.0, 0.3}}, {"size", {0.2, 0.3, 0.6}},
+                     {"orientation", {1.0000005, 0, 0, 0}}}};  // within rounding of unit
+  const std::vector<Obstacle> o = parse_ok(j.dump()).problem.obstacles;
+  ASSERT_EQ(o.size(), 2u);
+  EXPECT_NEAR(o[0].normal.y(), 0.6, 1e-15);
+  EXPECT_NEAR(o[0].normal.z(), 0.8, 1e-15);
+  EXPECT_NEAR(o[0].normal.norm(), 1.0, 1e-15);
+  EXPECT_EQ(o[1].orientation.w(), 1.0);
+  // A non-unit quaternion beyond rounding is refused, naming its norm.
+  j["obstacles"][1]["orientation"] = {0.99999, 0, 0, 0};
+  const ApiError e = parse_error(j.dump());
+  EXPECT_EQ(e.field, "/obstacles/1/orientation");
+  EXPECT_EQ(e.details.at("rule"), "unit");
+  EXPECT_NEAR(e.details.at("norm").get<double>(), 0.99999, 1e-12);
+  EXPECT_EQ(e.details.at("tolerance"), limits::kUnitTolerance);
+  // A zero normal.
+  j["obstacles"][1] = {{"type", "plane"}, {"point", {0, 0, 0}}, {"normal", {0, 0, 0}}};
+  const ApiError z = parse_error(j.dump());
+  EXPECT_EQ(z.field, "/obstacles/1/normal");
+  EXPECT_EQ(z.details.at("rule"), "non-zero");
+}
+
+TEST(Obstacles, MembersOfAnotherTypeAreRefused) {
+  json j = seed();
+  j["obstacles"] = {{{"type", "plane"}, {"point", {0, 0, -0.05}}, {"normal", {0, 0, 1}}, {"radius", 0.1}}};
+  ApiError e = parse_error(j.dump());
+  EXPECT_EQ(e.field, "/obstacles/0/radius");
+  EXPECT_EQ(e.details.at("rule"), "unknown field");
+  EXPECT_EQ(e.details.at("allowed"), json({"type", "point", "normal"}));
+  j["obstacles"] = {{{"type", "torus"}, {"center", {0, 0, 0}}}};
+  e = parse_error(j.dump());
+  EXPECT_EQ(e.field, "/obstacles/0/type");
+  EXPECT_EQ(e.details.at("allowed"), json({"sphere", "box", "plane"}));
+}
+
+TEST(Obstacles, StartInCollisionNamesTheObstacleAndTheSphere) {
+  json j = seed();
+  // Beside the forearm of the arm standing straight up, clear of its end effector.
+  j["start"] = {0, 0, 0};
+  j["obstacles"][1] = {{"center", {0.12, -0.15, 1.3}}, {"radius", 0.05}};
+  const ApiError e = parse_error(j.dump());
+  EXPECT_EQ(e.code, ErrorCode::start_in_collision);
+  EXPECT_EQ(e.field, "/obstacles/1");
+  EXPECT_EQ(e.details.at("obstacle"), 1);
+  EXPECT_EQ(e.details.at("body"), "collision_sphere");
+  const int sphere = e.details.at("sphere").get<int>();
+  const std::vector<CollisionSphere> spheres = puma560_collision_spheres();
+  ASSERT_GE(sphere, 0);
+  ASSERT_LT(sphere, static_cast<int>(spheres.size()));
+  EXPECT_EQ(spheres[static_cast<std::size_t>(sphere)].frame, 8) << "a forearm sphere";  // frame 8: the forearm's
+  EXPECT_NE(e.message.find("collision sphere " + std::to_string(sphere)), std::string::npos) << e.message;
+  // The seed's point model does not see it.
+  j["collision"] = {{"model", "end_effector"}, {"continuous", false}};
+  EXPECT_TRUE(parse_plan_request(j.dump()).has_value());
+  // With the point model, a start inside is blamed on the end effector.
+  j["obstacles"][1] = {{"center", {0.0203, -0.15, 1.5356}}, {"radius", 0.1}};
+  const ApiError point = parse_error(j.dump());
+  EXPECT_EQ(point.code, ErrorCode::start_in_collision);
+  EXPECT_EQ(point.details, (json{{"obstacle", 1}, {"body", "end_effector"}}));
+}
+
+TEST(Obstacles, TooManyClearanceRowsNameWhatToReduce) {
+  json j = seed();
+  j["direct"]["terminal_time"] = 100;
+  j["obstacles"] = json(std::vector<json>(100, {{"center", {5, 5, 5}}, {"radius", 0.1}}));
+  ApiError e = parse_error(j.dump());
+  EXPECT_EQ(e.field, "/obstacles");
+  EXPECT_EQ(e.details.at("rule"), "clearance_rows");
+  EXPECT_EQ(e.details.at("limit"), limits::kMaxClearanceRows);
+  EXPECT_EQ(e.details.at("steps"), 501);
+  EXPECT_EQ(e.details.at("obstacles"), 100);
+  EXPECT_EQ(e.details.at("bodies"), puma560_collision_spheres().size());
+  EXPECT_GT(e.details.at("rows").get<double>(), limits::kMaxClearanceRows);
+  // The seed's formulation needs one row per step and obstacle.
+  j["collision"] = {{"model", "end_effector"}, {"continuous", false}};
+  EXPECT_EQ(parse_ok(j.dump()).problem.obstacles.size(), 100u);
+  j["collision"] = {{"substeps", 64}};
+  j["direct"]["terminal_time"] = 5;
+  e = parse_error(j.dump());
+  EXPECT_EQ(e.field, "/collision/substeps");
+  EXPECT_EQ(e.details.at("substeps"), 64);
 }
 
 TEST(Request, FromParsedJsonMatchesFromText) {

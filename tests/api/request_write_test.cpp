@@ -76,7 +76,8 @@ INSTANTIATE_TEST_SUITE_P(Examples, ExampleRoundTrip,
 
 TEST(SerializeRequest, WritesEveryMember) {
   const json body = serialize_plan_request(*parse_plan_request(example("seed-mpc.json")));
-  for (const char* key : {"method", "start", "target", "obstacles", "dt", "arm", "weights", "direct", "mpc", "solver"}) {
+  for (const char* key :
+       {"method", "start", "target", "obstacles", "collision", "dt", "arm", "weights", "direct", "mpc", "solver"}) {
     EXPECT_TRUE(body.contains(key)) << key;
   }
   EXPECT_EQ(body.at("method"), "mpc");
@@ -87,6 +88,73 @@ TEST(SerializeRequest, WritesEveryMember) {
   EXPECT_EQ(body.at("solver").size(), 7u);
   EXPECT_EQ(body.at("solver").at("linear_solver"), "armplan_ldl");
   EXPECT_EQ(body.at("weights").at("R"), json({1.0, 1.0, 1.0}));
+  // The preset's own spheres are implied by the preset; the default setting is spelled out.
+  EXPECT_FALSE(body.at("arm").contains("collision_spheres"));
+  EXPECT_EQ(body.at("collision"), (json{{"model", "arm"}, {"continuous", true}}));
+  EXPECT_EQ(body.at("obstacles").at(0), (json{{"type", "sphere"}, {"center", {0.55, -0.29, 0.86}}, {"radius", 0.10}}));
+}
+
+TEST(SerializeRequest, ObstacleKindsAndTheCollisionSettingRoundTrip) {
+  PlanRequest r = seed_request(Method::mpc);
+  Obstacle box;
+  box.kind = Obstacle::Kind::box;
+  box.center_m = {-0.6, 0.1, 0.3};
+  box.size_m = {0.2, 1.0 / 3.0, 0.6};
+  box.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()));
+  Obstacle plane;
+  plane.kind = Obstacle::Kind::plane;
+  plane.center_m = {0, 0, -0.05};
+  plane.normal = Eigen::Vector3d(0.1, -0.2, 1.0).normalized();
+  r.problem.obstacles.push_back(box);
+  r.problem.obstacles.push_back(plane);
+  r.problem.collision = {CollisionModel::end_effector, false, 9};
+  const json body = serialize_plan_request(r);
+  EXPECT_EQ(body.at("collision"), (json{{"model", "end_effector"}, {"continuous", false}, {"substeps", 9}}));
+  EXPECT_EQ(body.at("obstacles").at(2).at("type"), "box");
+  EXPECT_EQ(body.at("obstacles").at(2).at("orientation").at(0), box.orientation.w());
+  EXPECT_FALSE(body.at("obstacles").at(2).contains("radius"));
+  EXPECT_EQ(body.at("obstacles").at(3), (json{{"type", "plane"}, {"point", {0.0, 0.0, -0.05}},
+                                              {"normal", {plane.normal.x(), plane.normal.y(), plane.normal.z()}}}));
+  expect_same_request(reparse(r), normalised(r));
+
+  // Automatic substeps (0) are written by leaving the member out.
+  r.problem.collision = {CollisionModel::arm, true, 0};
+  EXPECT_FALSE(serialize_plan_request(r).at("collision").contains("substeps"));
+  expect_same_request(reparse(r), normalised(r));
+}
+
+TEST(SerializeRequest, SpheresAreWrittenUnlessThePresetsOwn) {
+  // Spheres of the preset's own for other link lengths follow the lengths: nothing to write.
+  PlanRequest r = seed_request(Method::direct);
+  r.problem.arm = puma560_arm({0.7, 0.25, 0.5, 0.02, 0.09, 0.5});
+  EXPECT_FALSE(serialize_plan_request(r).at("arm").contains("collision_spheres"));
+  expect_same_request(reparse(r), normalised(r));
+
+  // Other spheres on the preset are written and replace the preset's.
+  r.problem.arm.collision_spheres.pop_back();
+  r.problem.arm.collision_spheres.push_back({9, Eigen::Vector3d(0.0, 1.0 / 3.0, 0.05), 0.07});
+  const json arm = serialize_plan_request(r).at("arm");
+  EXPECT_EQ(arm.at("preset"), "puma560");
+  ASSERT_EQ(arm.at("collision_spheres").size(), r.problem.arm.collision_spheres.size());
+  EXPECT_EQ(arm.at("collision_spheres").back(), (json{{"frame", 9}, {"center", {0.0, 1.0 / 3.0, 0.05}}, {"radius", 0.07}}));
+  expect_same_request(reparse(r), normalised(r));
+
+  // None at all is written too (the parser refuses it with obstacles under the arm model, so plan the point).
+  r.problem.arm.collision_spheres.clear();
+  r.problem.collision.model = CollisionModel::end_effector;
+  EXPECT_EQ(serialize_plan_request(r).at("arm").at("collision_spheres"), json::array());
+  expect_same_request(reparse(r), normalised(r));
+
+  // A chain's spheres are always written.
+  PlanRequest chain = seed_request(Method::direct);
+  chain.problem.arm = armplan::testing::planar_two_link_arm();
+  chain.problem.start_rad = {0.2, 0.4};
+  chain.problem.target_m = {-0.5, 0.0, 0.55};
+  chain.problem.obstacles = {{{-0.05, 0.0, 0.95}, 0.1}};
+  const json chain_arm = serialize_plan_request(chain).at("arm");
+  EXPECT_EQ(chain_arm.at("preset"), "custom");
+  EXPECT_EQ(chain_arm.at("collision_spheres").size(), chain.problem.arm.collision_spheres.size());
+  expect_same_request(reparse(chain), normalised(chain));
 }
 
 TEST(SerializeRequest, ModifiedPresetStaysAPresetWithOverrides) {

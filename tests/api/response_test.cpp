@@ -34,6 +34,8 @@ PlanResult sample(Method method) {
   r.distance_to_target_m = {1.0 / 7.0, 0.5, 1e-5 / 3.0};
   r.final_distance_m = 1e-5 / 3.0;
   r.min_clearance_m = 0.123456789012345678;
+  r.min_clearance_at = ClearanceLocation{1, 0.3125, 4, 1};
+  r.substeps = 5;
   r.cost = 12.345678901234567;
   r.reached = method == Method::mpc;
   r.iterations = 42;
@@ -49,11 +51,22 @@ PlanResult sample(Method method) {
   return r;
 }
 
+// The problem the sample plans: the puma560 preset, the default collision setting.
+Problem problem() {
+  Problem p;
+  p.arm = puma560_arm();
+  p.start_rad = {-0.785398, -0.785398, -1.047198};
+  p.obstacles = {{{0.55, -0.29, 0.86}, 0.10}, {{0.60, 0.06, 0.86}, 0.10}};
+  return p;
+}
+
+json serialize_plan(const PlanResult& r) { return api::serialize_plan(r, problem()); }
+
 TEST(Response, DirectHasExactlyTheDocumentedMembers) {
   const json body = serialize_plan(sample(Method::direct));
   EXPECT_EQ(keys(body), (std::set<std::string>{"method", "status", "steps", "dt", "controls", "joints", "end_effector",
-                                               "distance_to_target", "final_distance", "min_clearance", "cost",
-                                               "solver", "timing"}));
+                                               "distance_to_target", "final_distance", "min_clearance",
+                                               "min_clearance_at", "arm", "collision", "cost", "solver", "timing"}));
   EXPECT_EQ(keys(body.at("solver")), (std::set<std::string>{"iterations", "status", "starts", "chosen_start",
                                                             "linear_solver", "linear_solver_fallbacks"}));
   EXPECT_EQ(keys(body.at("timing")), (std::set<std::string>{"solve_ms", "total_ms"}));
@@ -69,8 +82,9 @@ TEST(Response, DirectHasExactlyTheDocumentedMembers) {
 TEST(Response, MpcAddsReachedAndPerStepFigures) {
   const json body = serialize_plan(sample(Method::mpc));
   EXPECT_EQ(keys(body), (std::set<std::string>{"method", "status", "steps", "dt", "controls", "joints", "end_effector",
-                                               "distance_to_target", "final_distance", "min_clearance", "cost",
-                                               "reached", "solver", "timing"}));
+                                               "distance_to_target", "final_distance", "min_clearance",
+                                               "min_clearance_at", "arm", "collision", "cost", "reached", "solver",
+                                               "timing"}));
   EXPECT_EQ(keys(body.at("solver")),
             (std::set<std::string>{"iterations", "status", "step_iterations", "starts", "chosen_start", "linear_solver",
                                    "linear_solver_fallbacks"}));
@@ -100,6 +114,14 @@ void expect_same_result(const PlanResult& a, const PlanResult& b) {
   EXPECT_EQ(a.distance_to_target_m, b.distance_to_target_m);
   EXPECT_EQ(a.final_distance_m, b.final_distance_m);
   EXPECT_EQ(a.min_clearance_m, b.min_clearance_m);
+  ASSERT_EQ(a.min_clearance_at.has_value(), b.min_clearance_at.has_value());
+  if (a.min_clearance_at) {
+    EXPECT_EQ(a.min_clearance_at->step, b.min_clearance_at->step);
+    EXPECT_EQ(a.min_clearance_at->s, b.min_clearance_at->s);
+    EXPECT_EQ(a.min_clearance_at->body, b.min_clearance_at->body);
+    EXPECT_EQ(a.min_clearance_at->obstacle, b.min_clearance_at->obstacle);
+  }
+  EXPECT_EQ(a.substeps, b.substeps);
   EXPECT_EQ(a.cost, b.cost);
   EXPECT_EQ(a.reached, b.reached);
   EXPECT_EQ(a.iterations, b.iterations);
@@ -135,14 +157,98 @@ TEST(Response, RoundTripsThroughText) {
 TEST(Response, NoObstaclesMeansNullClearance) {
   PlanResult r = sample(Method::direct);
   r.min_clearance_m.reset();
+  r.min_clearance_at.reset();
   r.chosen_start = -1;
   const json body = serialize_plan(r);
   EXPECT_TRUE(body.at("min_clearance").is_null());
+  EXPECT_TRUE(body.at("min_clearance_at").is_null());
   EXPECT_TRUE(body.at("solver").at("chosen_start").is_null());
   const Expected<PlanResult> back = parse_plan_response(body);
   ASSERT_TRUE(back.has_value()) << back.error().message;
   EXPECT_FALSE(back->min_clearance_m.has_value());
+  EXPECT_FALSE(back->min_clearance_at.has_value());
   EXPECT_EQ(back->chosen_start, -1);
+}
+
+TEST(Response, SaysWhereTheClearanceIsSmallest) {
+  const json body = serialize_plan(sample(Method::direct));
+  const json& at = body.at("min_clearance_at");
+  EXPECT_EQ(keys(at), (std::set<std::string>{"step", "s", "time", "body", "sphere", "obstacle"}));
+  EXPECT_EQ(at.at("step"), 1);
+  EXPECT_EQ(at.at("s"), 0.3125);
+  EXPECT_EQ(at.at("time"), (1 + 0.3125) * 0.2);
+  EXPECT_EQ(at.at("body"), "collision_sphere");
+  EXPECT_EQ(at.at("sphere"), 4);
+  EXPECT_EQ(at.at("obstacle"), 1);
+  // The seed's point: no sphere index.
+  PlanResult r = sample(Method::direct);
+  r.min_clearance_at = ClearanceLocation{0, 1.0, -1, 0};
+  const json point = serialize_plan(r).at("min_clearance_at");
+  EXPECT_EQ(point, (json{{"step", 0}, {"s", 1.0}, {"time", 0.2}, {"body", "end_effector"}, {"obstacle", 0}}));
+}
+
+TEST(Response, EchoesTheResolvedArmAndCollisionSetting) {
+  const json body = serialize_plan(sample(Method::direct));
+  const json& arm = body.at("arm");
+  EXPECT_EQ(keys(arm), (std::set<std::string>{"preset", "chain", "joint_min", "joint_max", "velocity_min", "velocity_max",
+                                              "collision_spheres"}));
+  const Arm puma = puma560_arm();
+  EXPECT_EQ(arm.at("preset"), "puma560");
+  EXPECT_EQ(arm.at("joint_min"), json(puma.joint_min_rad));
+  EXPECT_EQ(arm.at("velocity_max"), json(puma.velocity_max_rad_s));
+  // The chain in the request's format: Tz(L1) Rz(q1) Ty(-L2) ...
+  ASSERT_EQ(arm.at("chain").size(), puma.chain.transforms.size());
+  EXPECT_EQ(arm.at("chain").at(0), (json{{"type", "translation"}, {"axis", "z"}, {"value", kPuma560LinkLengthsM[0]}}));
+  EXPECT_EQ(arm.at("chain").at(1), (json{{"type", "rotation"}, {"axis", "z"}, {"offset", 0.0}, {"joint", 0}, {"sign", 1.0}}));
+  EXPECT_EQ(arm.at("chain").at(3).at("sign"), -1.0);
+  ASSERT_EQ(arm.at("collision_spheres").size(), puma.collision_spheres.size());
+  const CollisionSphere& last = puma.collision_spheres.back();
+  EXPECT_EQ(arm.at("collision_spheres").back(),
+            (json{{"frame", last.frame}, {"center", {last.center_m.x(), last.center_m.y(), last.center_m.z()}},
+                  {"radius", last.radius_m}}));
+  EXPECT_EQ(body.at("collision"), (json{{"model", "arm"}, {"continuous", true}, {"substeps", 5}}));
+
+  // The chain sent back as a custom arm (with its spheres) is the same arm.
+  json request = json::parse(example("seed-direct.json"));
+  request["arm"] = arm;
+  request["arm"]["preset"] = "custom";
+  const Expected<PlanRequest> back = parse_plan_request(request.dump());
+  ASSERT_TRUE(back.has_value()) << back.error().message;
+  EXPECT_EQ(back->problem.arm.chain.transforms.size(), puma.chain.transforms.size());
+  EXPECT_EQ(back->problem.arm.collision_spheres.size(), puma.collision_spheres.size());
+
+  // And parse_plan_response gives them back.
+  PlannedSetting setting;
+  const Expected<PlanResult> parsed = parse_plan_response(body, &setting);
+  ASSERT_TRUE(parsed.has_value()) << parsed.error().message << " at " << parsed.error().field;
+  EXPECT_EQ(setting.arm.name, "puma560");
+  EXPECT_EQ(setting.arm.joint_count(), 3);
+  EXPECT_EQ(setting.arm.joint_max_rad, puma.joint_max_rad);
+  ASSERT_EQ(setting.arm.collision_spheres.size(), puma.collision_spheres.size());
+  EXPECT_EQ(setting.arm.collision_spheres[2].center_m, puma.collision_spheres[2].center_m);
+  EXPECT_EQ(setting.collision.model, CollisionModel::arm);
+  EXPECT_TRUE(setting.collision.continuous);
+  EXPECT_EQ(setting.collision.substeps, 5);
+  Problem again;
+  again.arm = setting.arm;
+  again.collision = setting.collision;
+  EXPECT_EQ(api::serialize_plan(*parsed, again), body);
+}
+
+TEST(Response, TheSeedFormulationIsEchoed) {
+  Problem p = problem();
+  p.collision = {CollisionModel::end_effector, false, 0};
+  PlanResult r = sample(Method::mpc);
+  r.substeps = 0;
+  r.min_clearance_at = ClearanceLocation{1, 1.0, -1, 0};
+  const json body = api::serialize_plan(r, p);
+  EXPECT_EQ(body.at("collision"), (json{{"model", "end_effector"}, {"continuous", false}, {"substeps", 0}}));
+  EXPECT_EQ(body.at("min_clearance_at").at("body"), "end_effector");
+  EXPECT_FALSE(body.at("min_clearance_at").contains("sphere"));
+  PlannedSetting setting;
+  ASSERT_TRUE(parse_plan_response(body, &setting).has_value());
+  EXPECT_EQ(setting.collision.model, CollisionModel::end_effector);
+  EXPECT_FALSE(setting.collision.continuous);
 }
 
 TEST(Response, ParseRefusesOtherShapes) {
@@ -159,6 +265,24 @@ TEST(Response, ParseRefusesOtherShapes) {
   json failure = body;
   failure["status"] = "infeasible";
   EXPECT_EQ(parse_plan_response(failure).error().field, "/status");
+  json no_arm = body;
+  no_arm.erase("arm");
+  EXPECT_EQ(parse_plan_response(no_arm).error().field, "/arm");
+  json no_collision = body;
+  no_collision.erase("collision");
+  EXPECT_EQ(parse_plan_response(no_collision).error().field, "/collision");
+  json point_with_sphere = body;
+  point_with_sphere["min_clearance_at"]["body"] = "end_effector";
+  EXPECT_EQ(parse_plan_response(point_with_sphere).error().field, "/min_clearance_at/sphere");
+  json at_without_clearance = body;
+  at_without_clearance["min_clearance"] = nullptr;
+  EXPECT_EQ(parse_plan_response(at_without_clearance).error().field, "/min_clearance_at");
+  json bad_frame = body;
+  bad_frame["arm"]["collision_spheres"][0]["frame"] = 10;
+  EXPECT_EQ(parse_plan_response(bad_frame).error().field, "/arm/collision_spheres/0/frame");
+  json other_joints = body;
+  other_joints["arm"]["chain"].erase(1);  // joint 0 gone: a chain that is not valid
+  EXPECT_EQ(parse_plan_response(other_joints).error().field, "/arm/chain");
 }
 
 // ------------------------------------------------------------------ failures
@@ -212,10 +336,12 @@ TEST(ErrorFromResult, BlamesTheJointOrObstacle) {
   EXPECT_EQ(e.details.at("joint_min"), req.problem.arm.joint_min_rad[2]);
 
   r = failed(PlanStatus::start_in_collision);
-  r.violation = ConstraintViolation{"obstacle", 0, 1, 0.05};
+  r.violation = ConstraintViolation{"obstacle", 0, 1, 0.05, 6};
   e = error_from_result(r, req);
   EXPECT_EQ(e.field, "/obstacles/1");
-  EXPECT_EQ(e.details.at("obstacle"), 1);
+  EXPECT_EQ(e.details, (json{{"obstacle", 1}, {"body", "collision_sphere"}, {"sphere", 6}}));
+  r.violation->body = -1;
+  EXPECT_EQ(error_from_result(r, req).details, (json{{"obstacle", 1}, {"body", "end_effector"}}));
 
   r = failed(PlanStatus::target_in_collision);
   EXPECT_EQ(error_from_result(r, req).field, "/target");  // no index known
@@ -223,6 +349,30 @@ TEST(ErrorFromResult, BlamesTheJointOrObstacle) {
   EXPECT_EQ(error_from_result(r, req).field, "/obstacles/0");
   r.violation = ConstraintViolation{"obstacle", -1, 7, 0.05};  // out of range: never a dangling pointer
   EXPECT_EQ(error_from_result(r, req).field, "/target");
+}
+
+// check_request()'s refusals that the parser checks first still name the member (should the two disagree).
+TEST(ErrorFromResult, TheSolversRefusalsOfCollisionMembersNameThem) {
+  PlanRequest req = seed_request();
+  const auto field_of = [&](const std::string& message) {
+    PlanResult r = failed(PlanStatus::invalid_problem);
+    r.message = message;
+    return error_from_result(r, req);
+  };
+  ApiError e = field_of("the collision constraints would need 5e+06 rows (steps x samples per step x bodies x obstacles), "
+                        "more than 400000");
+  EXPECT_EQ(e.code, ErrorCode::invalid_request);
+  EXPECT_EQ(e.field, "/obstacles");
+  EXPECT_EQ(e.details.at("rule"), "clearance_rows");
+  EXPECT_EQ(e.message.rfind("/obstacles: ", 0), 0u) << e.message;
+  req.problem.collision.substeps = 64;
+  EXPECT_EQ(field_of("the collision constraints would need 5e+06 rows").field, "/collision/substeps");
+  EXPECT_EQ(field_of("collision model \"arm\" needs the arm's collision spheres").field, "/arm/collision_spheres");
+  EXPECT_EQ(field_of("obstacle 1 needs a unit normal").field, "/obstacles/1");
+  EXPECT_EQ(field_of("obstacle 7 needs a unit normal").field, "");  // no such obstacle: no dangling pointer
+  e = field_of("start must be finite");
+  EXPECT_EQ(e.field, "");
+  EXPECT_EQ(e.details, (json{{"rule", "problem"}}));
 }
 
 TEST(ErrorFromResult, InfeasibleCarriesTheViolation) {
@@ -235,8 +385,14 @@ TEST(ErrorFromResult, InfeasibleCarriesTheViolation) {
   EXPECT_EQ(body.at("error").at("code"), "infeasible");
   EXPECT_FALSE(body.at("error").contains("field"));
   EXPECT_EQ(d.at("ipopt_status"), "Infeasible_Problem_Detected");
-  EXPECT_EQ(d.at("violation"), (json{{"kind", "obstacle"}, {"step", 7}, {"index", 1}, {"amount", 0.012}}));
+  EXPECT_EQ(d.at("violation"),
+            (json{{"kind", "obstacle"}, {"step", 7}, {"index", 1}, {"amount", 0.012}, {"body", "end_effector"}}));
   EXPECT_FALSE(d.contains("trajectory"));
+  r.violation = ConstraintViolation{"obstacle", 7, 1, 0.012, 3};
+  EXPECT_EQ(error_from_result(r, req).details.at("violation").at("sphere"), 3);
+  r.violation = ConstraintViolation{"joint_limit", 7, 2, 0.012};
+  EXPECT_EQ(error_from_result(r, req).details.at("violation"),
+            (json{{"kind", "joint_limit"}, {"step", 7}, {"index", 2}, {"amount", 0.012}}));
 }
 
 TEST(ErrorFromResult, MpcFailureCarriesTheExecutedTrajectory) {

@@ -99,6 +99,12 @@ inline void expect_same_request(const PlanRequest& a, const PlanRequest& b, doub
     EXPECT_EQ(s.joint, t.joint) << "transform " << i;
     EXPECT_EQ(s.sign, t.sign) << "transform " << i;
   }
+  ASSERT_EQ(p.arm.collision_spheres.size(), q.arm.collision_spheres.size());
+  for (std::size_t i = 0; i < p.arm.collision_spheres.size(); ++i) {
+    EXPECT_EQ(p.arm.collision_spheres[i].frame, q.arm.collision_spheres[i].frame) << "collision sphere " << i;
+    EXPECT_EQ(p.arm.collision_spheres[i].center_m, q.arm.collision_spheres[i].center_m) << "collision sphere " << i;
+    EXPECT_EQ(p.arm.collision_spheres[i].radius_m, q.arm.collision_spheres[i].radius_m) << "collision sphere " << i;
+  }
   expect_near_vector(p.arm.joint_min_rad, q.arm.joint_min_rad, limits_tol, "joint_min");
   expect_near_vector(p.arm.joint_max_rad, q.arm.joint_max_rad, limits_tol, "joint_max");
   expect_near_vector(p.arm.velocity_min_rad_s, q.arm.velocity_min_rad_s, limits_tol, "velocity_min");
@@ -107,9 +113,23 @@ inline void expect_same_request(const PlanRequest& a, const PlanRequest& b, doub
   EXPECT_EQ(p.target_m, q.target_m);
   ASSERT_EQ(p.obstacles.size(), q.obstacles.size());
   for (std::size_t i = 0; i < p.obstacles.size(); ++i) {
-    EXPECT_EQ(p.obstacles[i].center_m, q.obstacles[i].center_m) << "obstacle " << i;
-    EXPECT_EQ(p.obstacles[i].radius_m, q.obstacles[i].radius_m) << "obstacle " << i;
+    const Obstacle& o = p.obstacles[i];
+    const Obstacle& u = q.obstacles[i];
+    EXPECT_EQ(o.kind, u.kind) << "obstacle " << i;
+    EXPECT_EQ(o.center_m, u.center_m) << "obstacle " << i;
+    // The members of its kind (the others are not part of the request).
+    switch (o.kind) {
+      case Obstacle::Kind::sphere: EXPECT_EQ(o.radius_m, u.radius_m) << "obstacle " << i; break;
+      case Obstacle::Kind::box:
+        EXPECT_EQ(o.size_m, u.size_m) << "obstacle " << i;
+        EXPECT_EQ(o.orientation.coeffs(), u.orientation.coeffs()) << "obstacle " << i;
+        break;
+      case Obstacle::Kind::plane: EXPECT_EQ(o.normal, u.normal) << "obstacle " << i; break;
+    }
   }
+  EXPECT_EQ(p.collision.model, q.collision.model);
+  EXPECT_EQ(p.collision.continuous, q.collision.continuous);
+  EXPECT_EQ(p.collision.substeps, q.collision.substeps);
   EXPECT_EQ(p.dt_s, q.dt_s);
   EXPECT_EQ(p.weights.Q, q.weights.Q);
   EXPECT_EQ(p.weights.R, q.weights.R);

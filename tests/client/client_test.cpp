@@ -42,6 +42,8 @@ PlanResult synthetic_plan() {
   r.distance_to_target_m = {0.05, 0.04, 0.001};
   r.final_distance_m = 0.001;
   r.min_clearance_m = 0.25;
+  r.min_clearance_at = ClearanceLocation{1, 0.5, 3, 0};
+  r.substeps = 4;
   r.cost = 1.2345;
   r.iterations = 17;
   r.solve_ms = 3.5;
@@ -58,9 +60,16 @@ PlanResult synthetic_plan() {
   return r;
 }
 
+// The problem the synthetic plan answers: its arm and collision setting are part of the 200 body.
+Problem synthetic_problem() {
+  Problem p;
+  p.arm = puma560_arm();
+  return p;
+}
+
 // The service's 200 body: api's plus request_id and timing.queue_ms.
 std::string plan_body(const std::string& request_id = "srv-1", double queue_ms = 12.5) {
-  json body = api::serialize_plan(synthetic_plan());
+  json body = api::serialize_plan(synthetic_plan(), synthetic_problem());
   body["request_id"] = request_id;
   body["timing"]["queue_ms"] = queue_ms;
   return body.dump();
@@ -122,7 +131,7 @@ TEST(Client, ParsesAPlanAndSendsTheSerialisedRequest) {
   EXPECT_EQ(reply->result.cost, expected.cost);
   EXPECT_EQ(reply->result.min_clearance_m, expected.min_clearance_m);
   EXPECT_EQ(reply->result.starts.size(), 1u);
-  EXPECT_EQ(api::serialize_plan(reply->result), api::serialize_plan(expected));
+  EXPECT_EQ(api::serialize_plan(reply->result, synthetic_problem()), api::serialize_plan(expected, synthetic_problem()));
 
   const std::vector<testing::Received> got = server.received();
   ASSERT_EQ(got.size(), 1u);

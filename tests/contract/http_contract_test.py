@@ -42,7 +42,7 @@ except ImportError as e:  # pragma: no cover
     print(f"SKIP: {e} (apt-get install python3-yaml python3-jsonschema)")
     sys.exit(77)
 from harness import ServerProcess, request, wait_until, SANITIZED, SLOWDOWN
-from contract_test import corpus_bodies
+from contract_test import corpus_bodies, collision_scenarios
 
 FAILURES = []
 COVERED = set()  # (path, method, documented response key) provoked
@@ -154,11 +154,16 @@ def endless_mpc(source, time_limit_ms):
     """An MPC rollout that only its time limit ends (504 with the executed trajectory)."""
     req = example(source, "seed-mpc.json")
     # Every step must stay expensive once the arm is at rest (a warm step there is one Ipopt
-    # iteration): 60 stages and 60 far-away spheres, ~10 ms a step in a release build, so 10000
-    # steps take ~100 s. Without the spheres they took 5.8 s, near the blocker's 4 s limit.
+    # iteration): 60 stages and 60 more spheres, ~2 ms a step in a release build, so 10000
+    # steps take ~20 s, far beyond the 4 s of the blocker (without the spheres they took 5.8 s).
     req["mpc"].update(stop_distance=1e-12, max_steps=10000, horizon=60)
+    # The seed's formulation, as when these timings were taken (the default, every collision sphere at
+    # sub-steps, would need 60 x 14 x 14 x 62 clearance rows, beyond the bound: 400 clearance_rows).
+    req["collision"] = {"model": "end_effector", "continuous": False}
+    # The spheres lie behind the arm, out of its way but within its reach (the planner drops the
+    # constraints of obstacles that no motion can come near).
     req["obstacles"] = req["obstacles"] + [
-        {"center": [5.0 + 0.3 * (i % 10), 5.0 + 0.3 * (i // 10), 5.0], "radius": 0.1} for i in range(60)]
+        {"center": [-0.6 - 0.03 * (i % 10), -0.15 + 0.06 * (i // 10), 0.2], "radius": 0.01} for i in range(60)]
     req.setdefault("solver", {})["starting_strategy"] = "zero_controls"
     req["solver"]["time_limit_ms"] = time_limit_ms
     return req
@@ -415,13 +420,26 @@ def check_plans(doc, source, server, presets):
     p = presets["presets"][0] if presets and presets.get("presets") else None
     if p and direct:
         req = example(source, "seed-direct.json")
-        req["arm"] = {k: p[k] for k in ("chain", "joint_min", "joint_max", "velocity_min", "velocity_max")}
+        req["arm"] = {k: p[k] for k in ("chain", "joint_min", "joint_max", "velocity_min", "velocity_max",
+                                        "collision_spheres")}
         req["arm"]["preset"] = "custom"
         body = conforms(doc, f"plan with preset {p['name']}'s chain as a custom arm", "/v1/plan", "POST",
                         post_plan(server, req), status=200)
         if body:
             check(abs(body["final_distance"] - direct["final_distance"]) < 1e-6 and body["steps"] == direct["steps"],
                   f"custom arm from /v1/presets plans like the preset: {body['final_distance']} vs {direct['final_distance']}")
+            check(body["arm"]["chain"] == direct["arm"]["chain"] and
+                  body["arm"]["collision_spheres"] == direct["arm"]["collision_spheres"] == p["collision_spheres"],
+                  "the plans echo the preset's chain and collision spheres, as /v1/presets lists them")
+    # What issue 12 added: obstacle kinds, the seed's formulation, a chain with its own spheres.
+    for name, req in collision_scenarios(source):
+        if SANITIZED:
+            req.setdefault("solver", {})["time_limit_ms"] = 60000
+        body = conforms(doc, f"plan with {name}", "/v1/plan", "POST", post_plan(server, req), status=200)
+        if body:
+            setting = req.get("collision", {})
+            check(body["collision"]["model"] == setting.get("model", "arm") and body["min_clearance_at"] is not None,
+                  f"plan with {name}: the collision setting and min_clearance_at: {body['collision']}")
 
     req = example(source, "seed-direct.json")
     req.setdefault("solver", {})["max_iterations"] = 1

@@ -18,3 +18,9 @@ target_link_libraries(kkt_fallback_tests PRIVATE armplan_solver armplan_test_sup
 armplan_use_hsl(kkt_fallback_tests hsl_failing)
 armplan_warnings(kkt_fallback_tests)
 gtest_discover_tests(kkt_fallback_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# The analysis' leaf rows (inequality rows with their slacks): the routines directly, no Ipopt.
+add_executable(kkt_leaf_tests leaf_rows_test.cpp)
+target_link_libraries(kkt_leaf_tests PRIVATE armplan_kkt GTest::gtest_main)
+armplan_warnings(kkt_leaf_tests)
+gtest_discover_tests(kkt_leaf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

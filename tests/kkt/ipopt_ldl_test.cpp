@@ -66,7 +66,10 @@ TEST_P(IpoptLdlCatalogue, SamePathAsMumps) {
   auto close = [](double a, double b) { return std::fabs(a - b) <= 1e-8 * std::max(1.0, std::fabs(b)); };
   for (size_t s = 0; s < ldl.starts.size(); ++s) {
     EXPECT_EQ(ldl.starts[s].status, mumps.starts[s].status) << ldl.starts[s].name;
-    EXPECT_NEAR(ldl.starts[s].iterations, mumps.starts[s].iterations, 3) << ldl.starts[s].name;
+    // Different pivot orders round differently: over ~200 iterations (the whole arm's planar
+    // problem) the paths may part by a few iterations, to the same optimum.
+    EXPECT_NEAR(ldl.starts[s].iterations, mumps.starts[s].iterations, 3.0 + 0.03 * mumps.starts[s].iterations)
+        << ldl.starts[s].name;
     if (is_plan(mumps.starts[s].status)) {
       EXPECT_TRUE(close(ldl.starts[s].cost, mumps.starts[s].cost))
           << ldl.starts[s].name << ": " << ldl.starts[s].cost << " vs " << mumps.starts[s].cost;
@@ -99,8 +102,10 @@ TEST(IpoptLdl, RandomProblemsSameOutcomeAsMumps) {
   std::mt19937_64 rng(20240604);
   const int count = std::getenv("ARMPLAN_TEST_SANITIZED") ? 4 : 24;
   for (int i = 0; i < count; ++i) {
-    PlanRequest request =
-        testing::with_test_time_limit(testing::random_puma_request(rng, i % 3 == 0 ? Method::mpc : Method::direct));
+    // The seed's formulation: MUMPS needs up to a minute for some of these in the whole arm's
+    // (the catalogue above compares the two on that).
+    PlanRequest request = testing::with_test_time_limit(
+        testing::with_seed_formulation(testing::random_puma_request(rng, i % 3 == 0 ? Method::mpc : Method::direct)));
     request.solver.starting_strategy = StartingStrategy::zero_controls;
     Planner mumps_planner, ldl_planner;
     const PlanResult mumps = mumps_planner.plan(with_solver(request, LinearSolver::mumps));

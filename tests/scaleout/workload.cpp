@@ -16,6 +16,9 @@ namespace armplan::scaleout {
 namespace {
 
 void make_cheap(PlanRequest& r) {
+  // The service is under test, not the formulation: the seed's (end effector at the steps) keeps a
+  // plan at milliseconds, as a load test needs (the whole arm along the motion is ~100x dearer).
+  r = armplan::testing::with_seed_formulation(r);
   // The contract's largest budget: under load a request waits in a replica's queue, and a plan must
   // not depend on how long (the budget is only ever hit by a broken run).
   r.solver.time_limit_ms = api::limits::kMaxTimeLimitMs;

@@ -55,11 +55,16 @@ json endless_mpc(double time_limit_ms) {
   j["mpc"]["stop_distance"] = 1e-12;
   j["mpc"]["max_steps"] = 10000;
   // Every step must stay expensive once the arm is at rest (a warm step there is one Ipopt
-  // iteration): 60 stages and 60 far-away spheres, ~10 ms a step in a release build, so 10000
-  // steps take ~100 s. Without the spheres they took 5.8 s, inside some tests' limits.
+  // iteration): 60 stages and 60 more spheres, ~2 ms a step in a release build, so 10000 steps
+  // take ~20 s. Without the spheres they took 5.8 s, inside some tests' limits. The spheres lie
+  // behind the arm, out of its way but within its reach (the planner drops the constraints of
+  // obstacles no motion can come near), and the plan keeps the seed's formulation, the end effector
+  // at the steps (the default, every collision sphere at sub-steps, would need 60 x 14 x 14 x 62
+  // clearance rows, beyond the contract's bound).
   j["mpc"]["horizon"] = 60;
   for (int i = 0; i < 60; ++i)
-    j["obstacles"].push_back({{"center", {5.0 + 0.3 * (i % 10), 5.0 + 0.3 * (i / 10), 5.0}}, {"radius", 0.1}});
+    j["obstacles"].push_back({{"center", {-0.6 - 0.03 * (i % 10), -0.15 + 0.06 * (i / 10), 0.2}}, {"radius", 0.01}});
+  j["collision"] = {{"model", "end_effector"}, {"continuous", false}};
   j["solver"]["starting_strategy"] = "zero_controls";
   j["solver"]["time_limit_ms"] = std::min(time_limit_ms, 60000.0);
   return j;

@@ -140,7 +140,9 @@ TEST(SpeedBound, NoSampledMotionIsFaster) {
         fastest = std::max(fastest, (point_jacobian(a, body.frame, p) * v).norm());
       }
       EXPECT_LE(fastest, bound + 1e-12);
-      if (bound > 0.0) EXPECT_GT(fastest, 0.3 * bound) << "the bound should not be absurdly loose";
+      if (bound > 0.0) {
+        EXPECT_GT(fastest, 0.3 * bound) << "the bound should not be absurdly loose";
+      }
     }
   }
 }

@@ -106,12 +106,13 @@ TEST(Planner, MpcTimeLimitCarriesTheExecutedTrajectory) {
   r.mpc.stop_distance_m = 1e-12;
   r.mpc.max_steps = 10000;
   // Every step must stay expensive once the arm is at rest (a warm step there is one Ipopt
-  // iteration): 60 stages and 60 far-away spheres, ~10 ms a step in a release build, so 10000
-  // steps take ~100 s (without the spheres ~4-6 s, at the seed's horizon 10 ~3 s: too close to
-  // the 2 s limit).
+  // iteration): 60 stages and 60 more spheres, so 10000 steps take far longer than the 2 s limit
+  // (without the spheres ~4-6 s, at the seed's horizon 10 ~3 s: too close). The spheres lie behind
+  // the arm, out of its way but within its reach: the planner drops the rows of obstacles no
+  // motion can come near.
   r.mpc.horizon = 60;
   for (int i = 0; i < 60; ++i)
-    r.problem.obstacles.push_back({Eigen::Vector3d(5.0 + 0.3 * (i % 10), 5.0 + 0.3 * (i / 10), 5.0), 0.1});
+    r.problem.obstacles.push_back({Eigen::Vector3d(-0.6 - 0.03 * (i % 10), -0.15 + 0.06 * (i / 10), 0.2), 0.01});
   // The cold first step (60 stages, 60 spheres) takes ~0.3 s in a release build: the limit scales
   // with the sanitizers' slowdown so that it still ends the rollout after some executed steps.
   r.solver.time_limit_ms = 2000 * slowdown();

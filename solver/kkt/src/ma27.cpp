@@ -133,7 +133,7 @@ void ma27_analyse(int n, int nz, const int* irn, const int* jcn, int* ikeep, int
       }
       order = order_from(by_position.data(), n);
     } else {
-      order = rcm_order(pattern);
+      order = elimination_order(pattern);
     }
     // IKEEP: position of each variable, the order, and (third column) the largest front.
     const SymbolicEstimate est = estimate(pattern, order);

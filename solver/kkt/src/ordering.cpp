@@ -1,4 +1,5 @@
-// Reverse Cuthill-McKee ordering and the symbolic estimate of the frontal factorisation.
+// The analysis' order (reverse Cuthill-McKee on the core, leaf chains interleaved) and the symbolic
+// estimate of the frontal factorisation.
 #include <algorithm>
 
 #include "armplan/kkt/ldl.hpp"
@@ -73,14 +74,12 @@ int bfs(const Graph& g, int root, std::vector<int>& mark, int stamp, std::vector
   return depth;
 }
 
-}  // namespace
-
-std::vector<int> rcm_order(const Coordinates& pattern) {
-  const int n = pattern.n;
+// Reverse Cuthill-McKee on g: order[p] is the vertex (of g) assembled p-th.
+std::vector<int> rcm(const Graph& g) {
+  const int n = static_cast<int>(g.start.size()) - 1;
   std::vector<int> order;
   if (n <= 0) return order;
   order.reserve(static_cast<size_t>(n));
-  const Graph g = build_graph(pattern);
   std::vector<int> mark(static_cast<size_t>(n), 0), level_of(static_cast<size_t>(n), 0);
   std::vector<char> done(static_cast<size_t>(n), 0);
   std::vector<int> visit, scratch;
@@ -113,6 +112,103 @@ std::vector<int> rcm_order(const Coordinates& pattern) {
     order.insert(order.end(), visit.rbegin(), visit.rend());
   }
   return order;
+}
+
+enum Role : char { kCore, kLeaf, kHead };
+
+// Leaves and heads (see elimination_order). A leaf has degree 1 and a neighbour of higher degree
+// (an isolated pair stays in the core). A head has a leaf and at least one other neighbour, and is
+// stripped unless one of those is stripped already: stripped heads form an independent set, so
+// every neighbour of a head that is not its leaf stays in the core. Heads are taken by increasing
+// degree: a row's multiplier (a few entries) before a variable it touches (many), which then stays
+// in the core.
+std::vector<char> classify(const Graph& g) {
+  const int n = static_cast<int>(g.start.size()) - 1;
+  std::vector<char> role(static_cast<size_t>(n), kCore);
+  for (int v = 0; v < n; ++v)
+    if (g.degree(v) == 1 && g.degree(g.adj[g.start[v]]) > 1) role[v] = kLeaf;
+  std::vector<int> heads;
+  for (int v = 0; v < n; ++v) {
+    if (role[v] != kCore) continue;
+    int leaves = 0;
+    for (int k = g.start[v]; k < g.start[v + 1]; ++k) leaves += role[g.adj[k]] == kLeaf;
+    if (leaves > 0 && leaves < g.degree(v)) heads.push_back(v);
+  }
+  std::stable_sort(heads.begin(), heads.end(), [&](int a, int b) { return g.degree(a) < g.degree(b); });
+  for (int h : heads) {
+    bool independent = true;
+    for (int k = g.start[h]; k < g.start[h + 1] && independent; ++k) independent = role[g.adj[k]] != kHead;
+    if (independent) role[h] = kHead;
+  }
+  return role;
+}
+
+}  // namespace
+
+std::vector<int> rcm_order(const Coordinates& pattern) {
+  if (pattern.n <= 0) return {};
+  return rcm(build_graph(pattern));
+}
+
+std::vector<int> elimination_order(const Coordinates& pattern) {
+  const int n = pattern.n;
+  if (n <= 0) return {};
+  const Graph g = build_graph(pattern);
+  const std::vector<char> role = classify(g);
+  std::vector<int> plain = rcm(g);
+  if (std::all_of(role.begin(), role.end(), [](char r) { return r == kCore; })) return plain;
+
+  // The core keeps its place in RCM's order of the whole graph. Not RCM of the core alone: heads
+  // are what connects the core across stages (the dynamics rows' multipliers are heads when the
+  // controls are leaves), and without them the core falls apart into components ordered by index.
+  std::vector<int> core_order, core_pos(static_cast<size_t>(n), -1);
+  for (int v : plain)
+    if (role[v] == kCore) core_pos[v] = static_cast<int>(core_order.size()), core_order.push_back(v);
+  // Every stripped vertex is assembled just before a core vertex. A head goes just before the
+  // first of its core neighbours: the latest point at which none of them has been assembled.
+  // Earlier, more of them would enter the front before their time; later, the head would sit in
+  // the front, unassembled, from that neighbour's assembly on (and with it every head of the
+  // stage: the width RCM had). Its leaves go just before it, so the chain is eliminated at once.
+  // Buckets by core position p: slot 2p holds the heads (with their chains), slot 2p + 1 the
+  // leaves of the core vertex itself, which pivot with it when their own pivot fails and so should
+  // wait for it the shortest time. Stable in the vertex index.
+  const int cores = static_cast<int>(core_order.size());
+  std::vector<int> slot(static_cast<size_t>(n), -1);
+  for (int v = 0; v < n; ++v) {
+    if (role[v] == kHead) {
+      int first = cores;
+      for (int k = g.start[v]; k < g.start[v + 1]; ++k)
+        if (role[g.adj[k]] == kCore) first = std::min(first, core_pos[g.adj[k]]);
+      slot[v] = 2 * first;
+    } else if (role[v] == kLeaf && role[g.adj[g.start[v]]] == kCore) {
+      slot[v] = 2 * core_pos[g.adj[g.start[v]]] + 1;
+    }
+  }
+  std::vector<int> start(2 * static_cast<size_t>(cores) + 1, 0);
+  for (int v = 0; v < n; ++v)
+    if (slot[v] >= 0) ++start[slot[v] + 1];
+  for (size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+  std::vector<int> bucketed(static_cast<size_t>(start.back()));
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (int v = 0; v < n; ++v)
+    if (slot[v] >= 0) bucketed[fill[slot[v]]++] = v;
+
+  std::vector<int> order;
+  order.reserve(static_cast<size_t>(n));
+  for (int p = 0; p < cores; ++p) {
+    for (int k = start[2 * p]; k < start[2 * p + 2]; ++k) {
+      const int v = bucketed[k];
+      if (role[v] == kHead)
+        for (int e = g.start[v]; e < g.start[v + 1]; ++e)
+          if (role[g.adj[e]] == kLeaf) order.push_back(g.adj[e]);
+      order.push_back(v);
+    }
+    order.push_back(core_order[p]);
+  }
+  // Never worse than plain RCM by the symbolic estimate (a head joining distant parts of the core
+  // would pull them into the front together); ties keep RCM, so that its plans do not change.
+  if (estimate(pattern, order).flops < estimate(pattern, plain).flops) return order;
+  return plain;
 }
 
 SymbolicEstimate estimate(const Coordinates& p, const std::vector<int>& order) {

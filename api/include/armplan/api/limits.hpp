@@ -6,6 +6,7 @@
 
 #include <cstddef>
 
+#include "armplan/solver/collision.hpp"
 #include "armplan/solver/kinematics.hpp"
 
 namespace armplan::api::limits {
@@ -22,10 +23,23 @@ inline constexpr std::size_t kPuma560LinkCount = 6;
 inline constexpr double kMaxAngleRad = 100.0;        // |start|, |joint limits|, |chain offsets|
 inline constexpr double kMaxVelocityRadS = 100.0;    // |velocity limits|
 inline constexpr double kMaxLengthM = 100.0;         // |coordinates|, |link lengths|, |chain translations|
+inline constexpr std::size_t kMaxCollisionSpheres = 64;  // arm.collision_spheres items; radius in [0, kMaxRadiusM]
 
 // Scene.
 inline constexpr std::size_t kMaxObstacles = 100;
 inline constexpr double kMaxRadiusM = 100.0;  // radius in (0, kMaxRadiusM]
+// Box sizes are in (0, kMaxLengthM]. A box's orientation [w, x, y, z] must have norm 1 within this
+// (so each component lies within 1 + kUnitTolerance); the parser then scales it to norm 1.
+inline constexpr double kUnitTolerance = 1e-6;
+// A plane's normal must be at least this long; the parser scales it to length 1.
+inline constexpr double kMinNormalLength = 1e-9;
+
+// Collision setting.
+inline constexpr int kMaxSubsteps = 64;  // collision.substeps in [1, kMaxSubsteps]; absent = automatic
+static_assert(kMaxSubsteps == armplan::kMaxSubsteps, "the contract's bound is the solver's");
+// Clearance rows (steps x samples per step x bodies x obstacles) of one NLP; refused beyond.
+inline constexpr double kMaxClearanceRows = 400000;
+static_assert(kMaxClearanceRows == armplan::kMaxClearanceRows, "the contract's bound is the solver's");
 
 // Discretisation and weights.
 inline constexpr double kMaxDtS = 10.0;                // dt in (0, kMaxDtS]

@@ -1,5 +1,6 @@
 #pragma once
-// GET /v1/presets: the arm presets with their geometry (as a chain in the request's format) and limits.
+// GET /v1/presets: the arm presets with their geometry (as a chain in the request's format), limits and
+// collision spheres (in the request's arm.collision_spheres format).
 
 #include <nlohmann/json.hpp>
 

@@ -19,9 +19,11 @@ Expected<PlanRequest> parse_plan_request(std::string_view body) noexcept;
 Expected<PlanRequest> plan_request_from_json(const nlohmann::json& body) noexcept;
 
 // The inverse of parse_plan_request, so that a C++ caller never writes a request body by hand. Every
-// member is written, defaults included. The arm is written as its preset (with link_lengths for
-// puma560, and every limit) when arm.name names a preset and the chain is that preset's (link lengths
-// may differ); otherwise as a chain (preset "custom"). Numbers are written exactly, so
+// member is written, defaults included (collision.substeps only when set: absent is automatic). The
+// arm is written as its preset (with link_lengths for puma560, and every limit) when arm.name names a
+// preset and the chain is that preset's (link lengths may differ), with collision_spheres only when
+// they are not the preset's own for those link lengths; otherwise as a chain (preset "custom") with its
+// collision_spheres (an empty list too). Obstacles are written with their "type". Numbers are written exactly, so
 // parse_plan_request(dump(serialize_plan_request(r))) gives r back member for member, for every r the
 // parser could have produced; the parser's own normalisations apply to other requests (an empty
 // weights.R is written as n ones, the parser's spelling of "all 1"; a chain arm is named "custom").

@@ -9,12 +9,21 @@
 
 namespace armplan::api {
 
-// The 200 body. Precondition: is_plan(result.status).
-nlohmann::json serialize_plan(const PlanResult& result);
+// The 200 body of a plan of `problem`: the result's trajectory and figures, and the problem's resolved
+// arm (preset name, chain in the request's format, limits, collision spheres) and collision setting
+// (with result.substeps, the samples per step used), so that the body alone is enough to draw or
+// check the plan. Precondition: is_plan(result.status).
+nlohmann::json serialize_plan(const PlanResult& result, const Problem& problem);
+
+// What a 200 body tells of the problem beyond PlanResult: the arm and collision setting planned with.
+struct PlannedSetting {
+  Arm arm;                       // name = the body's arm.preset
+  CollisionSettings collision;   // substeps: the number used (PlanResult::substeps), 0 when not continuous
+};
 
 // The inverse of serialize_plan, for clients and tests: fills what the 200 body carries (not message,
-// violation or failed_step). Refuses any other shape.
-Expected<PlanResult> parse_plan_response(const nlohmann::json& body);
+// violation or failed_step), and `setting` when given. Refuses any other shape.
+Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSetting* setting = nullptr);
 
 // The error code of a status; nullopt for the statuses that are plans.
 std::optional<ErrorCode> error_code_for(PlanStatus status);

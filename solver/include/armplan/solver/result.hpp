@@ -80,6 +80,7 @@ struct PlanResult {
   std::optional<double> min_clearance_m;
   std::optional<ClearanceLocation> min_clearance_at;
   int substeps = 0;  // samples per step of the continuous constraints (0: at the steps only)
+  int clearance_rows = 0;  // clearance constraint rows of the (last) NLP solved, after pruning
   double cost = 0.0;   // direct: Eq. 9 including the terminal term; mpc: executed stage costs
   bool reached = false;  // mpc: final distance < stop_distance
 

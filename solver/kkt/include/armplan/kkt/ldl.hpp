@@ -4,6 +4,8 @@
 // A frontal method over a bandwidth-reducing order:
 //   * analysis: reverse Cuthill-McKee (from a pseudo-peripheral vertex of every connected component)
 //     on the symmetrised pattern; the multiple-shooting KKT matrix becomes block-banded in time;
+//     inequality rows (slack and multiplier, "leaf chains") are taken out and each is assembled
+//     just before its first neighbour in that order, so that it does not widen the front;
 //   * factorisation: variables are assembled one by one (an original entry is added when the first
 //     of its two variables is assembled) into a dense front; a variable whose row is assembled is
 //     "fully summed" and may be eliminated. Pivots are chosen among fully-summed variables with a
@@ -39,8 +41,20 @@ struct Coordinates {
   int base = 0;
 };
 
-// The elimination (assembly) order: order[p] is the variable (0-based) assembled p-th.
+// Reverse Cuthill-McKee: order[p] is the variable (0-based) assembled p-th.
 std::vector<int> rcm_order(const Coordinates& pattern);
+
+// The analysis' order. Ipopt's augmented system gives every inequality row i a slack s_i, adjacent
+// to its multiplier y_i only, and y_i is adjacent to the few x the row touches. RCM puts all rows
+// of a stage in one level, so the front (and the cost, cubically) grows with the rows per stage.
+// Here "leaves" (degree 1, like s_i) and their "heads" (like y_i; an independent set whose other
+// neighbours are all in the core) are taken out, the core keeps its place in RCM's order, and each
+// chain (leaves, head) is assembled just before the first of the head's core neighbours: when it
+// comes, those neighbours are in the front or enter it, and the chain is eliminated at once. The
+// front is then the core's plus the head's neighbours not yet in it, whatever the number of rows:
+// the cost is linear in the rows. Without leaves, or when the estimate (flops) is no better, it is
+// RCM's order, unchanged.
+std::vector<int> elimination_order(const Coordinates& pattern);
 
 // Storage and work of the order if every variable could be eliminated as soon as it is assembled.
 struct SymbolicEstimate {

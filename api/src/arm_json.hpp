@@ -1,0 +1,33 @@
+#pragma once
+// Private helpers of api/: the arm's geometry as JSON, written and read in the one format that the
+// request (arm.chain, arm.collision_spheres), the plan (arm) and GET /v1/presets share.
+
+#include <cstddef>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "armplan/solver/arm.hpp"
+
+namespace armplan::api::detail {
+
+using nlohmann::json;
+
+json vector3(const Eigen::Vector3d& v);
+const char* axis_name(Axis axis);
+
+// [{"type": "translation", "axis", "value"} | {"type": "rotation", "axis", "offset", "joint"?, "sign"}]:
+// `joint` absent for a constant rotation.
+json chain_json(const KinematicChain& chain);
+// [{"frame", "center", "radius"}].
+json collision_spheres_json(const std::vector<CollisionSphere>& spheres);
+
+// Readers (throw ReadError, see json_read.hpp). The chain: 1..kMaxChainTransforms elements, the
+// joint count from the highest joint index, validate_chain() (rule "chain").
+KinematicChain read_chain(const json& value, const std::string& pointer);
+// At most kMaxCollisionSpheres spheres on frames 0..frames (the chain's transform count).
+std::vector<CollisionSphere> read_collision_spheres(const json& value, const std::string& pointer, std::size_t frames);
+
+bool same_spheres(const std::vector<CollisionSphere>& a, const std::vector<CollisionSphere>& b);
+
+}  // namespace armplan::api::detail
