@@ -12,18 +12,16 @@ ClearanceRows make_clearance_rows(const Problem& problem, double margin_m) {
   rows.samples_per_step = rows.continuous ? rows.substeps : 1;
   rows.margin_m = margin_m;
   rows.dt_s = problem.dt_s;
-  for (const CollisionBody& b : rows.bodies) {
-    const double speed = body_speed_bound(problem.arm, b);
-    rows.speed_m_s.push_back(speed);
-    rows.padding_m.push_back(rows.continuous ? speed * problem.dt_s / (2.0 * rows.substeps) : 0.0);
-  }
+  const double tau = rows.continuous ? problem.dt_s / rows.substeps : 0.0;
   for (size_t b = 0; b < rows.bodies.size(); ++b) {
     const BodyReach reach = body_reach(problem.arm, rows.bodies[b]);
     for (size_t o = 0; o < problem.obstacles.size(); ++o) {
+      const double padding = rows.continuous ? sample_padding(problem.arm, rows.bodies[b], problem.obstacles[o], tau) : 0.0;
       // Nothing within reach of the anchor comes closer than this (a signed distance is 1-Lipschitz).
       const double closest = signed_distance(problem.obstacles[o], reach.anchor_m) - reach.reach_m - rows.bodies[b].radius_m;
-      if (closest > margin_m + rows.padding_m[b] + 1e-9) continue;
+      if (closest > margin_m + padding + 1e-9) continue;
       rows.pairs.push_back({static_cast<int>(b), static_cast<int>(o)});
+      rows.padding_m.push_back(padding);
     }
   }
   return rows;
@@ -44,14 +42,14 @@ std::vector<double> pair_clearances(const Problem& problem, const ClearanceRows&
   return out;
 }
 
-double required_clearance(const ClearanceRows& rows, int pair, int step, int sample,
+double required_clearance(const Problem& problem, const ClearanceRows& rows, int pair, int step, int sample,
                           const std::vector<double>& start_clearance) {
-  const int body = rows.pairs[static_cast<size_t>(pair)].body;
-  const double regular = rows.margin_m + rows.padding_m[static_cast<size_t>(body)];
-  if (!rows.continuous || step != 0 || sample != 0) return regular;
-  const double tau = rows.dt_s / rows.substeps;
-  return std::max(regular, rows.speed_m_s[static_cast<size_t>(body)] * tau + 2.0 * rows.margin_m -
-                               start_clearance[static_cast<size_t>(pair)]);
+  const size_t p = static_cast<size_t>(pair);
+  if (!rows.continuous || step != 0 || sample != 0) return rows.margin_m + rows.padding_m[p];
+  const ClearancePair& which = rows.pairs[p];
+  return first_sample_clearance(problem.arm, rows.bodies[static_cast<size_t>(which.body)],
+                                problem.obstacles[static_cast<size_t>(which.obstacle)], rows.dt_s / rows.substeps,
+                                rows.margin_m, start_clearance[p]);
 }
 
 }  // namespace armplan::detail

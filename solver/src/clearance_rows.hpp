@@ -16,11 +16,10 @@ struct ClearancePair {
 
 struct ClearanceRows {
   std::vector<CollisionBody> bodies;
-  std::vector<double> padding_m;  // per body: v_b tau / 2 (0 at the steps only)
-  std::vector<double> speed_m_s;  // per body: body_speed_bound
   // Pairs that some configuration could bring within their required clearance; the others can
   // never be active (the body stays within reach of its anchor) and get no rows.
   std::vector<ClearancePair> pairs;
+  std::vector<double> padding_m;  // per pair: sample_padding (0 at the steps only)
   bool continuous = false;
   int substeps = 0;            // continuous: M samples per step at s = 1/M .. 1
   int samples_per_step = 1;    // 1 at the steps (s = 1), else M
@@ -37,8 +36,8 @@ ClearanceRows make_clearance_rows(const Problem& problem, double margin_m);
 std::vector<double> pair_clearances(const Problem& problem, const ClearanceRows& rows, const std::vector<double>& q);
 
 // Clearance pair p must keep at `sample` of step `step`: margin + padding, and next to the start
-// (step 0, first sample, continuous) also v_b tau + 2 margin - d_0 with d_0 = start_clearance[p].
-double required_clearance(const ClearanceRows& rows, int pair, int step, int sample,
+// (step 0, first sample, continuous) first_sample_clearance with d_0 = start_clearance[p].
+double required_clearance(const Problem& problem, const ClearanceRows& rows, int pair, int step, int sample,
                           const std::vector<double>& start_clearance);
 
 }  // namespace armplan::detail

@@ -135,15 +135,66 @@ BodyReach body_reach(const Arm& arm, const CollisionBody& body) {
   return {poses.origin[static_cast<size_t>(first_moving)], reach};
 }
 
+double body_turn_rate_bound(const Arm& arm, const CollisionBody& body) {
+  double rate = 0.0;
+  for (int i = 0; i < body.frame; ++i) {
+    const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(i)];
+    if (t.kind == ElementaryTransform::Kind::rotation && t.joint >= 0) rate += max_speed(arm, t.joint);
+  }
+  return rate;
+}
+
+namespace {
+
+// K of the second-order bound (collision.hpp), or infinity where the first-order bound must do.
+double curvature_bound(const Arm& arm, const CollisionBody& body, const Obstacle& obstacle, double tau_s) {
+  const double v = body_speed_bound(arm, body);
+  const double acceleration = body_turn_rate_bound(arm, body) * v;
+  if (obstacle.kind == Obstacle::Kind::plane) return acceleration;
+  const double nearest = (obstacle.kind == Obstacle::Kind::sphere ? obstacle.radius_m : 0.0) + body.radius_m - v * tau_s / 2.0;
+  if (!(nearest > 0.0)) return std::numeric_limits<double>::infinity();
+  return acceleration + v * v / nearest;
+}
+
+}  // namespace
+
+double sample_padding(const Arm& arm, const CollisionBody& body, const Obstacle& obstacle, double tau_s) {
+  const double first_order = body_speed_bound(arm, body) * tau_s / 2.0;
+  const double second_order = curvature_bound(arm, body, obstacle, tau_s) * tau_s * tau_s / 8.0;
+  return std::min(first_order, second_order);
+}
+
+double first_sample_clearance(const Arm& arm, const CollisionBody& body, const Obstacle& obstacle, double tau_s,
+                              double margin_m, double d0_m) {
+  const double regular = margin_m + sample_padding(arm, body, obstacle, tau_s);
+  const double first_order = body_speed_bound(arm, body) * tau_s + 2.0 * margin_m - d0_m;
+  double second_order = std::numeric_limits<double>::infinity();
+  const double k = curvature_bound(arm, body, obstacle, tau_s);
+  if (std::isfinite(k) && k > 0.0) {
+    const double t0 = std::sqrt(2.0 * std::max(0.0, d0_m - margin_m) / k);
+    const double gap = std::max(0.0, tau_s - t0);
+    second_order = margin_m + k * gap * gap / 2.0;
+  } else if (k == 0.0) {
+    second_order = margin_m;  // a body that cannot turn (or accelerate) has d linear in t
+  }
+  return std::max(regular, std::min(first_order, second_order));
+}
+
 int substeps_for(const Problem& problem) {
   const CollisionSettings& c = problem.collision;
   if (!c.continuous) return 0;
   if (c.substeps > 0) return c.substeps;
-  double fastest = 0.0;
-  for (const CollisionBody& b : collision_bodies(problem.arm, c.model))
-    fastest = std::max(fastest, body_speed_bound(problem.arm, b));
-  const double needed = std::ceil(fastest * problem.dt_s / (2.0 * kAutoSubstepPaddingM) - 1e-9);
-  return static_cast<int>(std::clamp(needed, 1.0, static_cast<double>(kMaxSubsteps)));
+  const std::vector<CollisionBody> bodies = collision_bodies(problem.arm, c.model);
+  for (int m = 1; m < kMaxSubsteps; ++m) {
+    const double tau = problem.dt_s / m;
+    bool enough = true;
+    for (const CollisionBody& b : bodies) {
+      for (const Obstacle& o : problem.obstacles) enough = enough && sample_padding(problem.arm, b, o, tau) <= kAutoSubstepPaddingM;
+      if (!enough) break;
+    }
+    if (enough) return m;
+  }
+  return kMaxSubsteps;
 }
 
 namespace {

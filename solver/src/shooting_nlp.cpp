@@ -51,7 +51,7 @@ void ShootingNlp::set_start(const std::vector<double>& start_rad) {
       for (int p = 0; p < pairs; ++p) {
         const ClearancePair& pair = rows_.pairs[static_cast<size_t>(p)];
         const double required = rows_.bodies[static_cast<size_t>(pair.body)].radius_m +
-                                required_clearance(rows_, p, k, j, start_clearance_);
+                                required_clearance(*problem_, rows_, p, k, j, start_clearance_);
         row_bound_[static_cast<size_t>((k * rows_.samples_per_step + j) * pairs + p)] =
             constraint_lower_bound(problem_->obstacles[static_cast<size_t>(pair.obstacle)], required);
       }

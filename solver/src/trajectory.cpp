@@ -93,7 +93,7 @@ std::optional<ConstraintViolation> worst_violation(const Problem& problem, const
         const CollisionBody& b = rows.bodies[static_cast<size_t>(pair.body)];
         const double d = signed_distance(problem.obstacles[static_cast<size_t>(pair.obstacle)],
                                          point_position(poses, b.frame, b.center_m)) - b.radius_m;
-        consider("obstacle", k + 1, pair.obstacle, required_clearance(rows, p, k, s, start_clearance) - d, b.sphere);
+        consider("obstacle", k + 1, pair.obstacle, required_clearance(problem, rows, p, k, s, start_clearance) - d, b.sphere);
       }
     }
   }

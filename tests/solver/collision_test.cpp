@@ -339,10 +339,51 @@ TEST(CollisionRefusals, BadShapesAndMissingSpheresAreInvalid) {
 TEST(Substeps, AutomaticChoiceBoundsThePadding) {
   const Problem p = testing::seed_request(Method::direct).problem;
   const int m = substeps_for(p);
-  for (const CollisionBody& b : collision_bodies(p.arm, CollisionModel::arm))
-    EXPECT_LE(body_speed_bound(p.arm, b) * p.dt_s / (2.0 * m), kAutoSubstepPaddingM + 1e-12);
-  EXPECT_GT(body_speed_bound(p.arm, collision_bodies(p.arm, CollisionModel::arm).back()) * p.dt_s / (2.0 * (m - 1)),
-            kAutoSubstepPaddingM);
+  double largest = 0.0, with_one_less = 0.0;
+  for (const CollisionBody& b : collision_bodies(p.arm, CollisionModel::arm)) {
+    for (const Obstacle& o : p.obstacles) {
+      largest = std::max(largest, sample_padding(p.arm, b, o, p.dt_s / m));
+      with_one_less = std::max(with_one_less, sample_padding(p.arm, b, o, p.dt_s / (m - 1)));
+    }
+  }
+  EXPECT_LE(largest, kAutoSubstepPaddingM);
+  EXPECT_GT(with_one_less, kAutoSubstepPaddingM);
+}
+
+// The padding's promise, tried on random motions at the velocity limits: when every sample of a
+// step keeps margin + padding (and the first, first_sample_clearance), the dense motion keeps the
+// margin. Both bounds get tried: planes and far spheres take the second-order one.
+TEST(Padding, SamplesThatKeepItKeepTheMotionClear) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Arm arm = puma560_arm();
+  ChainPoses poses;
+  int checked = 0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    JointVector q0 = random_q(arm, rng), velocity(3);
+    for (int j = 0; j < 3; ++j) velocity[j] = u(rng) > 0 ? 1.0 : -1.0;
+    const CollisionBody body = collision_bodies(arm, CollisionModel::arm)[static_cast<size_t>(rng() % 14)];
+    Obstacle o = obstacle_kinds()[static_cast<size_t>(rng() % 3)];
+    walk_chain_poses(arm.chain, q0, poses);
+    const Eigen::Vector3d start = point_position(poses, body.frame, body.center_m);
+    // Put the obstacle near the body's path so that the constraint can matter.
+    o.center_m = start + 0.3 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const int substeps = 1 + static_cast<int>(rng() % 6);
+    const double dt = 0.2, tau = dt / substeps, margin = 1e-6;
+    auto clearance_at = [&](double t) {
+      walk_chain_poses(arm.chain, q0 + t * velocity, poses);
+      return signed_distance(o, point_position(poses, body.frame, body.center_m)) - body.radius_m;
+    };
+    const double d0 = clearance_at(0.0);
+    if (d0 < 0.0) continue;
+    bool samples_hold = clearance_at(tau) >= first_sample_clearance(arm, body, o, tau, margin, d0);
+    for (int j = 2; j <= substeps && samples_hold; ++j)
+      samples_hold = clearance_at(j * tau) >= margin + sample_padding(arm, body, o, tau);
+    if (!samples_hold) continue;
+    ++checked;
+    for (int i = 0; i <= 2000; ++i) ASSERT_GE(clearance_at(dt * i / 2000.0), margin - 1e-12) << "trial " << trial;
+  }
+  EXPECT_GT(checked, 1000);
 }
 
 }  // namespace

@@ -4,14 +4,23 @@
 // a guarantee.
 //
 // The guarantee. Let d(t) be the exact signed distance between a body's surface and an obstacle
-// while the joints move linearly in time between steps. A body's centre moves at most v_b m/s
-// whenever every joint stays within its velocity limits (body_speed_bound), and a signed distance is
-// 1-Lipschitz in the point, so |d(t1) - d(t2)| <= v_b |t1 - t2|. Between two samples a, b that are
-// tau apart, d(t) >= max(d_a - v_b (t - t_a), d_b - v_b (t_b - t)) >= (d_a + d_b - v_b tau) / 2.
-// Constraints d >= m + v_b tau / 2 at every sample therefore give d(t) >= m for every t. Next to
-// the start, whose distance d_0 is data, the first sample asks d_1 >= v_b tau + 2 m - d_0 instead
-// when that is more. The constraint functions below are <= the exact distance (boxes) or equal to
-// it (spheres, planes), so a sample that satisfies its constraint satisfies the bound.
+// while the joints move linearly in time between steps, and samples tau apart along each step.
+// - First order: a body's centre moves at most v_b m/s whenever every joint stays within its
+//   velocity limits (body_speed_bound), and a signed distance is 1-Lipschitz, so between samples
+//   a and b, d(t) >= max(d_a - v_b (t - t_a), d_b - v_b (t_b - t)) >= (d_a + d_b - v_b tau) / 2:
+//   samples with d >= m + v_b tau / 2 give d(t) >= m.
+// - Second order: with constant joint velocities the centre accelerates at most
+//   A_b = w_b v_b (w_b: the sum of the joint speeds that turn it, body_turn_rate_bound), and outside
+//   a convex obstacle the distance's Hessian is at most 1/D, D the centre's distance (spheres: from
+//   the centre; boxes: from the box; planes: 0). The first-order bound keeps the centre at
+//   D >= r_o + r_b - v_b tau / 2 between samples that keep d >= 0, so d'' <= K = A_b + v_b^2 / that.
+//   At an interior minimum d' = 0, the nearest sample is within tau / 2, so d_min >= d_sample -
+//   K tau^2 / 8: samples with d >= m + K tau^2 / 8 give d(t) >= m.
+// The padding is the smaller of the two (sample_padding). Next to the start, whose distance d_0 is
+// data, the first sample asks for the smaller of v_b tau + 2 m - d_0 (first order) and
+// m + K (tau - t_0)^2 / 2 with t_0 = sqrt(2 (d_0 - m) / K) (second order), when that is more
+// (first_sample_clearance). The constraint functions below are <= the exact distance (boxes) or
+// equal to it (spheres, planes), so a sample that satisfies its constraint satisfies the bound.
 //
 // Units: metres, seconds.
 
@@ -25,7 +34,7 @@
 namespace armplan {
 
 // Continuous clearance with substeps = 0 (auto) uses the fewest samples per step that keep every
-// body's padding v_b dt / (2 M) at or below this.
+// (body, obstacle) pair's padding at or below this.
 inline constexpr double kAutoSubstepPaddingM = 0.02;
 inline constexpr int kMaxSubsteps = 64;
 // Largest number of clearance rows (steps x samples x bodies x obstacles) one NLP may have.
@@ -70,7 +79,19 @@ double certified_distance(const Obstacle& obstacle, double value);
 // between them plus |centre|).
 double body_speed_bound(const Arm& arm, const CollisionBody& body);
 
-// Samples per step for continuous clearance (settings.substeps, or the automatic choice).
+// Sum (rad/s) of the largest speeds of the joint rotations that turn the body.
+double body_turn_rate_bound(const Arm& arm, const CollisionBody& body);
+
+// The clearance (m) a sample of `body` against `obstacle` must keep beyond the margin when samples
+// are tau_s apart, so that the motion between samples keeps the margin (see the top of this file).
+double sample_padding(const Arm& arm, const CollisionBody& body, const Obstacle& obstacle, double tau_s);
+
+// The clearance (m) the first sample after the start must keep, given the start's clearance d0_m.
+double first_sample_clearance(const Arm& arm, const CollisionBody& body, const Obstacle& obstacle, double tau_s,
+                              double margin_m, double d0_m);
+
+// Samples per step for continuous clearance (settings.substeps, or the automatic choice: the fewest
+// that keep every pair's sample_padding <= kAutoSubstepPaddingM).
 int substeps_for(const Problem& problem);
 
 // The point every configuration keeps the body within `reach_m` of (the frame before its first
