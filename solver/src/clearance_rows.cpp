@@ -12,16 +12,60 @@ ClearanceRows make_clearance_rows(const Problem& problem, double margin_m) {
   rows.samples_per_step = rows.continuous ? rows.substeps : 1;
   rows.margin_m = margin_m;
   rows.dt_s = problem.dt_s;
-  const double tau = rows.continuous ? problem.dt_s / rows.substeps : 0.0;
+  const bool automatic = rows.continuous && problem.collision.substeps == 0;
   for (size_t b = 0; b < rows.bodies.size(); ++b) {
     const BodyReach reach = body_reach(problem.arm, rows.bodies[b]);
     for (size_t o = 0; o < problem.obstacles.size(); ++o) {
-      const double padding = rows.continuous ? sample_padding(problem.arm, rows.bodies[b], problem.obstacles[o], tau) : 0.0;
+      const CollisionBody& body = rows.bodies[b];
+      const Obstacle& obstacle = problem.obstacles[o];
+      int samples = rows.samples_per_step;
+      if (automatic) {
+        for (samples = 1; samples < rows.substeps; ++samples)
+          if (sample_padding(problem.arm, body, obstacle, problem.dt_s / samples) <= kAutoSubstepPaddingM) break;
+      }
+      const double padding = rows.continuous ? sample_padding(problem.arm, body, obstacle, problem.dt_s / samples) : 0.0;
       // Nothing within reach of the anchor comes closer than this (a signed distance is 1-Lipschitz).
-      const double closest = signed_distance(problem.obstacles[o], reach.anchor_m) - reach.reach_m - rows.bodies[b].radius_m;
+      const double closest = signed_distance(obstacle, reach.anchor_m) - reach.reach_m - body.radius_m;
       if (closest > margin_m + padding + 1e-9) continue;
       rows.pairs.push_back({static_cast<int>(b), static_cast<int>(o)});
       rows.padding_m.push_back(padding);
+      rows.pair_samples.push_back(samples);
+    }
+  }
+  if (automatic && !rows.pairs.empty()) {
+    // Every pair's samples must be grid points, so a pair takes the smallest divisor of the grid
+    // that is at least the count it needs: the grid (from the largest need up to kMaxSampleGrid)
+    // is the one with the fewest rows, the smallest of equals (the least common multiple of the
+    // needs when that fits, which costs nothing extra).
+    std::vector<int> needing(static_cast<size_t>(rows.substeps) + 1, 0);
+    for (const int m : rows.pair_samples) ++needing[static_cast<size_t>(m)];
+    auto round_up = [](int need, int grid) {
+      int d = need;
+      while (grid % d != 0) ++d;
+      return d;
+    };
+    int best_grid = rows.substeps;
+    long best_rows = -1;
+    for (int grid = rows.substeps; grid <= std::max(rows.substeps, kMaxSampleGrid); ++grid) {
+      long total = 0;
+      for (int m = 1; m <= rows.substeps; ++m) total += static_cast<long>(needing[static_cast<size_t>(m)]) * round_up(m, grid);
+      if (best_rows < 0 || total < best_rows) best_rows = total, best_grid = grid;
+    }
+    for (size_t p = 0; p < rows.pairs.size(); ++p) {
+      rows.pair_samples[p] = round_up(rows.pair_samples[p], best_grid);
+      rows.padding_m[p] = sample_padding(problem.arm, rows.bodies[static_cast<size_t>(rows.pairs[p].body)],
+                                         problem.obstacles[static_cast<size_t>(rows.pairs[p].obstacle)],
+                                         problem.dt_s / rows.pair_samples[p]);
+    }
+    rows.substeps = rows.samples_per_step = best_grid;
+  }
+  rows.pairs_at.assign(static_cast<size_t>(rows.samples_per_step), {});
+  for (int g = 0; g < rows.samples_per_step; ++g) {
+    rows.row_offset.push_back(rows.rows_in_step);
+    for (size_t p = 0; p < rows.pairs.size(); ++p) {
+      if ((g + 1) % (rows.samples_per_step / rows.pair_samples[p]) != 0) continue;
+      rows.pairs_at[static_cast<size_t>(g)].push_back(static_cast<int>(p));
+      ++rows.rows_in_step;
     }
   }
   return rows;
@@ -42,13 +86,13 @@ std::vector<double> pair_clearances(const Problem& problem, const ClearanceRows&
   return out;
 }
 
-double required_clearance(const Problem& problem, const ClearanceRows& rows, int pair, int step, int sample,
+double required_clearance(const Problem& problem, const ClearanceRows& rows, int pair, int step, int g,
                           const std::vector<double>& start_clearance) {
   const size_t p = static_cast<size_t>(pair);
-  if (!rows.continuous || step != 0 || sample != 0) return rows.margin_m + rows.padding_m[p];
+  if (!rows.continuous || step != 0 || !rows.first_sample(pair, g)) return rows.margin_m + rows.padding_m[p];
   const ClearancePair& which = rows.pairs[p];
   return first_sample_clearance(problem.arm, rows.bodies[static_cast<size_t>(which.body)],
-                                problem.obstacles[static_cast<size_t>(which.obstacle)], rows.dt_s / rows.substeps,
+                                problem.obstacles[static_cast<size_t>(which.obstacle)], rows.dt_s / rows.pair_samples[p],
                                 rows.margin_m, start_clearance[p]);
 }
 

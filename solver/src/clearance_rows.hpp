@@ -9,6 +9,9 @@
 
 namespace armplan::detail {
 
+// Largest grid of sample points per step that the automatic per-pair sample counts may use.
+inline constexpr int kMaxSampleGrid = 120;
+
 struct ClearancePair {
   int body = 0;      // index into ClearanceRows::bodies
   int obstacle = 0;  // index into Problem::obstacles
@@ -19,15 +22,30 @@ struct ClearanceRows {
   // Pairs that some configuration could bring within their required clearance; the others can
   // never be active (the body stays within reach of its anchor) and get no rows.
   std::vector<ClearancePair> pairs;
-  std::vector<double> padding_m;  // per pair: sample_padding (0 at the steps only)
+  std::vector<double> padding_m;  // per pair: sample_padding at its own spacing (0 at the steps only)
+  // Per pair: its samples per step, a divisor of M. With the automatic choice each pair takes the
+  // fewest that keep its padding within kAutoSubstepPaddingM (slow spheres near the base need
+  // fewer than the wrist's); a pair with M_p samples is sampled at every (M / M_p)-th point.
+  std::vector<int> pair_samples;
   bool continuous = false;
-  int substeps = 0;            // continuous: M samples per step at s = 1/M .. 1
+  // continuous: M grid points per step at s = 1/M .. 1 (collision.substeps when given, else the
+  // grid that needs the fewest rows, see make_clearance_rows).
+  int substeps = 0;
   int samples_per_step = 1;    // 1 at the steps (s = 1), else M
   double margin_m = 0.0;
   double dt_s = 0.0;
+  // Rows of one step, grid point by grid point: the pairs sampled at grid point g are
+  // pairs_at[g] (in pair order), their rows start at row_offset[g] within the step.
+  std::vector<std::vector<int>> pairs_at;
+  std::vector<int> row_offset;
+  int rows_in_step = 0;
 
-  int rows_per_step() const { return samples_per_step * static_cast<int>(pairs.size()); }
+  int rows_per_step() const { return rows_in_step; }
   double fraction(int sample) const { return continuous ? (sample + 1.0) / substeps : 1.0; }
+  // True when grid point g is pair p's first sample of a step (next to the start, in step 0).
+  bool first_sample(int pair, int g) const {
+    return !continuous || g + 1 == substeps / pair_samples[static_cast<size_t>(pair)];
+  }
 };
 
 ClearanceRows make_clearance_rows(const Problem& problem, double margin_m);
@@ -35,9 +53,10 @@ ClearanceRows make_clearance_rows(const Problem& problem, double margin_m);
 // Clearance (m, surface to surface) of every pair at a configuration.
 std::vector<double> pair_clearances(const Problem& problem, const ClearanceRows& rows, const std::vector<double>& q);
 
-// Clearance pair p must keep at `sample` of step `step`: margin + padding, and next to the start
-// (step 0, first sample, continuous) first_sample_clearance with d_0 = start_clearance[p].
-double required_clearance(const Problem& problem, const ClearanceRows& rows, int pair, int step, int sample,
+// Clearance pair p must keep at grid point g of step `step`: margin + padding, and next to the
+// start (step 0, the pair's first sample, continuous) first_sample_clearance with
+// d_0 = start_clearance[p].
+double required_clearance(const Problem& problem, const ClearanceRows& rows, int pair, int step, int g,
                           const std::vector<double>& start_clearance);
 
 }  // namespace armplan::detail

@@ -45,14 +45,15 @@ void ShootingNlp::set_start(const std::vector<double>& start_rad) {
   constant_cost_ = e0.dot(running_weight_.cwiseProduct(e0));
   // Only the first sample next to the start depends on it; every other bound is the same each solve.
   start_clearance_ = pair_clearances(*problem_, rows_, start_);
-  const int pairs = static_cast<int>(rows_.pairs.size());
+  const int per_step = rows_.rows_per_step();
   for (int k = 0; k < steps_; ++k) {
-    for (int j = 0; j < rows_.samples_per_step; ++j) {
-      for (int p = 0; p < pairs; ++p) {
-        const ClearancePair& pair = rows_.pairs[static_cast<size_t>(p)];
+    for (int g = 0; g < rows_.samples_per_step; ++g) {
+      const std::vector<int>& at = rows_.pairs_at[static_cast<size_t>(g)];
+      for (size_t i = 0; i < at.size(); ++i) {
+        const ClearancePair& pair = rows_.pairs[static_cast<size_t>(at[i])];
         const double required = rows_.bodies[static_cast<size_t>(pair.body)].radius_m +
-                                required_clearance(*problem_, rows_, p, k, j, start_clearance_);
-        row_bound_[static_cast<size_t>((k * rows_.samples_per_step + j) * pairs + p)] =
+                                required_clearance(*problem_, rows_, at[i], k, g, start_clearance_);
+        row_bound_[static_cast<size_t>(k * per_step + rows_.row_offset[static_cast<size_t>(g)]) + i] =
             constraint_lower_bound(problem_->obstacles[static_cast<size_t>(pair.obstacle)], required);
       }
     }
@@ -153,17 +154,19 @@ void ShootingNlp::update_kinematics(const Ipopt::Number* x) {
     jacobian_[static_cast<size_t>(k)] = kin.jacobian;
   }
   if (rows_.pairs.empty()) return;
-  const int pairs = static_cast<int>(rows_.pairs.size());
+  const int per_step = rows_.rows_per_step();
   for (int k = 0; k < steps_; ++k) {
     for (int j = 0; j < rows_.samples_per_step; ++j) {
+      const std::vector<int>& at = rows_.pairs_at[static_cast<size_t>(j)];
+      if (at.empty()) continue;
       double sigma = 0.0;
       const JointVector q = sample_configuration(x, k, j, sigma);
       bool walked = false;
       int last_body = -1;
       Eigen::Vector3d p;
       Jacobian jac;
-      for (int r = 0; r < pairs; ++r) {
-        const ClearancePair& pair = rows_.pairs[static_cast<size_t>(r)];
+      for (size_t r = 0; r < at.size(); ++r) {
+        const ClearancePair& pair = rows_.pairs[static_cast<size_t>(at[r])];
         if (pair.body != last_body) {
           last_body = pair.body;
           if (!rows_.continuous && is_end_effector_point(pair.body)) {
@@ -177,7 +180,7 @@ void ShootingNlp::update_kinematics(const Ipopt::Number* x) {
           }
         }
         const ConstraintFunction f = constraint_function(problem_->obstacles[static_cast<size_t>(pair.obstacle)], p);
-        const size_t row = static_cast<size_t>((k * rows_.samples_per_step + j) * pairs + r);
+        const size_t row = static_cast<size_t>(k * per_step + rows_.row_offset[static_cast<size_t>(j)]) + r;
         row_value_[row] = f.value;
         row_gradient_[row] = jac.transpose() * f.gradient;
       }
@@ -254,23 +257,25 @@ bool ShootingNlp::eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, I
     return true;
   }
   if (new_x) update_kinematics(x);
-  const int pairs = static_cast<int>(rows_.pairs.size());
   for (int k = 0; k < steps_; ++k) {
     for (int j = 0; j < n_; ++j) {
       values[e++] = 1.0;
       values[e++] = -problem_->dt_s;
       if (k > 0) values[e++] = -1.0;
     }
-    for (int r = 0; r < per_step; ++r) {
-      const JointVector& grad = row_gradient_[static_cast<size_t>(k * per_step + r)];
-      if (!rows_.continuous) {
-        for (int j = 0; j < n_; ++j) values[e++] = grad[j];
-        continue;
+    int r = 0;
+    for (int g = 0; g < rows_.samples_per_step; ++g) {
+      const double sigma = rows_.fraction(g) * problem_->dt_s;
+      for (size_t i = 0; i < rows_.pairs_at[static_cast<size_t>(g)].size(); ++i, ++r) {
+        const JointVector& grad = row_gradient_[static_cast<size_t>(k * per_step + r)];
+        if (!rows_.continuous) {
+          for (int j = 0; j < n_; ++j) values[e++] = grad[j];
+          continue;
+        }
+        if (k > 0)
+          for (int j = 0; j < n_; ++j) values[e++] = grad[j];
+        for (int j = 0; j < n_; ++j) values[e++] = sigma * grad[j];
       }
-      const double sigma = rows_.fraction(pairs > 0 ? r / pairs : 0) * problem_->dt_s;
-      if (k > 0)
-        for (int j = 0; j < n_; ++j) values[e++] = grad[j];
-      for (int j = 0; j < n_; ++j) values[e++] = sigma * grad[j];
     }
   }
   return true;
@@ -300,7 +305,6 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
   }
   if (new_x) update_kinematics(x);
   const int pairs = static_cast<int>(rows_.pairs.size());
-  const int per_step = rows_.rows_per_step();
   // Half Hessians (the values written are 2 h) of the clearance rows, per block: h_x[k] on X_{k+1},
   // and along the motion h_a[k] on a_k and h_c[k] on (a_k, X_k).
   hessian_x_.assign(static_cast<size_t>(steps_), JointMatrix::Zero(n_, n_));
@@ -313,14 +317,17 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
   ee_metric_.assign(static_cast<size_t>(steps_), Eigen::Vector3d::Zero());
   ee_contraction_.assign(static_cast<size_t>(steps_), Eigen::Vector3d::Zero());
   for (int k = 0; k < steps_ && pairs > 0; ++k) {
-    const Ipopt::Number* lam = lambda + k * stage_rows_ + n_;
     for (int j = 0; j < rows_.samples_per_step; ++j) {
+      const std::vector<int>& at = rows_.pairs_at[static_cast<size_t>(j)];
+      if (at.empty()) continue;
+      const Ipopt::Number* lam = lambda + k * stage_rows_ + n_ + rows_.row_offset[static_cast<size_t>(j)];
       double sigma = 0.0;
       const JointVector q = sample_configuration(x, k, j, sigma);
       bool walked = false;
       JointMatrix h = JointMatrix::Zero(n_, n_);
-      for (int r = 0; r < pairs;) {
-        const int body = rows_.pairs[static_cast<size_t>(r)].body;
+      const size_t count = at.size();
+      for (size_t r = 0; r < count;) {
+        const int body = rows_.pairs[static_cast<size_t>(at[r])].body;
         const bool ee_at_step = !rows_.continuous && is_end_effector_point(body);
         const CollisionBody& b = rows_.bodies[static_cast<size_t>(body)];
         Eigen::Vector3d p;
@@ -333,9 +340,9 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
         Eigen::Vector3d weighted_gradient = Eigen::Vector3d::Zero();
         Eigen::Matrix3d weighted_hessian = Eigen::Matrix3d::Zero();
         bool sphere_only = true;
-        for (; r < pairs && rows_.pairs[static_cast<size_t>(r)].body == body; ++r) {
-          const Obstacle& o = problem_->obstacles[static_cast<size_t>(rows_.pairs[static_cast<size_t>(r)].obstacle)];
-          const double l = lam[j * pairs + r];
+        for (; r < count && rows_.pairs[static_cast<size_t>(at[r])].body == body; ++r) {
+          const Obstacle& o = problem_->obstacles[static_cast<size_t>(rows_.pairs[static_cast<size_t>(at[r])].obstacle)];
+          const double l = lam[r];
           if (ee_at_step && o.kind == Obstacle::Kind::sphere) {
             // As before this NLP knew other bodies: metric += lambda, contraction += lambda (p - c).
             ee_metric_[static_cast<size_t>(k)].array() += l;
@@ -362,7 +369,6 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
       hessian_c_[static_cast<size_t>(k)] += sigma * h;
     }
   }
-  static_cast<void>(per_step);
   for (int k = 0; k < steps_; ++k) {
     if (rows_.continuous) {
       const JointMatrix& ha = hessian_a_[static_cast<size_t>(k)];

@@ -85,15 +85,17 @@ std::optional<ConstraintViolation> worst_violation(const Problem& problem, const
     }
     if (pairs == 0) continue;
     const Eigen::Map<const Eigen::VectorXd> from(x_prev, n), control(a, n), to(x, n);
-    for (int s = 0; s < rows.samples_per_step; ++s) {
-      const JointVector q = rows.continuous ? JointVector(from + rows.fraction(s) * problem.dt_s * control) : JointVector(to);
+    for (int g = 0; g < rows.samples_per_step; ++g) {
+      const std::vector<int>& at = rows.pairs_at[static_cast<size_t>(g)];
+      if (at.empty()) continue;
+      const JointVector q = rows.continuous ? JointVector(from + rows.fraction(g) * problem.dt_s * control) : JointVector(to);
       walk_chain_poses(arm.chain, q, poses);
-      for (int p = 0; p < pairs; ++p) {
+      for (const int p : at) {
         const ClearancePair& pair = rows.pairs[static_cast<size_t>(p)];
         const CollisionBody& b = rows.bodies[static_cast<size_t>(pair.body)];
         const double d = signed_distance(problem.obstacles[static_cast<size_t>(pair.obstacle)],
                                          point_position(poses, b.frame, b.center_m)) - b.radius_m;
-        consider("obstacle", k + 1, pair.obstacle, required_clearance(problem, rows, p, k, s, start_clearance) - d, b.sphere);
+        consider("obstacle", k + 1, pair.obstacle, required_clearance(problem, rows, p, k, g, start_clearance) - d, b.sphere);
       }
     }
   }

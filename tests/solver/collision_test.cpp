@@ -3,6 +3,7 @@
 // finite differences of its own values, refusals, and the seed's formulation reproducing the seed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "armplan/solver/collision.hpp"
@@ -150,12 +151,14 @@ TEST(SpeedBound, NoSampledMotionIsFaster) {
 // Every Jacobian and Hessian entry of the NLP against central differences of its own values, for
 // the whole arm along the motion and at the steps, with every obstacle kind.
 TEST(ShootingNlp, DerivativesAgreeWithFiniteDifferences) {
+  // substeps 0: the automatic choice, where pairs take different numbers of samples per step.
+  for (const int substeps : {3, 0}) {
   for (const bool continuous : {true, false}) {
     for (const CollisionModel model : {CollisionModel::arm, CollisionModel::end_effector}) {
       PlanRequest r = testing::seed_request(Method::direct);
       r.problem.obstacles = obstacle_kinds();
       r.problem.obstacles[0].center_m = {0.55, -0.29, 0.86};
-      r.problem.collision = {model, continuous, 3};
+      r.problem.collision = {model, continuous, substeps};
       r.problem.start_rad = {0.2, -0.3, -0.4};
       detail::ShootingNlp nlp;
       const int steps = 4;
@@ -164,6 +167,11 @@ TEST(ShootingNlp, DerivativesAgreeWithFiniteDifferences) {
       Ipopt::TNLP::IndexStyleEnum style;
       nlp.get_nlp_info(nv, m, nnz_j, nnz_h, style);
       ASSERT_GT(m, steps * 3) << "clearance rows expected";
+      const std::vector<int>& samples = nlp.clearance_rows().pair_samples;
+      if (substeps == 0 && continuous && model == CollisionModel::arm) {
+        EXPECT_NE(*std::min_element(samples.begin(), samples.end()), *std::max_element(samples.begin(), samples.end()))
+            << "the automatic choice should mix sample counts here";
+      }
       std::mt19937_64 rng(3);
       std::uniform_real_distribution<double> u(-0.8, 0.8);
       std::vector<double> x(static_cast<size_t>(nv)), lambda(static_cast<size_t>(m));
@@ -209,6 +217,7 @@ TEST(ShootingNlp, DerivativesAgreeWithFiniteDifferences) {
             << "Hessian column " << v << " continuous " << continuous;
       }
     }
+  }
   }
 }
 
