@@ -17,9 +17,10 @@ namespace {
 
 constexpr int kStages = 26;
 
-void factorise(benchmark::State& state, bool leaf_chains) {
+void factorise(benchmark::State& state, bool leaf_chains, bool all_active = false) {
   const int rows = static_cast<int>(state.range(0));
-  const testing::InequalityKkt k = testing::inequality_kkt(kStages, rows, 7);
+  const testing::InequalityKkt k =
+      all_active ? testing::inequality_kkt(kStages, rows, 7, 4.0, rows) : testing::inequality_kkt(kStages, rows, 7);
   const Coordinates pattern{k.n, k.nz(), k.irn.data(), k.jcn.data(), 1};
   const std::vector<int> order = leaf_chains ? elimination_order(pattern) : rcm_order(pattern);
   const SymbolicEstimate est = estimate(pattern, order);
@@ -54,6 +55,13 @@ void factorise(benchmark::State& state, bool leaf_chains) {
 
 void BM_LeafChains(benchmark::State& state) { factorise(state, true); }
 BENCHMARK(BM_LeafChains)->Name("kkt/factorise_rows_per_stage")->Arg(10)->Arg(100)->Arg(1000)
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Every row active (Sigma_s in [1, 1e4]): as in the barrier's middle iterations of the seed, where
+// half a stage's rows or more fail the 1x1 test after their slack and wait, delayed, for the x
+// they touch; the front grows with the rows, and most of the work is re-testing those pivots.
+void BM_ActiveRows(benchmark::State& state) { factorise(state, true, true); }
+BENCHMARK(BM_ActiveRows)->Name("kkt/factorise_active_rows_per_stage")->Arg(10)->Arg(50)
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Rcm(benchmark::State& state) { factorise(state, false); }

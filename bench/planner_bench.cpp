@@ -74,8 +74,9 @@ void BM_MpcSeedFormulation(benchmark::State& state) {
 }
 BENCHMARK(BM_MpcSeedFormulation)->Name("mpc/seed_formulation")->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// Time per Ipopt iteration against the number of clearance rows: spheres of 5 cm placed around the
-// seed's path (obstacles 1, 5, 20, 50) and horizons T = 5, 10, 20 s, from zero controls.
+// Time per Ipopt iteration against the number of clearance rows: 1, 5, 20 or 50 spheres of 5 cm on
+// a ring around the arm, within its reach (so that their rows stay) but out of the seed's way, and
+// horizons T = 5, 10, 15 s, from zero controls.
 void BM_ClearanceRows(benchmark::State& state) {
   PlanRequest r = testing::seed_request(Method::direct);
   r.solver.starting_strategy = StartingStrategy::zero_controls;
@@ -88,7 +89,7 @@ void BM_ClearanceRows(benchmark::State& state) {
   }
   bench::run_direct(state, r);
 }
-BENCHMARK(BM_ClearanceRows)->Name("direct/clearance_rows")->ArgsProduct({{1, 5, 20, 50}, {5, 10, 20}})
+BENCHMARK(BM_ClearanceRows)->Name("direct/clearance_rows")->ArgsProduct({{1, 5, 20, 50}, {5, 10, 15}})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Kinematics(benchmark::State& state) {

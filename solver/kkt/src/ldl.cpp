@@ -281,8 +281,19 @@ class Factoriser {
     if (std::fabs(b) <= ztol_) return false;
     const double det = a * d - b * b;
     if (!(std::fabs(det) > kDetRelative * std::max(std::fabs(a * d), b * b))) return false;
-    const double gc = column_max(c, j), gj = column_max(j, c);
+    // gc = max |F(k, c)| over k != c, j: g unless b is that maximum (exactly the full scan's value).
+    double gc = g;
+    if (!(std::fabs(b) < g)) {
+      gc = 0.0;
+      for (int r = 0; r < m; ++r)
+        if (rows[r] != j) gc = std::max(gc, std::fabs(cc[rows[r]]));
+    }
     const double lim = std::fabs(det);
+    // The test below with gj = 0: rounding is monotonic, so failing this fails the test, and the
+    // partner's column need not be scanned (a delayed pivot is re-tested after every change to
+    // its column: in a wide front most of the work is these failing tests).
+    if (!(u_ * (std::fabs(d) * gc) <= lim && u_ * (std::fabs(b) * gc) <= lim)) return false;
+    const double gj = column_max(j, c);
     if (u_ * (std::fabs(d) * gc + std::fabs(b) * gj) <= lim && u_ * (std::fabs(b) * gc + std::fabs(a) * gj) <= lim) {
       pivot2(c, j, p);
       return true;
