@@ -147,6 +147,9 @@ def long_direct(source, time_limit_ms):
     req = example(source, "seed-direct.json")
     req["direct"]["terminal_time"] = 199.8
     req["solver"] = {"time_limit_ms": time_limit_ms, "starting_strategy": "zero_controls"}
+    # The seed's formulation: the whole arm's 1000 steps take longer to set up (under TSan) than
+    # the worker's grace beyond its deadline, and a 504 from inside the solve is under test.
+    req["collision"] = {"model": "end_effector", "continuous": False}
     return req
 
 

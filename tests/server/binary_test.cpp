@@ -103,7 +103,9 @@ TEST(ServerBinary, ServesAndDrainsOnSigterm) {
     }
   }
   ASSERT_GT(port, 0) << "no listening line";
-  const json request = example("seed-mpc.json");
+  // The seed's formulation: draining is under test, and three whole-arm rollouts under TSan take
+  // longer than the 30 s drain timeout.
+  const json request = example("seed-formulation-mpc.json");
   std::vector<std::future<httplib::Result>> answers;
   for (int i = 0; i < 3; ++i) {
     answers.push_back(std::async(std::launch::async, [&, i] {
