@@ -34,8 +34,9 @@ struct CollisionSettings {
   // true: clearance holds for every t of the executed motion (joints linear in t between steps);
   // false: at the steps X_1..X_K only (the seed's).
   bool continuous = true;
-  // Continuous only: samples per step at which the padded constraints are posed; 0 chooses the
-  // fewest that keep every body's padding <= kAutoSubstepPaddingM (see collision.hpp).
+  // Continuous only: samples per step at which the padded constraints are posed, for every
+  // (body, obstacle) pair; 0 lets each pair take the fewest that keep its padding
+  // <= kAutoSubstepPaddingM (see collision.hpp and solver/src/clearance_rows.hpp).
   int substeps = 0;
 };
 
