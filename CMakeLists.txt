@@ -34,7 +34,7 @@ endfunction()
 
 # Ipopt allocates and frees its small vectors and cached results at every iteration: with glibc's
 # malloc that is a fifth of a warm MPC step's instructions. tcmalloc (Debian's libtcmalloc-minimal4)
-# takes 14% off them (README, "Performance"). Linked by file name (the runtime package has no
+# takes 14% off them (docs/performance.md). Linked by file name (the runtime package has no
 # unversioned .so) and --no-as-needed, as nothing references it by symbol.
 if(ARMPLAN_TCMALLOC)
   find_library(ARMPLAN_TCMALLOC_LIBRARY NAMES libtcmalloc_minimal.so.4 tcmalloc_minimal)

@@ -1,6 +1,6 @@
 #pragma once
 // The loops the solver benchmarks share: one Planner reused across iterations (as a server worker
-// reuses its own), and the counters every table in the README reads.
+// reuses its own), and the counters every table in docs/performance.md reads.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -11,7 +11,7 @@
 
 namespace armplan::bench {
 
-// The upper median (of an even count, the larger middle value), as every table in the README reads.
+// The upper median (of an even count, the larger middle value), as every table in docs/performance.md reads.
 inline double median_of(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());

@@ -16,7 +16,7 @@ namespace {
 using namespace armplan;
 
 // The study's scenarios: spheres nearer the middle of the way and less scattered than the
-// property tests' (kept as they were when the figures in the README were taken).
+// property tests' (kept as they were when the figures in docs/performance.md were taken).
 PlanRequest scenario(std::mt19937_64& rng) { return testing::random_puma_request(rng, Method::direct, {0.25, 0.5, 0.1}); }
 
 }  // namespace

@@ -1,7 +1,7 @@
 // armplan-worker: one planning process of the server's pool. It owns one Planner (its Ipopt
 // application and NLP structures) and answers plan frames on fd 3 until the server closes it.
 //
-// Why a process and not a thread (README, "Design"): a process contains a crash -- the server
+// Why a process and not a thread (docs/design.md): a process contains a crash -- the server
 // answers that one request and respawns -- and Debian's MUMPS, the fallback linear solver, is not
 // reentrant.
 #include <signal.h>

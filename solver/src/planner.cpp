@@ -223,7 +223,7 @@ struct Planner::Impl {
     } else {
       o->SetStringValue("linear_solver", "mumps");
     }
-    // Measured with callgrind (README, "Performance"): PORD ordering and no forced refinement
+    // Measured with callgrind (docs/performance.md): PORD ordering and no forced refinement
     // step take a third off the instructions per solve, with the same iterates and optimum. The
     // adaptive barrier update saved iterations on the seed but lost its way on long horizons.
     o->SetIntegerValue("mumps_pivot_order", 4);
@@ -239,7 +239,7 @@ struct Planner::Impl {
       // A shifted optimum is close to the next one, so a warm step starts at the barrier parameter
       // it must end at: the monotone update never lets mu fall below min(tol, compl_inf_tol) / 11
       // (compl_inf_tol: 1e-4 by default), and a step converges once mu is there. Measured on the
-      // seed's 142 warm steps (README, "MPC: warm starts"): 2.16 Ipopt iterations a step from
+      // seed's 142 warm steps (docs/performance.md, "MPC: warm starts"): 2.16 Ipopt iterations a step from
       // mu_init 1e-6, 1.30 from tol/10, same steps and cost; no lower clamp (at tol 1e-12 one at
       // 1e-11 took 3.10 a step against 2.15). tolerance > 0 is a precondition of every request.
       o->SetNumericValue("mu_init", std::min(s.tolerance, kComplementarityTolerance) / 10.0);

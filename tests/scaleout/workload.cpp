@@ -27,7 +27,7 @@ void make_cheap(PlanRequest& r) {
     r.solver.max_starts = 1;  // the nearest IK path only (13 iterations on the seed instead of 77)
   } else {
     r.mpc.horizon = 6;
-    r.mpc.terminal_weight = 1.0;  // reaches in far fewer steps (README: seed 143 -> 45 steps)
+    r.mpc.terminal_weight = 1.0;  // reaches in far fewer steps (docs/performance.md: seed 143 -> 45 steps)
     r.mpc.stop_distance_m = 0.005;
     r.mpc.max_steps = 80;         // step_limit is a plan too
     r.solver.max_starts = 1;
