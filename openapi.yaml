@@ -842,7 +842,7 @@ components:
         solver:
           type: object
           additionalProperties: false
-          required: [iterations, status, starts, chosen_start, linear_solver, linear_solver_fallbacks]
+          required: [iterations, status, starts, chosen_start, linear_solver, linear_solver_fallbacks, solves]
           properties:
             iterations:
               description: Total Ipopt iterations (all starts, all steps).
@@ -854,6 +854,13 @@ components:
               enum: [armplan_ldl, mumps]
             linear_solver_fallbacks:
               description: Ipopt solves repeated with mumps because armplan_ldl's step computation broke down (normally 0).
+              type: integer
+              minimum: 0
+            solves:
+              description: >-
+                Ipopt solves in all: one per start and per mpc step, plus re-solves after screening (a solve that
+                posed only the clearance rows near the motion and whose solution broke one left out is solved
+                again with it) and mpc steps retried from scratch. Repeats with mumps are linear_solver_fallbacks.
               type: integer
               minimum: 0
             status:

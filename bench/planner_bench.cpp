@@ -69,6 +69,22 @@ void BM_DirectSeedFormulation(benchmark::State& state) {
 }
 BENCHMARK(BM_DirectSeedFormulation)->Name("direct/seed_formulation")->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The default formulation with every clearance row posed (no screening): what screening buys.
+void BM_DirectSeedEveryRow(benchmark::State& state) {
+  PlanRequest r = testing::seed_request(Method::direct);
+  r.solver.max_starts = 1;
+  r.solver.screen_clearance_rows = false;
+  bench::run_direct(state, r);
+}
+BENCHMARK(BM_DirectSeedEveryRow)->Name("direct/seed_every_row")->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_MpcSeedEveryRow(benchmark::State& state) {
+  PlanRequest r = testing::seed_request(Method::mpc);
+  r.solver.screen_clearance_rows = false;
+  bench::run_mpc(state, r);
+}
+BENCHMARK(BM_MpcSeedEveryRow)->Name("mpc/seed_every_row")->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_MpcSeedFormulation(benchmark::State& state) {
   bench::run_mpc(state, testing::with_seed_formulation(testing::seed_request(Method::mpc)));
 }
@@ -81,6 +97,7 @@ void BM_ClearanceRows(benchmark::State& state) {
   PlanRequest r = testing::seed_request(Method::direct);
   r.solver.starting_strategy = StartingStrategy::zero_controls;
   r.direct.terminal_time_s = static_cast<double>(state.range(1));
+  r.solver.screen_clearance_rows = false;  // every row posed: this measures the KKT's growth in rows
   r.problem.obstacles.clear();
   const int count = static_cast<int>(state.range(0));
   for (int i = 0; i < count; ++i) {

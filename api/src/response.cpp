@@ -212,7 +212,8 @@ nlohmann::json serialize_plan(const PlanResult& r, const Problem& problem) {
                  {"starts", std::move(starts)},
                  {"chosen_start", r.chosen_start >= 0 ? json(r.chosen_start) : json(nullptr)},
                  {"linear_solver", armplan::to_string(r.linear_solver)},
-                 {"linear_solver_fallbacks", r.linear_solver_fallbacks}};
+                 {"linear_solver_fallbacks", r.linear_solver_fallbacks},
+                 {"solves", r.solves}};
   if (mpc) solver["step_iterations"] = r.step_iterations;
   out["solver"] = std::move(solver);
 
@@ -275,10 +276,10 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSett
     const json& solver = required_member(body, "", "solver");
     if (mpc) {
       expect_object(solver, "/solver", {"iterations", "status", "step_iterations", "starts", "chosen_start",
-                                        "linear_solver", "linear_solver_fallbacks"});
+                                        "linear_solver", "linear_solver_fallbacks", "solves"});
     } else {
       expect_object(solver, "/solver", {"iterations", "status", "starts", "chosen_start", "linear_solver",
-                                        "linear_solver_fallbacks"});
+                                        "linear_solver_fallbacks", "solves"});
     }
     r.linear_solver = read_enum(required_member(solver, "/solver", "linear_solver"), "/solver/linear_solver",
                                 {"armplan_ldl", "mumps"}) == 0
@@ -287,6 +288,7 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSett
     r.linear_solver_fallbacks = read_integer(required_member(solver, "/solver", "linear_solver_fallbacks"),
                                              "/solver/linear_solver_fallbacks", 0, kMaxInt);
     r.iterations = read_integer(required_member(solver, "/solver", "iterations"), "/solver/iterations", 0, kMaxInt);
+    r.solves = read_integer(required_member(solver, "/solver", "solves"), "/solver/solves", 0, kMaxInt);
     r.ipopt_status = read_string(required_member(solver, "/solver", "status"), "/solver/status");
     const json& starts = required_member(solver, "/solver", "starts");
     require_array(starts, "/solver/starts");

@@ -1,6 +1,7 @@
 #include "clearance_rows.hpp"
 
 #include <algorithm>
+#include <functional>
 
 namespace armplan::detail {
 
@@ -94,6 +95,45 @@ double required_clearance(const Problem& problem, const ClearanceRows& rows, int
   return first_sample_clearance(problem.arm, rows.bodies[static_cast<size_t>(which.body)],
                                 problem.obstacles[static_cast<size_t>(which.obstacle)], rows.dt_s / rows.pair_samples[p],
                                 rows.margin_m, start_clearance[p]);
+}
+
+namespace {
+
+// Poses (k, p) where `near` is true; with uniform_in_time, pair p in every step when in any.
+void pose_where(const ClearanceRows& rows, size_t steps, bool uniform_in_time, std::vector<char>& posed,
+                const std::function<bool(size_t)>& near) {
+  const size_t pairs = rows.pairs.size();
+  for (size_t p = 0; p < pairs; ++p) {
+    bool any = false;
+    for (size_t k = 0; k < steps; ++k) {
+      if (!near(k * pairs + p)) continue;
+      posed[k * pairs + p] = 1;
+      any = true;
+    }
+    if (uniform_in_time && any)
+      for (size_t k = 0; k < steps; ++k) posed[k * pairs + p] = 1;
+  }
+}
+
+}  // namespace
+
+std::vector<char> screened_rows(const ClearanceRows& rows, const std::vector<double>& slack, bool uniform_in_time) {
+  std::vector<char> posed(slack.size(), 0);
+  if (rows.pairs.empty()) return posed;
+  pose_where(rows, slack.size() / rows.pairs.size(), uniform_in_time, posed,
+             [&](size_t i) { return slack[i] < kScreenSlackM; });
+  return posed;
+}
+
+bool pose_broken(const ClearanceRows& rows, const std::vector<double>& slack, bool uniform_in_time,
+                 std::vector<char>& posed) {
+  constexpr double kBrokenM = 1e-6;  // the planner's feasibility tolerance
+  bool broken = false;
+  for (size_t i = 0; i < slack.size(); ++i) broken = broken || (!posed[i] && slack[i] < -kBrokenM);
+  if (!broken) return false;
+  pose_where(rows, slack.size() / rows.pairs.size(), uniform_in_time, posed,
+             [&](size_t i) { return !posed[i] && slack[i] < kKeepSlackM; });
+  return true;
 }
 
 }  // namespace armplan::detail

@@ -59,4 +59,29 @@ std::vector<double> pair_clearances(const Problem& problem, const ClearanceRows&
 double required_clearance(const Problem& problem, const ClearanceRows& rows, int pair, int step, int g,
                           const std::vector<double>& start_clearance);
 
+// Screening. Most clearance rows never bind: a sphere far from an obstacle throughout a step
+// cannot touch it there. The planner poses a row of pair p in step k (all of the pair's samples in
+// the step) only where the guess brings the pair within kScreenSlackM of its required clearance
+// (slack = clearance - required, pair_slacks in trajectory.hpp); after the solve it evaluates
+// every row left out at the solution, and while one is broken, poses those within kKeepSlackM and
+// solves again from there. A plan is thus feasible for every row, posed or not, which is the
+// guarantee of collision.hpp; screening changes the work, not the answer's safety (nor, when no
+// row left out binds, the optimum: a point feasible for all rows that is optimal for fewer is
+// optimal for all). Masks are steps x pairs, index k * pairs + p.
+//
+// Chosen on the seed (docs/performance.md, "Screened rows"): rows broken by the first solve are
+// few when the guess's near rows are posed; wider thresholds pose more rows than the second
+// solve costs.
+inline constexpr double kScreenSlackM = 0.02;
+inline constexpr double kKeepSlackM = 0.02;
+
+// The rows to pose for a guess with these slacks. `uniform_in_time`: a pair near in any step is
+// posed in every step (an MPC horizon keeps one layout as it shifts).
+std::vector<char> screened_rows(const ClearanceRows& rows, const std::vector<double>& slack, bool uniform_in_time);
+
+// Given the slacks of a solution posed with `posed`: false when no row left out is broken (beyond
+// 1e-6 m); else true, with every row left out within kKeepSlackM posed.
+bool pose_broken(const ClearanceRows& rows, const std::vector<double>& slack, bool uniform_in_time,
+                 std::vector<char>& posed);
+
 }  // namespace armplan::detail

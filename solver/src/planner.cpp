@@ -135,6 +135,9 @@ constexpr double kIpoptConstraintViolation = 1e-8;
 // reach whatever tol is, and so a floor of the barrier parameter.
 constexpr double kComplementarityTolerance = 1e-4;
 
+// Solves of one screened plan (or MPC step) at most; the last poses every row.
+constexpr int kMaxScreenedSolves = 4;
+
 struct SolveOutcome {
   Ipopt::ApplicationReturnStatus ipopt = Ipopt::Internal_Error;
   PlanStatus status = PlanStatus::numerical_failure;
@@ -142,8 +145,14 @@ struct SolveOutcome {
   double solve_ms = 0.0;
   std::optional<ConstraintViolation> violation;
   int fallbacks = 0;  // solves repeated with MUMPS after armplan_ldl failed
+  int solves = 0;     // Ipopt solves (not counting those repeats)
   bool claimed_success_but_violated = false;
 };
+
+// How a solve starts. cold: Ipopt's own initialisation from the guess. shifted: an MPC step from
+// the previous step's shifted solution and multipliers. resumed: the same problem's last solution
+// and multipliers, with rows that it broke now posed (Impl::pose_broken_rows).
+enum class StartKind { cold, shifted, resumed };
 
 std::vector<std::vector<double>> controls_of(const std::vector<double>& z, int n, int steps) {
   std::vector<std::vector<double>> controls(static_cast<size_t>(steps));
@@ -178,10 +187,10 @@ struct Planner::Impl {
     double tolerance;
     int max_iterations;
     LinearSolver linear_solver;
-    bool warm;
+    StartKind start;
     bool operator==(const OptionsKey& o) const {
       return tolerance == o.tolerance && max_iterations == o.max_iterations && linear_solver == o.linear_solver &&
-             warm == o.warm;
+             start == o.start;
     }
   };
   std::optional<OptionsKey> options_set;
@@ -197,8 +206,8 @@ struct Planner::Impl {
     nlp = new detail::ShootingNlp();
   }
 
-  void set_options(const SolverSettings& s, LinearSolver linear_solver, bool warm) {
-    const OptionsKey key{s.tolerance, s.max_iterations, linear_solver, warm};
+  void set_options(const SolverSettings& s, LinearSolver linear_solver, StartKind start) {
+    const OptionsKey key{s.tolerance, s.max_iterations, linear_solver, start};
     if (options_set && *options_set == key) return;
     options_set = key;
     // Options persist in a reused application: every solve sets all that it relies on.
@@ -229,20 +238,28 @@ struct Planner::Impl {
     o->SetIntegerValue("mumps_pivot_order", 4);
     o->SetIntegerValue("min_refinement_steps", 0);
     o->SetStringValue("mu_strategy", "monotone");
-    if (warm) {
+    // A warm start: Ipopt takes the given point and multipliers, pushed this far inside their bounds.
+    auto warm_start = [&](double push, double mu_init) {
       o->SetStringValue("warm_start_init_point", "yes");
-      o->SetNumericValue("warm_start_bound_push", 1e-6);
-      o->SetNumericValue("warm_start_bound_frac", 1e-6);
-      o->SetNumericValue("warm_start_slack_bound_push", 1e-6);
-      o->SetNumericValue("warm_start_slack_bound_frac", 1e-6);
-      o->SetNumericValue("warm_start_mult_bound_push", 1e-6);
+      for (const char* name : {"warm_start_bound_push", "warm_start_bound_frac", "warm_start_slack_bound_push",
+                               "warm_start_slack_bound_frac", "warm_start_mult_bound_push"})
+        o->SetNumericValue(name, push);
+      o->SetNumericValue("mu_init", mu_init);
+    };
+    if (start == StartKind::shifted) {
       // A shifted optimum is close to the next one, so a warm step starts at the barrier parameter
       // it must end at: the monotone update never lets mu fall below min(tol, compl_inf_tol) / 11
       // (compl_inf_tol: 1e-4 by default), and a step converges once mu is there. Measured on the
       // seed's 142 warm steps (docs/performance.md, "MPC: warm starts"): 2.16 Ipopt iterations a step from
       // mu_init 1e-6, 1.30 from tol/10, same steps and cost; no lower clamp (at tol 1e-12 one at
       // 1e-11 took 3.10 a step against 2.15). tolerance > 0 is a precondition of every request.
-      o->SetNumericValue("mu_init", std::min(s.tolerance, kComplementarityTolerance) / 10.0);
+      warm_start(1e-6, std::min(s.tolerance, kComplementarityTolerance) / 10.0);
+    } else if (start == StartKind::resumed) {
+      // The last solution breaks the rows just posed, so it is pushed further inside its bounds
+      // and restarts at a larger barrier parameter than a shifted step: measured on the seed
+      // (docs/performance.md, "Screened rows"), pushes of 1e-6 took 80 iterations in all against 46,
+      // and mu_init 1e-3 35 against 40 from zero controls.
+      warm_start(1e-2, 1e-3);
     } else {
       o->SetStringValue("warm_start_init_point", "no");
       o->SetNumericValue("mu_init", 0.1);
@@ -251,11 +268,12 @@ struct Planner::Impl {
 
   // One Ipopt solve with the given linear solver.
   SolveOutcome solve_with(const Problem& problem, const std::vector<double>& start, const SolverSettings& settings,
-                          LinearSolver linear_solver, Clock::time_point deadline, bool warm, bool reoptimize) {
+                          LinearSolver linear_solver, Clock::time_point deadline, StartKind start_kind,
+                          bool reoptimize) {
     SolveOutcome out;
     nlp->set_start(start);
     nlp->set_deadline(deadline);
-    set_options(settings, linear_solver, warm);
+    set_options(settings, linear_solver, start_kind);
     reoptimize = reoptimize && built_with == linear_solver;
     std::unique_lock<std::mutex> lock(mumps_lock(), std::defer_lock);
     if (linear_solver == LinearSolver::mumps) lock.lock();
@@ -269,8 +287,10 @@ struct Planner::Impl {
     out.iterations = IsValid(stats) ? stats->IterationCount() : 0;
     out.status = plan_status_of(out.ipopt, nlp->deadline_passed() || Clock::now() >= deadline);
     if (nlp->solution().size() == static_cast<size_t>(nlp->variable_count())) {
+      // The rows posed; those left out are screen()'s to check (they are not this solve's claim).
       out.violation = detail::worst_violation(problem, nlp->clearance_rows(), nlp->start_clearance(), start,
-                                              nlp->solution().data(), nlp->steps(), kFeasibilityTolerance);
+                                              nlp->solution().data(), nlp->steps(), kFeasibilityTolerance,
+                                              nlp->posed_pairs());
       // A solve that claims success but hands back a trajectory breaking the constraints is a failure.
       if (out.violation && is_plan(out.status)) {
         out.status = PlanStatus::numerical_failure;
@@ -285,18 +305,72 @@ struct Planner::Impl {
   // One Ipopt solve with the requested linear solver; when armplan_ldl's step computation broke
   // down, the same solve (same starting point, same duals) once more with MUMPS, counted.
   SolveOutcome solve(const Problem& problem, const std::vector<double>& start, const SolverSettings& settings,
-                     Clock::time_point deadline, bool warm, bool reoptimize) {
+                     Clock::time_point deadline, StartKind start_kind, bool reoptimize) {
     const LinearSolver wanted = effective_linear_solver(settings);
-    SolveOutcome out = solve_with(problem, start, settings, wanted, deadline, warm, reoptimize);
+    SolveOutcome out = solve_with(problem, start, settings, wanted, deadline, start_kind, reoptimize);
+    out.solves = 1;
     const bool broke_down = linear_solver_may_be_at_fault(out.ipopt) || out.claimed_success_but_violated;
     if (wanted != LinearSolver::armplan_ldl || !broke_down || out.status == PlanStatus::time_limit ||
         Clock::now() >= deadline)
       return out;
-    SolveOutcome again = solve_with(problem, start, settings, LinearSolver::mumps, deadline, warm, false);
+    SolveOutcome again = solve_with(problem, start, settings, LinearSolver::mumps, deadline, start_kind, false);
     again.iterations += out.iterations;
     again.solve_ms += out.solve_ms;
     again.fallbacks = out.fallbacks + 1;
+    again.solves = out.solves;
     return again;
+  }
+
+  // Clearance-row screening (clearance_rows.hpp, "Screening"): a cold solve from `guess` that
+  // poses only the rows the guess brings near (all of them unless settings.screen_clearance_rows),
+  // completed by pose_broken_rows. `uniform_in_time` poses a pair in every step or none, so that
+  // an MPC step's rows keep their layout when shifted.
+  SolveOutcome solve_screened(const Problem& problem, const std::vector<double>& start, int steps,
+                              const Eigen::Vector3d& terminal, const std::vector<double>& guess,
+                              const SolverSettings& settings, Clock::time_point deadline, bool uniform_in_time) {
+    nlp->configure(problem, steps, terminal, settings.obstacle_margin_m);
+    std::vector<char> posed;
+    // The seed's formulation poses every row: its plans stay the seed's, to the bit.
+    const bool seed_formulation =
+        problem.collision.model == CollisionModel::end_effector && !problem.collision.continuous;
+    if (settings.screen_clearance_rows && !seed_formulation) {
+      nlp->set_start(start);
+      posed = detail::screened_rows(nlp->clearance_rows(),
+                                    detail::pair_slacks(problem, nlp->clearance_rows(), nlp->start_clearance(), start,
+                                                        guess.data(), steps),
+                                    uniform_in_time);
+      nlp->configure(problem, steps, terminal, settings.obstacle_margin_m, posed);
+    }
+    nlp->set_initial_guess(guess);
+    const SolveOutcome out = solve(problem, start, settings, deadline, StartKind::cold, false);
+    return pose_broken_rows(problem, start, steps, terminal, settings, deadline, uniform_in_time, out);
+  }
+
+  // After a solve that left rows out: while its solution breaks one of them, poses the rows near
+  // breaking and resumes from that solution (the last of kMaxScreenedSolves with every row). So a
+  // plan holds every row, posed or not: the guarantee of posing them all.
+  SolveOutcome pose_broken_rows(const Problem& problem, const std::vector<double>& start, int steps,
+                                const Eigen::Vector3d& terminal, const SolverSettings& settings,
+                                Clock::time_point deadline, bool uniform_in_time, SolveOutcome out) {
+    std::vector<char> posed = nlp->posed_pairs();
+    for (int solves = 1; is_plan(out.status) && !posed.empty(); ++solves) {
+      const std::vector<double> slack = detail::pair_slacks(problem, nlp->clearance_rows(), nlp->start_clearance(),
+                                                            start, nlp->solution().data(), steps);
+      if (!detail::pose_broken(nlp->clearance_rows(), slack, uniform_in_time, posed)) break;
+      if (solves + 1 >= kMaxScreenedSolves) posed.clear();
+      const std::vector<double> guess = nlp->solution(), z_lower = nlp->z_lower(), z_upper = nlp->z_upper();
+      const std::vector<double> lambda = nlp->lambda_of_every_row();
+      nlp->configure(problem, steps, terminal, settings.obstacle_margin_m, posed);
+      nlp->set_initial_guess(guess);
+      nlp->set_initial_duals(z_lower, z_upper, nlp->lambda_of_posed_rows(lambda));
+      SolveOutcome next = solve(problem, start, settings, deadline, StartKind::resumed, false);
+      next.iterations += out.iterations;
+      next.solve_ms += out.solve_ms;
+      next.fallbacks += out.fallbacks;
+      next.solves += out.solves;
+      out = next;
+    }
+    return out;
   }
 
   PlanResult plan_direct(const PlanRequest& request, Clock::time_point t_begin, Clock::time_point deadline);
@@ -341,17 +415,18 @@ PlanResult Planner::Impl::plan_direct(const PlanRequest& request, Clock::time_po
   int total_iterations = 0;
   double total_solve_ms = 0.0;
   int total_fallbacks = 0;
+  int total_solves = 0;
   std::vector<StartReport> reports;
 
   const std::vector<detail::InitialGuess> guesses = detail::initial_guesses(
       problem, problem.start_rad, steps, request.solver.starting_strategy, request.solver.max_starts);
   for (size_t g = 0; g < guesses.size(); ++g) {
-    nlp->configure(problem, steps, terminal, request.solver.obstacle_margin_m);
-    nlp->set_initial_guess(guesses[g].z);
-    const SolveOutcome out = solve(problem, problem.start_rad, request.solver, deadline, false, false);
+    const SolveOutcome out =
+        solve_screened(problem, problem.start_rad, steps, terminal, guesses[g].z, request.solver, deadline, false);
     total_iterations += out.iterations;
     total_solve_ms += out.solve_ms;
     total_fallbacks += out.fallbacks;
+    total_solves += out.solves;
     StartReport report{guesses[g].name, out.status, ipopt_status_name(out.ipopt), out.iterations, 0.0, out.solve_ms};
     if (out.status == PlanStatus::time_limit) {
       reports.push_back(report);
@@ -363,6 +438,7 @@ PlanResult Planner::Impl::plan_direct(const PlanRequest& request, Clock::time_po
       r.iterations = total_iterations;
       r.solve_ms = total_solve_ms;
       r.linear_solver_fallbacks = total_fallbacks;
+      r.solves = total_solves;
       r.starts = reports;
       describe_failure(r, r.ipopt_status.c_str());
       r.total_ms = ms_since(t_begin);
@@ -397,6 +473,7 @@ PlanResult Planner::Impl::plan_direct(const PlanRequest& request, Clock::time_po
   best.iterations = total_iterations;
   best.solve_ms = total_solve_ms;
   best.linear_solver_fallbacks = total_fallbacks;
+  best.solves = total_solves;
   best.starts = std::move(reports);
   best.total_ms = ms_since(t_begin);
   return best;
@@ -420,13 +497,16 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
     return (end_effector_position(problem.arm.chain, v) - problem.target_m).norm();
   };
   bool reached = distance_of(state) < mpc.stop_distance_m;
-  // The adopted solution of the last step, primal and dual, to warm-start the next.
+  // The adopted solution of the last step, primal and dual (in the layout of every row), and the
+  // rows it posed, to warm-start the next.
   std::vector<double> previous_z, previous_zl, previous_zu, previous_lambda;
+  std::vector<char> previous_posed;
   auto adopt = [&]() {
     previous_z = nlp->solution();
     previous_zl = nlp->z_lower();
     previous_zu = nlp->z_upper();
-    previous_lambda = nlp->lambda();
+    previous_lambda = nlp->lambda_of_every_row();
+    previous_posed = nlp->posed_pairs();
   };
   const size_t stage_vars = static_cast<size_t>(2 * n);
   bool failed = false;
@@ -443,12 +523,11 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
       int step_iterations = 0;
       double step_ms = 0.0;
       for (size_t g = 0; g < guesses.size(); ++g) {
-        nlp->configure(problem, horizon, terminal, request.solver.obstacle_margin_m);
-        nlp->set_initial_guess(guesses[g].z);
-        SolveOutcome o = solve(problem, state, request.solver, deadline, false, false);
+        SolveOutcome o = solve_screened(problem, state, horizon, terminal, guesses[g].z, request.solver, deadline, true);
         step_iterations += o.iterations;
         step_ms += o.solve_ms;
         result.linear_solver_fallbacks += o.fallbacks;
+        result.solves += o.solves;
         double cost = 0.0;
         if (is_plan(o.status)) {
           PlanResult candidate;
@@ -470,20 +549,27 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
       out.iterations = step_iterations;
       out.solve_ms = step_ms;
     } else {
+      // The adopted solve's rows (a later start of step 0 may have configured others). Pairs are
+      // posed in every step of the horizon or none, so the shifted solution fits the same rows.
+      const bool same_rows = nlp->posed_pairs() == previous_posed;
+      if (!same_rows) nlp->configure(problem, horizon, terminal, request.solver.obstacle_margin_m, previous_posed);
       nlp->set_initial_guess(shifted(previous_z, stage_vars));
       const bool duals = mpc.warm_start_duals && !previous_lambda.empty();
       if (duals) {
         nlp->set_initial_duals(shifted(previous_zl, stage_vars), shifted(previous_zu, stage_vars),
-                               shifted(previous_lambda, static_cast<size_t>(nlp->stage_rows())));
+                               nlp->lambda_of_posed_rows(shifted(previous_lambda, static_cast<size_t>(nlp->stage_rows()))));
       }
-      out = solve(problem, state, request.solver, deadline, duals, true);
+      out = solve(problem, state, request.solver, deadline, duals ? StartKind::shifted : StartKind::cold, same_rows);
+      out = pose_broken_rows(problem, state, horizon, terminal, request.solver, deadline, true, out);
       result.linear_solver_fallbacks += out.fallbacks;
+      result.solves += out.solves;
       if (!is_plan(out.status) && out.status != PlanStatus::time_limit) {
         // A warm start that lost its way is retried once from scratch before the step is given up.
-        nlp->configure(problem, horizon, terminal, request.solver.obstacle_margin_m);
-        nlp->set_initial_guess(detail::zero_controls_guess(state, horizon).z);
-        const SolveOutcome cold = solve(problem, state, request.solver, deadline, false, false);
+        const SolveOutcome cold = solve_screened(problem, state, horizon, terminal,
+                                                 detail::zero_controls_guess(state, horizon).z, request.solver,
+                                                 deadline, true);
         result.linear_solver_fallbacks += cold.fallbacks;
+        result.solves += cold.solves;
         const int iterations = out.iterations + cold.iterations;
         const double ms = out.solve_ms + cold.solve_ms;
         out = cold;

@@ -8,22 +8,42 @@ constexpr double kInfinity = 2e19;  // Ipopt's default nlp_upper_bound_inf is 1e
 }
 
 bool ShootingNlp::configure(const Problem& problem, int steps, const Eigen::Vector3d& terminal_diagonal,
-                            double margin_m) {
+                            double margin_m, const std::vector<char>& posed) {
   const int n = problem.arm.joint_count();
   ClearanceRows rows = make_clearance_rows(problem, margin_m);
-  const int stage_rows = n + rows.rows_per_step();
-  const bool same_shape = n == n_ && steps == steps_ && stage_rows == stage_rows_ &&
-                          rows.continuous == rows_.continuous && rows.samples_per_step == rows_.samples_per_step;
+  const int pairs = static_cast<int>(rows.pairs.size());
+  const int per_step = rows.rows_per_step();
+  std::vector<std::vector<int>> selection(static_cast<size_t>(steps));
+  row_pair_.assign(static_cast<size_t>(per_step), 0);
+  row_grid_.assign(static_cast<size_t>(per_step), 0);
+  for (int g = 0; g < rows.samples_per_step; ++g) {
+    const std::vector<int>& at = rows.pairs_at[static_cast<size_t>(g)];
+    for (size_t i = 0; i < at.size(); ++i) {
+      const size_t r = static_cast<size_t>(rows.row_offset[static_cast<size_t>(g)]) + i;
+      row_pair_[r] = at[i];
+      row_grid_[r] = g;
+    }
+  }
+  for (int k = 0; k < steps; ++k) {
+    for (int r = 0; r < per_step; ++r) {
+      if (posed.empty() || posed[static_cast<size_t>(k * pairs + row_pair_[static_cast<size_t>(r)])])
+        selection[static_cast<size_t>(k)].push_back(r);
+    }
+  }
+  const bool same_shape = n == n_ && steps == steps_ && rows.continuous == rows_.continuous && selection == posed_;
   problem_ = &problem;
   n_ = n;
   steps_ = steps;
-  stage_rows_ = stage_rows;
   rows_ = std::move(rows);
+  posed_ = std::move(selection);
+  posed_mask_ = posed;
+  row_begin_.assign(static_cast<size_t>(steps) + 1, 0);
+  for (int k = 0; k < steps; ++k)
+    row_begin_[static_cast<size_t>(k) + 1] = row_begin_[static_cast<size_t>(k)] + n + static_cast<int>(posed_[static_cast<size_t>(k)].size());
   for (int m = 0; m < 3; ++m) running_weight_[m] = problem.dt_s * problem.weights.Q[static_cast<size_t>(m)];
   terminal_weight_ = terminal_diagonal;
   velocity_cost_.assign(static_cast<size_t>(n), problem.dt_s);
   for (size_t j = 0; j < problem.weights.R.size(); ++j) velocity_cost_[j] = problem.dt_s * problem.weights.R[j];
-  const int per_step = rows_.rows_per_step();
   row_bound_.resize(static_cast<size_t>(steps) * static_cast<size_t>(per_step));
   row_value_.assign(row_bound_.size(), 0.0);
   row_gradient_.assign(row_bound_.size(), JointVector::Zero(n));
@@ -36,6 +56,18 @@ bool ShootingNlp::configure(const Problem& problem, int steps, const Eigen::Vect
   guess_lambda_.clear();
   set_start(problem.start_rad);
   return same_shape;
+}
+
+template <class Visit>
+void ShootingNlp::for_each_posed_sample(int k, Visit&& visit) const {
+  const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
+  for (size_t first = 0; first < posed.size();) {
+    const int g = row_grid_[static_cast<size_t>(posed[first])];
+    size_t end = first + 1;
+    while (end < posed.size() && row_grid_[static_cast<size_t>(posed[end])] == g) ++end;
+    visit(g, first, end);
+    first = end;
+  }
 }
 
 void ShootingNlp::set_start(const std::vector<double>& start_rad) {
@@ -58,6 +90,33 @@ void ShootingNlp::set_start(const std::vector<double>& start_rad) {
       }
     }
   }
+}
+
+std::vector<double> ShootingNlp::lambda_of_every_row() const {
+  const int stage = stage_rows();
+  std::vector<double> out(static_cast<size_t>(steps_ * stage), 0.0);
+  if (lambda_.size() != static_cast<size_t>(row_count())) return out;
+  for (int k = 0; k < steps_; ++k) {
+    const int from = row_begin_[static_cast<size_t>(k)];
+    for (int j = 0; j < n_; ++j) out[static_cast<size_t>(k * stage + j)] = lambda_[static_cast<size_t>(from + j)];
+    const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
+    for (size_t i = 0; i < posed.size(); ++i)
+      out[static_cast<size_t>(k * stage + n_ + posed[i])] = lambda_[static_cast<size_t>(from + n_) + i];
+  }
+  return out;
+}
+
+std::vector<double> ShootingNlp::lambda_of_posed_rows(const std::vector<double>& every_row) const {
+  const int stage = stage_rows();
+  std::vector<double> out(static_cast<size_t>(row_count()), 0.0);
+  for (int k = 0; k < steps_; ++k) {
+    const int to = row_begin_[static_cast<size_t>(k)];
+    for (int j = 0; j < n_; ++j) out[static_cast<size_t>(to + j)] = every_row[static_cast<size_t>(k * stage + j)];
+    const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
+    for (size_t i = 0; i < posed.size(); ++i)
+      out[static_cast<size_t>(to + n_) + i] = every_row[static_cast<size_t>(k * stage + n_ + posed[i])];
+  }
+  return out;
 }
 
 void ShootingNlp::set_initial_duals(std::vector<double> z_lower, std::vector<double> z_upper,
@@ -90,9 +149,10 @@ bool ShootingNlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& n
                                IndexStyleEnum& index_style) {
   n = variable_count();
   m = row_count();
-  const int per_step = rows_.rows_per_step();
   // At the steps a clearance row touches X_{k+1}; along the motion X_k and a_k (a_0 alone).
-  const int clearance_entries = rows_.continuous ? (2 * steps_ - 1) * per_step * n_ : steps_ * per_step * n_;
+  int clearance_entries = 0;
+  for (int k = 0; k < steps_; ++k)
+    clearance_entries += static_cast<int>(posed_[static_cast<size_t>(k)].size()) * n_ * (rows_.continuous && k > 0 ? 2 : 1);
   nnz_jac_g = steps_ * 2 * n_ + (steps_ - 1) * n_ + clearance_entries;
   const int triangle = n_ * (n_ + 1) / 2;
   nnz_h_lag = rows_.continuous ? steps_ * (2 * triangle) + (steps_ - 1) * n_ * n_ : steps_ * (n_ + triangle);
@@ -114,15 +174,16 @@ bool ShootingNlp::get_bounds_info(Ipopt::Index, Ipopt::Number* x_l, Ipopt::Numbe
       a_l[n_ + j] = arm.joint_min_rad[uj];
       a_u[n_ + j] = arm.joint_max_rad[uj];
     }
-    const int row0 = k * stage_rows_;
+    const int row0 = row_begin_[static_cast<size_t>(k)];
     for (int j = 0; j < n_; ++j) {
       const double rhs = k == 0 ? start_[static_cast<size_t>(j)] : 0.0;
       g_l[row0 + j] = rhs;
       g_u[row0 + j] = rhs;
     }
-    for (int r = 0; r < per_step; ++r) {
-      g_l[row0 + n_ + r] = row_bound_[static_cast<size_t>(k * per_step + r)];
-      g_u[row0 + n_ + r] = kInfinity;
+    const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
+    for (size_t i = 0; i < posed.size(); ++i) {
+      g_l[row0 + n_ + static_cast<int>(i)] = row_bound_[static_cast<size_t>(k * per_step + posed[i])];
+      g_u[row0 + n_ + static_cast<int>(i)] = kInfinity;
     }
   }
   return true;
@@ -156,17 +217,16 @@ void ShootingNlp::update_kinematics(const Ipopt::Number* x) {
   if (rows_.pairs.empty()) return;
   const int per_step = rows_.rows_per_step();
   for (int k = 0; k < steps_; ++k) {
-    for (int j = 0; j < rows_.samples_per_step; ++j) {
-      const std::vector<int>& at = rows_.pairs_at[static_cast<size_t>(j)];
-      if (at.empty()) continue;
+    const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
+    for_each_posed_sample(k, [&](int j, size_t first, size_t end) {
       double sigma = 0.0;
       const JointVector q = sample_configuration(x, k, j, sigma);
       bool walked = false;
       int last_body = -1;
       Eigen::Vector3d p;
       Jacobian jac;
-      for (size_t r = 0; r < at.size(); ++r) {
-        const ClearancePair& pair = rows_.pairs[static_cast<size_t>(at[r])];
+      for (size_t i = first; i < end; ++i) {
+        const ClearancePair& pair = rows_.pairs[static_cast<size_t>(row_pair_[static_cast<size_t>(posed[i])])];
         if (pair.body != last_body) {
           last_body = pair.body;
           if (!rows_.continuous && is_end_effector_point(pair.body)) {
@@ -180,11 +240,11 @@ void ShootingNlp::update_kinematics(const Ipopt::Number* x) {
           }
         }
         const ConstraintFunction f = constraint_function(problem_->obstacles[static_cast<size_t>(pair.obstacle)], p);
-        const size_t row = static_cast<size_t>(k * per_step + rows_.row_offset[static_cast<size_t>(j)]) + r;
+        const size_t row = static_cast<size_t>(k * per_step + posed[i]);
         row_value_[row] = f.value;
         row_gradient_[row] = jac.transpose() * f.gradient;
       }
-    }
+    });
   }
 }
 
@@ -220,12 +280,13 @@ bool ShootingNlp::eval_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
   for (int k = 0; k < steps_; ++k) {
     const Ipopt::Number* a = x + 2 * n_ * k;
     const Ipopt::Number* next = a + n_;
-    Ipopt::Number* row = g + k * stage_rows_;
+    Ipopt::Number* row = g + row_begin_[static_cast<size_t>(k)];
     for (int j = 0; j < n_; ++j) {
       row[j] = next[j] - problem_->dt_s * a[j];
       if (k > 0) row[j] -= x[2 * n_ * (k - 1) + n_ + j];
     }
-    for (int r = 0; r < per_step; ++r) row[n_ + r] = row_value_[static_cast<size_t>(k * per_step + r)];
+    const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
+    for (size_t i = 0; i < posed.size(); ++i) row[n_ + static_cast<int>(i)] = row_value_[static_cast<size_t>(k * per_step + posed[i])];
   }
   return true;
 }
@@ -237,14 +298,15 @@ bool ShootingNlp::eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, I
   int e = 0;
   if (values == nullptr) {
     for (int k = 0; k < steps_; ++k) {
-      const int row0 = k * stage_rows_;
+      const int row0 = row_begin_[static_cast<size_t>(k)];
       const int a0 = 2 * n_ * k, x0 = a0 + n_, prev0 = a0 - n_;
       for (int j = 0; j < n_; ++j) {
         iRow[e] = row0 + j, jCol[e++] = x0 + j;
         iRow[e] = row0 + j, jCol[e++] = a0 + j;
         if (k > 0) iRow[e] = row0 + j, jCol[e++] = prev0 + j;
       }
-      for (int r = 0; r < per_step; ++r) {
+      const int posed_rows = static_cast<int>(posed_[static_cast<size_t>(k)].size());
+      for (int r = 0; r < posed_rows; ++r) {
         if (!rows_.continuous) {
           for (int j = 0; j < n_; ++j) iRow[e] = row0 + n_ + r, jCol[e++] = x0 + j;
           continue;
@@ -263,19 +325,16 @@ bool ShootingNlp::eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, I
       values[e++] = -problem_->dt_s;
       if (k > 0) values[e++] = -1.0;
     }
-    int r = 0;
-    for (int g = 0; g < rows_.samples_per_step; ++g) {
-      const double sigma = rows_.fraction(g) * problem_->dt_s;
-      for (size_t i = 0; i < rows_.pairs_at[static_cast<size_t>(g)].size(); ++i, ++r) {
-        const JointVector& grad = row_gradient_[static_cast<size_t>(k * per_step + r)];
-        if (!rows_.continuous) {
-          for (int j = 0; j < n_; ++j) values[e++] = grad[j];
-          continue;
-        }
-        if (k > 0)
-          for (int j = 0; j < n_; ++j) values[e++] = grad[j];
-        for (int j = 0; j < n_; ++j) values[e++] = sigma * grad[j];
+    for (const int r : posed_[static_cast<size_t>(k)]) {
+      const JointVector& grad = row_gradient_[static_cast<size_t>(k * per_step + r)];
+      if (!rows_.continuous) {
+        for (int j = 0; j < n_; ++j) values[e++] = grad[j];
+        continue;
       }
+      const double sigma = rows_.fraction(row_grid_[static_cast<size_t>(r)]) * problem_->dt_s;
+      if (k > 0)
+        for (int j = 0; j < n_; ++j) values[e++] = grad[j];
+      for (int j = 0; j < n_; ++j) values[e++] = sigma * grad[j];
     }
   }
   return true;
@@ -317,17 +376,18 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
   ee_metric_.assign(static_cast<size_t>(steps_), Eigen::Vector3d::Zero());
   ee_contraction_.assign(static_cast<size_t>(steps_), Eigen::Vector3d::Zero());
   for (int k = 0; k < steps_ && pairs > 0; ++k) {
-    for (int j = 0; j < rows_.samples_per_step; ++j) {
-      const std::vector<int>& at = rows_.pairs_at[static_cast<size_t>(j)];
-      if (at.empty()) continue;
-      const Ipopt::Number* lam = lambda + k * stage_rows_ + n_ + rows_.row_offset[static_cast<size_t>(j)];
+    const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
+    const Ipopt::Number* lam = lambda + row_begin_[static_cast<size_t>(k)] + n_;
+    for_each_posed_sample(k, [&](int j, size_t first, size_t end) {
       double sigma = 0.0;
       const JointVector q = sample_configuration(x, k, j, sigma);
       bool walked = false;
       JointMatrix h = JointMatrix::Zero(n_, n_);
-      const size_t count = at.size();
-      for (size_t r = 0; r < count;) {
-        const int body = rows_.pairs[static_cast<size_t>(at[r])].body;
+      auto pair_of = [&](size_t i) -> const ClearancePair& {
+        return rows_.pairs[static_cast<size_t>(row_pair_[static_cast<size_t>(posed[i])])];
+      };
+      for (size_t r = first; r < end;) {
+        const int body = pair_of(r).body;
         const bool ee_at_step = !rows_.continuous && is_end_effector_point(body);
         const CollisionBody& b = rows_.bodies[static_cast<size_t>(body)];
         Eigen::Vector3d p;
@@ -340,8 +400,8 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
         Eigen::Vector3d weighted_gradient = Eigen::Vector3d::Zero();
         Eigen::Matrix3d weighted_hessian = Eigen::Matrix3d::Zero();
         bool sphere_only = true;
-        for (; r < count && rows_.pairs[static_cast<size_t>(at[r])].body == body; ++r) {
-          const Obstacle& o = problem_->obstacles[static_cast<size_t>(rows_.pairs[static_cast<size_t>(at[r])].obstacle)];
+        for (; r < end && pair_of(r).body == body; ++r) {
+          const Obstacle& o = problem_->obstacles[static_cast<size_t>(pair_of(r).obstacle)];
           const double l = lam[r];
           if (ee_at_step && o.kind == Obstacle::Kind::sphere) {
             // As before this NLP knew other bodies: metric += lambda, contraction += lambda (p - c).
@@ -362,12 +422,12 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
       }
       if (!rows_.continuous) {
         hessian_x_[static_cast<size_t>(k)] += h;
-        continue;
+        return;
       }
       if (k > 0) hessian_x_[static_cast<size_t>(k - 1)] += h;
       hessian_a_[static_cast<size_t>(k)] += (sigma * sigma) * h;
       hessian_c_[static_cast<size_t>(k)] += sigma * h;
-    }
+    });
   }
   for (int k = 0; k < steps_; ++k) {
     if (rows_.continuous) {

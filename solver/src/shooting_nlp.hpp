@@ -24,9 +24,11 @@ class ShootingNlp : public Ipopt::TNLP {
   using Clock = std::chrono::steady_clock;
 
   // The problem must outlive the solves. `terminal_diagonal` weighs e_N (Q_terminal for direct,
-  // terminal_weight * Q_terminal for mpc). Returns true when the shape (and so the sparsity) is
-  // unchanged from the previous configuration.
-  bool configure(const Problem& problem, int steps, const Eigen::Vector3d& terminal_diagonal, double margin_m);
+  // terminal_weight * Q_terminal for mpc). `posed` (steps x pairs of make_clearance_rows, index
+  // k * pairs + p) says which pairs get their rows in step k; empty poses every row. Returns true
+  // when the shape (and so the sparsity) is unchanged from the previous configuration.
+  bool configure(const Problem& problem, int steps, const Eigen::Vector3d& terminal_diagonal, double margin_m,
+                 const std::vector<char>& posed = {});
   // X_0 of this solve. Precondition: configure() was called.
   void set_start(const std::vector<double>& start_rad);
   void set_initial_guess(const std::vector<double>& z) { guess_z_ = z; }
@@ -38,10 +40,20 @@ class ShootingNlp : public Ipopt::TNLP {
   }
 
   int variable_count() const { return 2 * n_ * steps_; }
-  int row_count() const { return steps_ * stage_rows_; }
-  int stage_rows() const { return stage_rows_; }
+  int row_count() const { return row_begin_.back(); }
+  // Rows of a stage (dynamics and clearance). Precondition: every row is posed (configure's
+  // `posed` empty), so that every stage has the same rows.
+  int stage_rows() const { return n_ + rows_.rows_per_step(); }
+  // Clearance rows posed to Ipopt (all of rows_ unless configure was given a selection).
+  int posed_clearance_rows() const { return row_count() - steps_ * n_; }
   const ClearanceRows& clearance_rows() const { return rows_; }
   const std::vector<double>& start_clearance() const { return start_clearance_; }
+  // The last solve's constraint multipliers in the layout of every row posed (stage_rows() per
+  // stage; 0 for rows that were not), and back: such multipliers in this configuration's layout.
+  std::vector<double> lambda_of_every_row() const;
+  std::vector<double> lambda_of_posed_rows(const std::vector<double>& every_row) const;
+  // configure's `posed` (empty: every row).
+  const std::vector<char>& posed_pairs() const { return posed_mask_; }
   int joints() const { return n_; }
   int steps() const { return steps_; }
   bool deadline_passed() const { return deadline_hit_; }
@@ -85,10 +97,20 @@ class ShootingNlp : public Ipopt::TNLP {
   JointVector sample_configuration(const Ipopt::Number* x, int k, int j, double& sigma) const;
   // True when body b is the end-effector point, whose rows at the steps reuse the state's kinematics.
   bool is_end_effector_point(int body) const;
+  // Calls visit(g, first, end) for each grid point g of step k with posed rows: positions
+  // first..end-1 of posed_[k] (grid-major, so each grid point's rows are consecutive).
+  template <class Visit>
+  void for_each_posed_sample(int k, Visit&& visit) const;
 
   const Problem* problem_ = nullptr;
-  int n_ = 0, steps_ = 0, stage_rows_ = 0;
+  int n_ = 0, steps_ = 0;
   ClearanceRows rows_;
+  // Per step: the posed clearance rows, as indices into the step's full layout (rows_), ascending.
+  std::vector<std::vector<int>> posed_;
+  std::vector<char> posed_mask_;
+  std::vector<int> row_begin_;   // per step (and one past the last): its first row in Ipopt's g
+  std::vector<int> row_pair_;    // per row of the full layout of a step: its pair
+  std::vector<int> row_grid_;    // ... and its grid point
   std::vector<double> start_clearance_;  // per pair, at X_0
   std::vector<double> row_bound_;        // per step and clearance row: lower bound of its function
   // Per clearance row at the current x: its value and gradient in the sample's joint angles.

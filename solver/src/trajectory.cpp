@@ -60,10 +60,44 @@ void fill_trajectory(PlanResult& result, const Problem& problem, const std::vect
   result.cost = cost;
 }
 
+namespace {
+
+// Calls visit(k, p, g, slack) for every clearance sample of the stated trajectory: slack (m) is
+// the sample's clearance minus what it must keep (negative: the row is violated).
+template <class Visit>
+void for_each_clearance_sample(const Problem& problem, const ClearanceRows& rows,
+                               const std::vector<double>& start_clearance, const std::vector<double>& start,
+                               const double* z, int steps, Visit&& visit) {
+  if (rows.pairs.empty()) return;
+  const int n = static_cast<int>(start.size());
+  ChainPoses poses;
+  for (int k = 0; k < steps; ++k) {
+    const double* a = z + 2 * n * k;
+    const double* x = a + n;
+    const double* x_prev = k == 0 ? start.data() : z + 2 * n * (k - 1) + n;
+    const Eigen::Map<const Eigen::VectorXd> from(x_prev, n), control(a, n), to(x, n);
+    for (int g = 0; g < rows.samples_per_step; ++g) {
+      const std::vector<int>& at = rows.pairs_at[static_cast<size_t>(g)];
+      if (at.empty()) continue;
+      const JointVector q = rows.continuous ? JointVector(from + rows.fraction(g) * problem.dt_s * control) : JointVector(to);
+      walk_chain_poses(problem.arm.chain, q, poses);
+      for (const int p : at) {
+        const ClearancePair& pair = rows.pairs[static_cast<size_t>(p)];
+        const CollisionBody& b = rows.bodies[static_cast<size_t>(pair.body)];
+        const double d = signed_distance(problem.obstacles[static_cast<size_t>(pair.obstacle)],
+                                         point_position(poses, b.frame, b.center_m)) - b.radius_m;
+        visit(k, p, g, d - required_clearance(problem, rows, p, k, g, start_clearance));
+      }
+    }
+  }
+}
+
+}  // namespace
+
 std::optional<ConstraintViolation> worst_violation(const Problem& problem, const ClearanceRows& rows,
                                                    const std::vector<double>& start_clearance,
                                                    const std::vector<double>& start, const double* z, int steps,
-                                                   double tolerance) {
+                                                   double tolerance, const std::vector<char>& posed) {
   const int n = static_cast<int>(start.size());
   ConstraintViolation worst;
   worst.amount = tolerance;
@@ -71,8 +105,6 @@ std::optional<ConstraintViolation> worst_violation(const Problem& problem, const
     if (amount > worst.amount) worst = {kind, step, index, amount, body};
   };
   const Arm& arm = problem.arm;
-  ChainPoses poses;
-  const int pairs = static_cast<int>(rows.pairs.size());
   for (int k = 0; k < steps; ++k) {
     const double* a = z + 2 * n * k;
     const double* x = a + n;
@@ -83,24 +115,27 @@ std::optional<ConstraintViolation> worst_violation(const Problem& problem, const
       consider("velocity_limit", k, j, std::max(a[j] - arm.velocity_max_rad_s[uj], arm.velocity_min_rad_s[uj] - a[j]));
       consider("joint_limit", k + 1, j, std::max(x[j] - arm.joint_max_rad[uj], arm.joint_min_rad[uj] - x[j]));
     }
-    if (pairs == 0) continue;
-    const Eigen::Map<const Eigen::VectorXd> from(x_prev, n), control(a, n), to(x, n);
-    for (int g = 0; g < rows.samples_per_step; ++g) {
-      const std::vector<int>& at = rows.pairs_at[static_cast<size_t>(g)];
-      if (at.empty()) continue;
-      const JointVector q = rows.continuous ? JointVector(from + rows.fraction(g) * problem.dt_s * control) : JointVector(to);
-      walk_chain_poses(arm.chain, q, poses);
-      for (const int p : at) {
-        const ClearancePair& pair = rows.pairs[static_cast<size_t>(p)];
-        const CollisionBody& b = rows.bodies[static_cast<size_t>(pair.body)];
-        const double d = signed_distance(problem.obstacles[static_cast<size_t>(pair.obstacle)],
-                                         point_position(poses, b.frame, b.center_m)) - b.radius_m;
-        consider("obstacle", k + 1, pair.obstacle, required_clearance(problem, rows, p, k, g, start_clearance) - d, b.sphere);
-      }
-    }
   }
+  const size_t pairs = rows.pairs.size();
+  for_each_clearance_sample(problem, rows, start_clearance, start, z, steps, [&](int k, int p, int, double slack) {
+    if (!posed.empty() && !posed[static_cast<size_t>(k) * pairs + static_cast<size_t>(p)]) return;
+    const ClearancePair& pair = rows.pairs[static_cast<size_t>(p)];
+    consider("obstacle", k + 1, pair.obstacle, -slack, rows.bodies[static_cast<size_t>(pair.body)].sphere);
+  });
   if (worst.step < 0) return std::nullopt;
   return worst;
+}
+
+std::vector<double> pair_slacks(const Problem& problem, const ClearanceRows& rows,
+                                const std::vector<double>& start_clearance, const std::vector<double>& start,
+                                const double* z, int steps) {
+  const size_t pairs = rows.pairs.size();
+  std::vector<double> slack(static_cast<size_t>(steps) * pairs, std::numeric_limits<double>::infinity());
+  for_each_clearance_sample(problem, rows, start_clearance, start, z, steps, [&](int k, int p, int, double s) {
+    double& worst = slack[static_cast<size_t>(k) * pairs + static_cast<size_t>(p)];
+    worst = std::min(worst, s);
+  });
+  return slack;
 }
 
 }  // namespace armplan::detail

@@ -25,10 +25,17 @@ double stage_cost(const Problem& problem, const Eigen::Vector3d& position, const
 // Largest violation of the problem's constraints by a stated trajectory of states X_1..X_N and
 // controls (stacked as the NLP's variables), or nullopt if all hold within `tolerance`. Clearance
 // is checked as the NLP poses it (`rows`, with the start's clearances): every sample keeps its
-// required clearance, which is what makes the motion between samples clear.
+// required clearance, which is what makes the motion between samples clear. A non-empty `posed`
+// (steps x pairs, as ShootingNlp::configure takes it) limits the clearance check to those rows.
 std::optional<ConstraintViolation> worst_violation(const Problem& problem, const ClearanceRows& rows,
                                                    const std::vector<double>& start_clearance,
                                                    const std::vector<double>& start, const double* variables,
-                                                   int steps, double tolerance);
+                                                   int steps, double tolerance, const std::vector<char>& posed = {});
+
+// Per step k and pair p (index k * pairs + p): the smallest slack (m) of the pair's samples in the
+// step, clearance minus required clearance; +infinity for a pair with no sample. Negative: violated.
+std::vector<double> pair_slacks(const Problem& problem, const ClearanceRows& rows,
+                                const std::vector<double>& start_clearance, const std::vector<double>& start,
+                                const double* variables, int steps);
 
 }  // namespace armplan::detail

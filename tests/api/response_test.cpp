@@ -68,7 +68,7 @@ TEST(Response, DirectHasExactlyTheDocumentedMembers) {
                                                "distance_to_target", "final_distance", "min_clearance",
                                                "min_clearance_at", "arm", "collision", "cost", "solver", "timing"}));
   EXPECT_EQ(keys(body.at("solver")), (std::set<std::string>{"iterations", "status", "starts", "chosen_start",
-                                                            "linear_solver", "linear_solver_fallbacks"}));
+                                                            "linear_solver", "linear_solver_fallbacks", "solves"}));
   EXPECT_EQ(keys(body.at("timing")), (std::set<std::string>{"solve_ms", "total_ms"}));
   EXPECT_EQ(keys(body.at("solver").at("starts").at(0)),
             (std::set<std::string>{"name", "status", "ipopt_status", "iterations", "cost", "solve_ms"}));
@@ -87,7 +87,7 @@ TEST(Response, MpcAddsReachedAndPerStepFigures) {
                                                "timing"}));
   EXPECT_EQ(keys(body.at("solver")),
             (std::set<std::string>{"iterations", "status", "step_iterations", "starts", "chosen_start", "linear_solver",
-                                   "linear_solver_fallbacks"}));
+                                   "linear_solver_fallbacks", "solves"}));
   EXPECT_EQ(keys(body.at("timing")), (std::set<std::string>{"solve_ms", "total_ms", "step_solve_ms"}));
   EXPECT_EQ(body.at("reached"), true);
   EXPECT_EQ(body.at("status"), "reached");

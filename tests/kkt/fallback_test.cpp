@@ -19,13 +19,14 @@ TEST(LinearSolverFallback, DirectPlanIsMumpsPlanAndEverySolveIsCounted) {
   const PlanResult mumps = planner.plan(with_solver(request, LinearSolver::mumps));
   ASSERT_TRUE(is_plan(ldl.status)) << ldl.message;
   EXPECT_EQ(ldl.linear_solver, LinearSolver::armplan_ldl);
-  EXPECT_EQ(ldl.linear_solver_fallbacks, static_cast<int>(ldl.starts.size()));
+  EXPECT_EQ(ldl.linear_solver_fallbacks, ldl.solves);
+  EXPECT_GE(ldl.solves, static_cast<int>(ldl.starts.size()));
   EXPECT_EQ(mumps.linear_solver_fallbacks, 0);
   EXPECT_TRUE(testing::bitwise_equal(ldl.controls_rad_s, mumps.controls_rad_s));
   EXPECT_EQ(ldl.cost, mumps.cost);
   EXPECT_TRUE(testing::plan_violations(request, ldl).empty());
   // The failed attempts stopped at their first factorisation: a few iterations at most on top.
-  EXPECT_LE(ldl.iterations, mumps.iterations + 2 * static_cast<int>(ldl.starts.size()));
+  EXPECT_LE(ldl.iterations, mumps.iterations + 2 * ldl.solves);
 }
 
 TEST(LinearSolverFallback, MpcStepsFallBackAndStillReach) {
@@ -36,7 +37,8 @@ TEST(LinearSolverFallback, MpcStepsFallBackAndStillReach) {
   const PlanResult mumps = planner.plan(with_solver(request, LinearSolver::mumps));
   ASSERT_EQ(ldl.status, PlanStatus::reached) << ldl.message;
   // One fallback per step: the first step's start, then every warm-started re-optimisation.
-  EXPECT_EQ(ldl.linear_solver_fallbacks, ldl.steps);
+  EXPECT_EQ(ldl.linear_solver_fallbacks, ldl.solves);
+  EXPECT_GE(ldl.solves, ldl.steps);
   EXPECT_TRUE(testing::bitwise_equal(ldl.controls_rad_s, mumps.controls_rad_s));
   EXPECT_TRUE(testing::plan_violations(request, ldl).empty());
 }

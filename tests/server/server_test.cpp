@@ -173,10 +173,13 @@ TEST(Server, LinearSolverFallbacksAreReportedAndCounted) {
   expect_plan_holds(request, r);
   const json body = body_of(r);
   EXPECT_EQ(body["solver"].value("linear_solver", ""), "armplan_ldl");
-  EXPECT_EQ(body["solver"].value("linear_solver_fallbacks", -1), 2);
+  const int solves = body["solver"].value("solves", -1);
+  EXPECT_GE(solves, 2);  // two starts, and the re-solves of screening
+  EXPECT_EQ(body["solver"].value("linear_solver_fallbacks", -1), solves);
   const httplib::Result m = s.client().Get("/metrics");
   ASSERT_TRUE(m);
-  EXPECT_NE(m->body.find("\narmplan_linear_solver_fallbacks_total 2\n"), std::string::npos) << m->body;
+  EXPECT_NE(m->body.find("\narmplan_linear_solver_fallbacks_total " + std::to_string(solves) + "\n"), std::string::npos)
+      << m->body;
   EXPECT_NE(m->body.find("armplan_plans_by_linear_solver_total{linear_solver=\"armplan_ldl\"} 1\n"), std::string::npos);
 }
 

@@ -4,6 +4,7 @@ add_executable(solver_tests
   catalogue_test.cpp
   planner_test.cpp
   property_test.cpp
+  screening_test.cpp
   ipopt_clocks_test.cpp)
 # collision_test.cpp checks the NLP's derivatives, an internal of the solver library.
 target_include_directories(solver_tests PRIVATE ${PROJECT_SOURCE_DIR}/solver/src)

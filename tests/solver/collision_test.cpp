@@ -152,6 +152,8 @@ TEST(SpeedBound, NoSampledMotionIsFaster) {
 // the whole arm along the motion and at the steps, with every obstacle kind.
 TEST(ShootingNlp, DerivativesAgreeWithFiniteDifferences) {
   // substeps 0: the automatic choice, where pairs take different numbers of samples per step.
+  // Screened: a third of the (step, pair) rows left out, so stages differ in their rows.
+  for (const bool screened : {false, true}) {
   for (const int substeps : {3, 0}) {
   for (const bool continuous : {true, false}) {
     for (const CollisionModel model : {CollisionModel::arm, CollisionModel::end_effector}) {
@@ -163,6 +165,14 @@ TEST(ShootingNlp, DerivativesAgreeWithFiniteDifferences) {
       detail::ShootingNlp nlp;
       const int steps = 4;
       nlp.configure(r.problem, steps, Eigen::Vector3d(10, 10, 10), 1e-6);
+      const int every_row = nlp.row_count();
+      if (screened) {
+        const size_t pairs = nlp.clearance_rows().pairs.size();
+        std::vector<char> posed(static_cast<size_t>(steps) * pairs);
+        for (size_t i = 0; i < posed.size(); ++i) posed[i] = (i / pairs + i % pairs) % 3 != 0;
+        nlp.configure(r.problem, steps, Eigen::Vector3d(10, 10, 10), 1e-6, posed);
+        ASSERT_LT(nlp.row_count(), every_row);
+      }
       Ipopt::Index nv = 0, m = 0, nnz_j = 0, nnz_h = 0;
       Ipopt::TNLP::IndexStyleEnum style;
       nlp.get_nlp_info(nv, m, nnz_j, nnz_h, style);
@@ -214,9 +224,10 @@ TEST(ShootingNlp, DerivativesAgreeWithFiniteDifferences) {
             << "Jacobian column " << v << " continuous " << continuous;
         const Eigen::VectorXd dh = (lagrangian_gradient(up) - lagrangian_gradient(down)) / (2 * kStep);
         EXPECT_LT((hess.col(v) - dh).lpNorm<Eigen::Infinity>(), 2e-5 * std::max(1.0, dh.lpNorm<Eigen::Infinity>()))
-            << "Hessian column " << v << " continuous " << continuous;
+            << "Hessian column " << v << " continuous " << continuous << " screened " << screened;
       }
     }
+  }
   }
   }
 }

@@ -80,6 +80,9 @@ struct SolverSettings {
   // safety margin.
   double obstacle_margin_m = 1e-6;
   LinearSolver linear_solver = LinearSolver::armplan_ldl;
+  // Pose only the clearance rows that can bind (solver/src/clearance_rows.hpp, "Screening"); a
+  // plan holds every row either way. false poses them all (for measuring what screening buys).
+  bool screen_clearance_rows = true;
 };
 
 struct DirectSettings {

@@ -101,6 +101,10 @@ struct PlanResult {
   // Ipopt solves (starts, MPC steps, retries) repeated with MUMPS because the step computation broke
   // down with armplan_ldl; 0 in the normal case.
   int linear_solver_fallbacks = 0;
+  // Ipopt solves in all: one per start and per MPC step, plus the re-solves of screening
+  // (SolverSettings::screen_clearance_rows) and of MPC steps retried cold; a repeat with MUMPS is
+  // counted in linear_solver_fallbacks, not here.
+  int solves = 0;
 };
 
 }  // namespace armplan

@@ -1,0 +1,90 @@
+// Clearance-row screening (solver/src/clearance_rows.hpp, "Screening"): which rows are posed, that
+// a screened plan holds every row (posed or not) under the independent dense check, and that it is
+// the plan of posing every row where both find the same optimum.
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "armplan/solver/planner.hpp"
+#include "clearance_rows.hpp"
+#include "common/catalogue.hpp"
+#include "common/plan_checks.hpp"
+#include "shooting_nlp.hpp"
+
+namespace armplan {
+namespace {
+
+constexpr double kFar = std::numeric_limits<double>::infinity();
+
+detail::ClearanceRows rows_with_pairs(int pairs) {
+  detail::ClearanceRows rows;
+  rows.pairs.assign(static_cast<size_t>(pairs), detail::ClearancePair{});
+  return rows;
+}
+
+TEST(Screening, PosesTheRowsTheGuessBringsNear) {
+  const detail::ClearanceRows rows = rows_with_pairs(2);
+  // Three steps x two pairs: pair 0 near in step 1 only, pair 1 never.
+  const std::vector<double> slack = {0.5, kFar, detail::kScreenSlackM / 2, 0.3, 0.4, 0.2};
+  EXPECT_EQ(detail::screened_rows(rows, slack, false), (std::vector<char>{0, 0, 1, 0, 0, 0}));
+  // Uniform in time: pair 0 in every step.
+  EXPECT_EQ(detail::screened_rows(rows, slack, true), (std::vector<char>{1, 0, 1, 0, 1, 0}));
+}
+
+TEST(Screening, PosesRowsNearBreakingOnlyWhenARowLeftOutIsBroken) {
+  const detail::ClearanceRows rows = rows_with_pairs(2);
+  std::vector<char> posed = {1, 0, 0, 0};
+  // Row (0, 0) is posed and broken (that is Ipopt's to answer for), the others hold with room.
+  EXPECT_FALSE(detail::pose_broken(rows, {-1.0, 0.5, 0.5, 0.5}, false, posed));
+  EXPECT_EQ(posed, (std::vector<char>{1, 0, 0, 0}));
+  // (1, 1) broken, (1, 0) within kKeepSlackM, (0, 1) clear of it.
+  EXPECT_TRUE(detail::pose_broken(rows, {0.0, 0.5, detail::kKeepSlackM / 2, -1e-3}, false, posed));
+  EXPECT_EQ(posed, (std::vector<char>{1, 0, 1, 1}));
+  std::vector<char> uniform = {1, 0, 1, 0};
+  EXPECT_TRUE(detail::pose_broken(rows, {0.0, 0.5, 0.0, -1e-3}, true, uniform));
+  EXPECT_EQ(uniform, (std::vector<char>{1, 1, 1, 1}));
+}
+
+// The seed: the guess's near rows miss some that the solution breaks, so the planner solves again;
+// the plan holds every row and is the plan of posing them all, with far fewer rows.
+TEST(Screening, TheSeedPlanIsThePlanOfEveryRowWithFewerRows) {
+  for (const Method method : {Method::direct, Method::mpc}) {
+    PlanRequest r = testing::with_test_time_limit(testing::seed_request(method));
+    r.solver.max_starts = 1;
+    PlanRequest every = r;
+    every.solver.screen_clearance_rows = false;
+    Planner planner;
+    const PlanResult screened = planner.plan(r);
+    const PlanResult all = planner.plan(every);
+    ASSERT_TRUE(is_plan(screened.status)) << screened.message;
+    ASSERT_TRUE(is_plan(all.status)) << all.message;
+    for (const std::string& why : testing::plan_violations(r, screened)) ADD_FAILURE() << why;
+    EXPECT_NEAR(screened.cost, all.cost, 1e-6) << to_string(method);
+    // Direct poses a pair's rows where it is near; mpc in the whole horizon or not at all.
+    EXPECT_LT(screened.clearance_rows, method == Method::direct ? all.clearance_rows / 2 : all.clearance_rows)
+        << to_string(method);
+    if (method == Method::direct) {
+      EXPECT_GT(screened.solves, 1) << "the seed's first solve breaks a row left out";
+      EXPECT_EQ(all.solves, 1);
+    }
+  }
+}
+
+// A guess far from every obstacle poses no row at all: the first solve is unconstrained, cuts
+// through the obstacles, and the rows it breaks are posed after it. The plan still holds.
+TEST(Screening, AFreeGuessThatLeadsIntoObstaclesEndsClear) {
+  PlanRequest r = testing::with_test_time_limit(testing::seed_request(Method::direct));
+  r.solver.starting_strategy = StartingStrategy::zero_controls;
+  // A wall of spheres across the straight way from start to target, far from the start.
+  r.problem.obstacles.clear();
+  for (int i = 0; i < 3; ++i) r.problem.obstacles.push_back({{0.6, 0.1 + 0.08 * i, 0.75}, 0.05});
+  const PlanResult result = Planner().plan(r);
+  ASSERT_TRUE(is_plan(result.status)) << result.message;
+  for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << why;
+  ASSERT_TRUE(result.min_clearance_m);
+  EXPECT_GE(*result.min_clearance_m, 0.0);
+  EXPECT_GT(result.solves, 1) << "the first solve should have been free of rows and gone through the wall";
+}
+
+}  // namespace
+}  // namespace armplan
