@@ -35,14 +35,27 @@ info:
     member is. Code -> HTTP status: invalid_json, invalid_request 400; start_out_of_limits,
     start_in_collision, target_in_collision, infeasible, not_converged, solver_failed 422;
     time_limit_exceeded 504; body_too_large 413; unsupported_media_type 415; not_found 404;
-    method_not_allowed 405; overloaded 429; shutting_down 503; internal_error 500.
+    method_not_allowed 405; overloaded 429; shutting_down 503; request_timeout 408; headers_too_large 431;
+    not_implemented 501; http_version_not_supported 505; internal_error 500.
     Every answer of `POST /v1/plan` (plan or error) carries the request's id, as the `X-Request-Id`
     header and as the body's top-level `request_id` (`PlanResponse`, `PlanErrorBody`).
 
     Any path not listed here answers 404 not_found (`components.responses.NotFound`); a listed path
     asked with a method it does not serve answers 405 method_not_allowed with an `Allow` header
-    (`components.responses.MethodNotAllowed`). Neither carries a request id. A request whose
-    Content-Length exceeds the body limit is answered 413 body_too_large on every path, before routing.
+    (`components.responses.MethodNotAllowed`). Neither carries a request id, and neither reads a body
+    sent with it (the connection is closed instead).
+
+    HTTP/1.1 (and 1.0) with keep-alive and pipelining: requests on one connection are answered in order,
+    at most 1000 a connection; an idle connection is closed after 5 s. Before routing, on every path, the
+    server refuses (with a request id, and closing the connection): a head (request line and headers)
+    over 32 KiB, a header line over 8 KiB or more than 100 header fields, 431 headers_too_large; a head
+    not complete 10 s after its first byte, or a body not complete 30 s after its head, 408
+    request_timeout (a truncated body is never planned); a Content-Length over the body limit (before
+    the body is read) or a chunked body that grows past it, 413 body_too_large; an HTTP version other
+    than 1.1 and 1.0, 505 http_version_not_supported; a transfer coding other than chunked (compared
+    without case), 501 not_implemented; a malformed request line, header, Content-Length or chunked
+    framing, and Transfer-Encoding together with Content-Length, 400 invalid_request (rule
+    http_framing); more than 1024 open connections, 429 overloaded with Retry-After.
 paths:
   /v1/plan:
     post:
@@ -94,10 +107,46 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/PlanErrorBody'
+        '408':
+          description: request_timeout - the head or the body did not arrive in time (see the top); never planned.
+          headers:
+            X-Request-Id:
+              $ref: '#/components/headers/X-Request-Id'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PlanErrorBody'
+        '431':
+          description: headers_too_large - the request head is over its limits (see the top).
+          headers:
+            X-Request-Id:
+              $ref: '#/components/headers/X-Request-Id'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PlanErrorBody'
+        '501':
+          description: not_implemented - a transfer coding other than chunked.
+          headers:
+            X-Request-Id:
+              $ref: '#/components/headers/X-Request-Id'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PlanErrorBody'
+        '505':
+          description: http_version_not_supported - an HTTP version other than 1.1 and 1.0.
+          headers:
+            X-Request-Id:
+              $ref: '#/components/headers/X-Request-Id'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PlanErrorBody'
         '413':
           description: |
             body_too_large: more than the server's --max-body-bytes (default 1 MiB; never more than 1 MiB),
-            refused by Content-Length before the body is read, or once a chunked body is read.
+            refused by Content-Length before the body is read, or as soon as a chunked body grows past it.
           headers:
             X-Request-Id:
               $ref: '#/components/headers/X-Request-Id'
@@ -290,8 +339,9 @@ components:
   responses:
     Error:
       description: |
-        An error of the server itself: 413 body_too_large (a Content-Length over the body limit, on any
-        path), 500 internal_error.
+        An error of the server itself: the HTTP layer's refusals before routing (400 invalid_request,
+        408 request_timeout, 413 body_too_large, 429 overloaded, 431 headers_too_large, 501 not_implemented,
+        505 http_version_not_supported; see the top), 500 internal_error.
       content:
         application/json:
           schema:
@@ -1091,14 +1141,15 @@ components:
       type: string
       enum: [invalid_json, invalid_request, start_out_of_limits, start_in_collision, target_in_collision, infeasible,
              not_converged, solver_failed, time_limit_exceeded, body_too_large, unsupported_media_type, not_found,
-             method_not_allowed, overloaded, shutting_down, internal_error]
+             method_not_allowed, overloaded, shutting_down, request_timeout, headers_too_large, not_implemented,
+             http_version_not_supported, internal_error]
     ErrorDetails:
       description: |
         Always an object; which members appear depends on the code.
         invalid_json: byte (1-based offset where the parser stopped). invalid_request: rule (a JSON Schema keyword such as type, required, enum, minimum,
         exclusiveMinimum, maximum, minItems, maxItems; or unknown field, duplicate member, maxDepth, finite,
         horizon_steps, joint_min <= joint_max, not with chain, puma560 only, chain, arm, unit, non-zero,
-        clearance_rows, problem) and, by rule, expected/actual, limit/value, allowed; unit: norm, tolerance;
+        clearance_rows, problem; http_framing: the HTTP layer's refusal of a malformed request) and, by rule, expected/actual, limit/value, allowed; unit: norm, tolerance;
         non-zero: norm, limit; clearance_rows: limit, rows, steps, substeps, bodies, obstacles.
         start_out_of_limits: joint, value, joint_min, joint_max. start_in_collision: obstacle, body
         (collision_sphere or end_effector) and, for a collision sphere, sphere (its index in the arm's

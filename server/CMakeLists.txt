@@ -11,6 +11,7 @@ add_library(armplan_server_core STATIC
   src/config.cpp
   src/log.cpp
   src/worker_pool.cpp
+  src/http_connection.cpp
   src/http_server.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_embed.cpp)
 target_include_directories(armplan_server_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -5,6 +5,7 @@
 #include "armplan/api/api.hpp"
 #include "armplan/api/presets.hpp"
 #include "armplan/server/log.hpp"
+#include "http_connection.hpp"
 
 #include <httplib.h>
 #include <spdlog/spdlog.h>
@@ -34,8 +35,7 @@ constexpr auto kAcceptQuietPeriod = std::chrono::milliseconds(250);
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 // A caller's X-Request-Id is echoed when it is short and printable; otherwise one is made up.
-std::string request_id_for(const httplib::Request& req) {
-  const std::string given = req.get_header_value("X-Request-Id");
+std::string request_id_for(const std::string& given) {
   bool ok = !given.empty() && given.size() <= 128;
   for (char c : given) ok = ok && c > 0x20 && c < 0x7f && c != '"' && c != '\\';
   if (ok) return given;
@@ -46,6 +46,8 @@ std::string request_id_for(const httplib::Request& req) {
   std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(rng()));
   return buf;
 }
+
+std::string request_id_for(const httplib::Request& req) { return request_id_for(req.get_header_value("X-Request-Id")); }
 
 void send_json(httplib::Response& res, int status, const std::string& body) {
   res.status = status;
@@ -72,6 +74,39 @@ const char* route_of(const std::string& path) {
   return "other";
 }
 
+// The one table of which method each route serves (HEAD goes with GET, as cpp-httplib routes it).
+const char* allowed_methods(const std::string& route) { return route == "/v1/plan" ? "POST" : "GET"; }
+bool method_allowed(const std::string& route, const std::string& method) {
+  const std::string allowed = allowed_methods(route);
+  return method == allowed || (allowed == "GET" && method == "HEAD");
+}
+
+EarlyAnswer error_answer(api::ErrorCode code, const std::string& message, const std::string& request_id,
+                         nlohmann::json details = nlohmann::json::object()) {
+  nlohmann::json body = api::error_body(api::make_error(code, message, {}, std::move(details)));
+  EarlyAnswer answer;
+  answer.status = api::http_status(code);
+  if (!request_id.empty()) {
+    body["request_id"] = request_id;
+    answer.headers.emplace_back("X-Request-Id", request_id);
+  }
+  answer.body = api::dump_json(body);
+  return answer;
+}
+
+api::ErrorCode code_of(Refusal why) {
+  switch (why) {
+    case Refusal::malformed: return api::ErrorCode::invalid_request;
+    case Refusal::head_too_large: return api::ErrorCode::headers_too_large;
+    case Refusal::body_too_large: return api::ErrorCode::body_too_large;
+    case Refusal::version_unsupported: return api::ErrorCode::http_version_not_supported;
+    case Refusal::coding_unsupported: return api::ErrorCode::not_implemented;
+    case Refusal::timeout: return api::ErrorCode::request_timeout;
+    case Refusal::overloaded: return api::ErrorCode::overloaded;
+  }
+  return api::ErrorCode::internal_error;
+}
+
 }  // namespace
 
 PlanServer::PlanServer(ServerConfig config) : config_(std::move(config)) {}
@@ -86,16 +121,36 @@ bool PlanServer::start(std::string& error) {
   pool_ = std::make_unique<WorkerPool>(pool_config, metrics_);
   // Workers first: they must not inherit the listening socket.
   if (!pool_->start(error)) return false;
-  http_ = std::make_unique<httplib::Server>();
-  // Enough connection threads for every plan that may be running or waiting, plus the cheap
-  // routes, so that the bounded queue (not the thread pool) is what refuses excess load.
-  const size_t threads = static_cast<size_t>(config_.workers + config_.queue + 8);
-  http_->new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  http_ = std::make_unique<HardenedServer>();
+  // A thread per open connection (http_connection.hpp): a client that holds its connection holds
+  // only its own thread; the bounded plan queue, not a thread pool, refuses excess plans.
+  ConnectionLimits limits;
+  limits.max_body_bytes = static_cast<size_t>(config_.max_body_bytes);
+  limits.head_timeout = std::chrono::milliseconds(static_cast<long long>(config_.head_timeout_ms));
+  limits.body_timeout = std::chrono::milliseconds(static_cast<long long>(config_.body_timeout_ms));
+  const size_t threads = static_cast<size_t>(limits.max_connections) + 8;
+  http_->new_task_queue = [threads] { return new ConnectionThreads(threads); };
+  http_->set_connection_handling(
+      limits, [this](const RequestHead& head) { return screen_head(head); },
+      [this](Refusal why, const std::string& message, const RequestHead* head) {
+        const std::string route = head ? route_of(head->path) : "other";
+        // Every refusal carries a request id (the caller's when the head parsed and had one), as
+        // every answer of POST /v1/plan does: which route it was for may not be known.
+        const std::string request_id = request_id_for(head ? head->header("X-Request-Id") : std::string());
+        nlohmann::json details = nlohmann::json::object();
+        if (why == Refusal::malformed) details["rule"] = "http_framing";
+        if (why == Refusal::body_too_large) {
+          details["limit_bytes"] = config_.max_body_bytes;
+          if (head && !head->chunked) details["actual_bytes"] = head->content_length;
+        }
+        EarlyAnswer answer = error_answer(code_of(why), message, request_id, std::move(details));
+        if (why == Refusal::overloaded) answer.headers.emplace_back("Retry-After", std::to_string(kRetryAfterSeconds));
+        metrics_.count_request(route, answer.status);
+        return answer;
+      });
   http_->set_payload_max_length(static_cast<size_t>(config_.max_body_bytes));
   // Without TCP_NODELAY a response written in pieces waits for the peer's delayed ACK (~40 ms).
   http_->set_tcp_nodelay(true);
-  http_->set_read_timeout(30, 0);
-  http_->set_write_timeout(30, 0);
   // Only the listening socket goes through these options (accepted sockets do not); its
   // descriptor is what the backlog is raised on once cpp-httplib has called listen().
   int listening_fd = -1;
@@ -122,34 +177,19 @@ bool PlanServer::start(std::string& error) {
 void PlanServer::install_routes() {
   httplib::Server& s = *http_;
 
-  // Before the body is read: refuse what is too large by its Content-Length, so that a huge body
-  // is never buffered (a chunked body is cut off by POST /v1/plan's reader at the limit).
-  s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+  s.set_pre_routing_handler([this](const httplib::Request&, httplib::Response&) {
     last_arrival_ns_ = Clock::now().time_since_epoch().count();
-    if (req.has_header("Content-Length")) {
-      const long long length = std::atoll(req.get_header_value("Content-Length").c_str());
-      if (length > config_.max_body_bytes) {
-        const std::string request_id = request_id_for(req);
-        res.set_header("X-Request-Id", request_id);
-        send_error(res, api::ErrorCode::body_too_large,
-                   "the body has " + std::to_string(length) + " bytes; the limit is " + std::to_string(config_.max_body_bytes),
-                   request_id, {}, {{"limit_bytes", config_.max_body_bytes}, {"actual_bytes", length}});
-        res.set_header("Connection", "close");
-        return httplib::Server::HandlerResponse::Handled;
-      }
-    }
     return httplib::Server::HandlerResponse::Unhandled;
   });
 
-  // A content-reader handler: the body is read here, chunk by chunk, and reading stops as soon as
-  // it passes the limit, so that not even a chunked body (no Content-Length for the pre-routing
-  // check; httplib 0.11 does not apply its payload limit to chunked bodies) is buffered unbounded.
+  // The connection layer has read the whole body within its limit (http_connection.hpp); the
+  // limit is checked again here so that the handler does not depend on it.
   s.Post("/v1/plan", [this](const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& read_body) {
     const Clock::time_point arrival = Clock::now();
     const size_t limit = static_cast<size_t>(config_.max_body_bytes);
     std::string body_text;
     size_t received = 0;
-    read_body([&](const char* data, size_t length) {
+    const bool read_whole = read_body([&](const char* data, size_t length) {
       received += length;
       if (received > limit) return false;
       body_text.append(data, length);
@@ -179,6 +219,12 @@ void PlanServer::install_routes() {
                  "the body has more than " + std::to_string(config_.max_body_bytes) + " bytes (the limit)", request_id,
                  {}, {{"limit_bytes", config_.max_body_bytes}, {"actual_bytes", received}});
       res.set_header("Connection", "close");  // the rest of the body is never read
+      log_line();
+      return;
+    }
+    if (!read_whole) {
+      send_error(res, api::ErrorCode::invalid_request, "the body could not be read whole", request_id);
+      res.set_header("Connection", "close");
       log_line();
       return;
     }
@@ -325,7 +371,23 @@ void PlanServer::install_routes() {
   // a client that has its answer already sees it counted in /metrics.
   s.set_post_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     metrics_.count_request(route_of(req.path), res.status);
+    if (res.get_header_value("Connection") == "close") HardenedServer::request_close_after_response();
   });
+}
+
+std::optional<EarlyAnswer> PlanServer::screen_head(const RequestHead& head) {
+  const std::string route = route_of(head.path);
+  std::optional<EarlyAnswer> answer;
+  if (route == "other") {
+    answer = error_answer(api::ErrorCode::not_found, "no such endpoint: " + head.path, {});
+  } else if (!method_allowed(route, head.method)) {
+    const char* allow = allowed_methods(route);
+    answer = error_answer(api::ErrorCode::method_not_allowed,
+                          head.method + " is not allowed on " + head.path + " (allowed: " + allow + ")", {});
+    answer->headers.emplace_back("Allow", allow);
+  }
+  if (answer) metrics_.count_request(route, answer->status);
+  return answer;
 }
 
 bool PlanServer::shutdown() {
@@ -333,6 +395,7 @@ bool PlanServer::shutdown() {
   bool drained = true;
   if (pool_ && http_) {
     draining_ = true;
+    http_->begin_closing();
     const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                              std::chrono::duration<double, std::milli>(config_.drain_timeout_ms));
     drained = pool_->wait_idle(deadline);
@@ -345,7 +408,10 @@ bool PlanServer::shutdown() {
     while (!quiet() && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(5));
     drained = drained && in_flight_.load() == 0 && pool_->queue_depth() == 0;
   }
-  if (http_) http_->stop();
+  if (http_) {
+    http_->stop_connections();
+    http_->stop();
+  }
   if (listener_.joinable()) listener_.join();
   if (pool_) pool_->stop();
   return drained;

@@ -102,7 +102,7 @@ def check_bounds(doc, source):
 def check_error_table(doc, source):
     text = open(os.path.join(source, "api/include/armplan/api/error.hpp")).read()
     table = re.findall(r'\{ErrorCode::(\w+),\s*"(\w+)",\s*(\d+),', text)
-    check(len(table) == 16 and all(a == b for a, b, _ in table), "error.hpp's table parsed")
+    check(len(table) == 20 and all(a == b for a, b, _ in table), "error.hpp's table parsed")
     codes = [name for _, name, _ in table]
     check(doc["components"]["schemas"]["ErrorCode"]["enum"] == codes,
           f"ErrorCode enum equals error.hpp's table: {codes}")

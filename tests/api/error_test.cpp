@@ -32,7 +32,8 @@ TEST(ErrorTable, StatusesAndExitCodesAreTheContract) {
       {"not_converged", 422, 3},         {"solver_failed", 422, 3},         {"time_limit_exceeded", 504, 4},
       {"body_too_large", 413, 3},        {"unsupported_media_type", 415, 3}, {"not_found", 404, 3},
       {"method_not_allowed", 405, 3},    {"overloaded", 429, 3},            {"shutting_down", 503, 3},
-      {"internal_error", 500, 3},
+      {"request_timeout", 408, 3},       {"headers_too_large", 431, 3},     {"not_implemented", 501, 3},
+      {"http_version_not_supported", 505, 3},                                {"internal_error", 500, 3},
   };
   ASSERT_EQ(std::size(expected), kErrorCodes.size());
   for (const Row& row : expected) {

@@ -50,6 +50,8 @@ CODES = set()  # error codes seen
 
 MAX_BODY = 8192
 MAX_TIME_LIMIT_MS = 60000 if SANITIZED else 30000
+HEAD_TIMEOUT_MS = 1500  # the server's --head-timeout-ms and --body-timeout-ms here, to keep the test short
+BODY_TIMEOUT_MS = 1500
 JSON = {"Content-Type": "application/json"}
 
 
@@ -408,6 +410,131 @@ def check_refusals(doc, source, server):
     check(len(seen) == 4, f"made-up request ids differ: {seen}")
 
 
+class RawResponse(object):
+    def __init__(self, status, headers, body):
+        self.status, self._headers, self.body = status, headers, body
+
+    def header(self, name):
+        return self._headers.get(name.lower())
+
+    def json(self):
+        return json.loads(self.body)
+
+
+def raw_exchange(port, data, responses=1, timeout_s=10.0, pause_s=None):
+    """Writes `data` (bytes, or a list of pieces sent `pause_s` apart) on one connection and reads up to
+    `responses` answers; returns (answers, closed): closed when the server closed the connection."""
+    import socket
+    sock = socket.create_connection(("127.0.0.1", port), timeout=timeout_s)
+    try:
+        for i, piece in enumerate(data if isinstance(data, list) else [data]):
+            if i and pause_s:
+                time.sleep(pause_s)
+            try:
+                sock.sendall(piece)
+            except OSError:
+                break
+        buf, answers, closed = b"", [], False
+        deadline = time.monotonic() + timeout_s
+        while len(answers) < responses and time.monotonic() < deadline:
+            while b"\r\n\r\n" not in buf:
+                try:
+                    chunk = sock.recv(65536)
+                except (socket.timeout, ConnectionResetError):
+                    chunk = b""
+                if not chunk:
+                    return answers, True
+                buf += chunk
+            head, buf = buf.split(b"\r\n\r\n", 1)
+            lines = head.decode("latin-1").split("\r\n")
+            headers = {k.strip().lower(): v.strip() for k, v in (l.split(":", 1) for l in lines[1:])}
+            n = int(headers.get("content-length", "0"))
+            while len(buf) < n:
+                chunk = sock.recv(65536)
+                if not chunk:
+                    break
+                buf += chunk
+            answers.append(RawResponse(int(lines[0].split()[1]), headers, buf[:n]))
+            buf = buf[n:]
+        sock.settimeout(1.0)
+        try:
+            closed = sock.recv(1) == b""
+        except socket.timeout:
+            closed = False
+        except ConnectionResetError:
+            closed = True
+        return answers, closed
+    finally:
+        sock.close()
+
+
+def check_http_layer(doc, source, server):
+    """The connection layer's refusals and framing (openapi.yaml's top): each once, on raw sockets."""
+    seed = json.dumps(example(source, "seed-direct.json")).encode()
+    post = lambda body, extra=b"": (b"POST /v1/plan HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n" + extra
+                                    + b"Content-Length: " + str(len(body)).encode() + b"\r\n\r\n" + body)
+    # Pipelining: three requests in one write, answered in order on the same connection.
+    three = b"GET /healthz HTTP/1.1\r\nHost: t\r\n\r\n" + post(b'{"method": 1}') + b"GET /readyz HTTP/1.1\r\nHost: t\r\n\r\n"
+    answers, _ = raw_exchange(server.port, three, responses=3)
+    check([a.status for a in answers] == [200, 400, 200], f"pipelined: 200, 400, 200 in order: {[a.status for a in answers]}")
+    # 505 for an HTTP version it does not speak.
+    answers, closed = raw_exchange(server.port, b"POST /v1/plan HTTP/9.9\r\nHost: t\r\nContent-Length: 0\r\n\r\n")
+    if check(answers, "HTTP/9.9 is answered"):
+        conforms(doc, "HTTP/9.9", "/v1/plan", "POST", answers[0], status=505, code="http_version_not_supported")
+    # 501 for a transfer coding other than chunked; "Chunked" in any case is chunked.
+    body = b"5\r\nhello\r\n0\r\n\r\n"
+    answers, closed = raw_exchange(server.port, b"POST /v1/plan HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n"
+                                   b"Transfer-Encoding: gzip, chunked\r\n\r\n" + body)
+    if check(answers and closed, "gzip, chunked: answered, then closed"):
+        conforms(doc, "Transfer-Encoding: gzip, chunked", "/v1/plan", "POST", answers[0], status=501, code="not_implemented")
+    chunked = b"".join(b"%x\r\n%s\r\n" % (len(seed[i:i + 500]), seed[i:i + 500]) for i in range(0, len(seed), 500)) + b"0\r\n\r\n"
+    answers, _ = raw_exchange(server.port, b"POST /v1/plan HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n"
+                              b"Transfer-Encoding: Chunked\r\n\r\n" + chunked, timeout_s=60 * SLOWDOWN)
+    if check(answers, "Transfer-Encoding: Chunked is answered"):
+        conforms(doc, "Transfer-Encoding: Chunked (a plan)", "/v1/plan", "POST", answers[0], status=200)
+    # Bad chunk framing is a framing error, not invalid_json.
+    answers, closed = raw_exchange(server.port, b"POST /v1/plan HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n"
+                                   b"Transfer-Encoding: chunked\r\n\r\nzz\r\n{}\r\n0\r\n\r\n")
+    if check(answers and closed, "bad chunk framing: answered, then closed"):
+        body = conforms(doc, "bad chunk framing", "/v1/plan", "POST", answers[0], status=400, code="invalid_request")
+        check(body and body["error"]["details"].get("rule") == "http_framing", f"bad framing: rule http_framing {body}")
+    # 431: too many header fields; the connection closes.
+    many = b"".join(b"X-H%d: v\r\n" % i for i in range(200))
+    answers, closed = raw_exchange(server.port, b"POST /v1/plan HTTP/1.1\r\nHost: t\r\n" + many + b"Content-Length: 0\r\n\r\n")
+    if check(answers and closed, "200 header fields: answered, then closed"):
+        conforms(doc, "200 header fields", "/v1/plan", "POST", answers[0], status=431, code="headers_too_large")
+    # 408: a body that stops short is never planned (Content-Length 5000, 118 bytes, then silence).
+    t0 = time.monotonic()
+    answers, closed = raw_exchange(server.port, b"POST /v1/plan HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n"
+                                   b"Content-Length: 5000\r\n\r\n" + seed[:118], timeout_s=BODY_TIMEOUT_MS / 1000 + 10)
+    if check(answers and closed, "a truncated body: answered, then closed"):
+        conforms(doc, "a truncated body", "/v1/plan", "POST", answers[0], status=408, code="request_timeout")
+        waited = time.monotonic() - t0
+        check(BODY_TIMEOUT_MS / 1000 - 0.2 <= waited <= BODY_TIMEOUT_MS / 1000 + 2 * SLOWDOWN,
+              f"408 after the body timeout ({BODY_TIMEOUT_MS} ms): {waited:.2f} s")
+    # A slow head (one byte at a time) is cut off at the head timeout, with 408.
+    t0 = time.monotonic()
+    head = b"GET /healthz HTTP/1.1\r\nHost: t\r\n"
+    answers, closed = raw_exchange(server.port, [head[i:i + 1] for i in range(len(head))], pause_s=0.2,
+                                   timeout_s=HEAD_TIMEOUT_MS / 1000 + 10)
+    check(answers and answers[0].status == 408 and closed, f"a slow head: 408, then closed: {answers}")
+    # A refused chunked body is not read on as requests (a GET hidden in it is never answered).
+    hidden = b"GET /v1/presets HTTP/1.1\r\nHost: t\r\n\r\n"
+    big = b"%x\r\n%s\r\n" % (MAX_BODY + 10, b"x" * (MAX_BODY + 10))
+    answers, closed = raw_exchange(server.port, [b"POST /v1/plan HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n"
+                                                 b"Transfer-Encoding: chunked\r\n\r\n", big[:100], hidden * 50], responses=2)
+    check([a.status for a in answers] == [413] and closed, f"a refused chunked body: one 413, closed: {[a.status for a in answers]}")
+    # A body on a route that takes none is not read: the answer comes at once, then the connection closes.
+    answers, closed = raw_exchange(server.port, b"POST /healthz HTTP/1.1\r\nHost: t\r\nTransfer-Encoding: chunked\r\n\r\n"
+                                   + b"%x\r\n" % (200 << 20))
+    check(answers and answers[0].status == 405 and closed, f"200 MB chunked to POST /healthz: 405 at once, closed: {answers}")
+    # A bodyless POST is answered at once (the body is empty), not after a read timeout.
+    t0 = time.monotonic()
+    answers, _ = raw_exchange(server.port, b"POST /v1/plan HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n\r\n")
+    check(answers and answers[0].status == 400 and time.monotonic() - t0 < 2 * SLOWDOWN,
+          f"a bodyless POST: 400 at once ({time.monotonic() - t0:.2f} s)")
+
+
 def check_plans(doc, source, server, presets):
     direct = None
     for name in ["seed-direct.json", "seed-mpc.json", "full-request.json"]:
@@ -589,7 +716,8 @@ def main():
 
     args = ["--workers", "1", "--queue", "1", "--max-body-bytes", str(MAX_BODY),
             "--max-time-limit-ms", str(MAX_TIME_LIMIT_MS), "--default-time-limit-ms", str(MAX_TIME_LIMIT_MS // 3),
-            "--drain-timeout-ms", str(int(30000 * SLOWDOWN)), "--log-level", "info"]
+            "--drain-timeout-ms", str(int(30000 * SLOWDOWN)), "--log-level", "info",
+            "--head-timeout-ms", str(HEAD_TIMEOUT_MS), "--body-timeout-ms", str(BODY_TIMEOUT_MS)]
     server = ServerProcess(a.server, args)
     try:
         note(f"armplan-server pid {server.pid} on port {server.port}")
@@ -597,6 +725,7 @@ def main():
         get_metrics(doc, server, "GET /metrics (fresh)")
         note(f"- static endpoints ({time.monotonic() - t0:.1f} s)")
         for name, fn in [("refusals", lambda: check_refusals(doc, source, server)),
+                         ("HTTP layer", lambda: check_http_layer(doc, source, server)),
                          ("plans and solver errors", lambda: check_plans(doc, source, server, presets)),
                          ("queue timeout and overload", lambda: check_queue_and_overload(doc, source, server)),
                          ("killed worker", lambda: check_killed_worker(doc, source, server)),

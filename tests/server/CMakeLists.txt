@@ -5,7 +5,9 @@ target_link_libraries(armplan-worker-failing-kkt PRIVATE armplan_server_core)
 armplan_use_hsl(armplan-worker-failing-kkt hsl_failing)
 armplan_warnings(armplan-worker-failing-kkt)
 
-add_executable(server_tests server_test.cpp binary_test.cpp)
+add_executable(server_tests server_test.cpp binary_test.cpp http_connection_test.cpp)
+# http_connection_test.cpp tests the connection layer's parsers, internal to the server library.
+target_include_directories(server_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
 target_link_libraries(server_tests PRIVATE armplan_server_core armplan_test_support GTest::gtest_main)
 armplan_use_hsl(server_tests)
 target_compile_definitions(server_tests PRIVATE

@@ -29,6 +29,11 @@ enum class ErrorCode {
   method_not_allowed,
   overloaded,
   shutting_down,
+  // Refusals of the HTTP layer, before a request reaches a route.
+  request_timeout,
+  headers_too_large,
+  not_implemented,
+  http_version_not_supported,
   internal_error,
 };
 
@@ -46,7 +51,7 @@ struct ErrorCodeInfo {
 };
 
 // THE table. Order follows the enum so that lookup is an index.
-inline constexpr std::array<ErrorCodeInfo, 16> kErrorCodes = {{
+inline constexpr std::array<ErrorCodeInfo, 20> kErrorCodes = {{
     {ErrorCode::invalid_json, "invalid_json", 400, kExitInvalid},
     {ErrorCode::invalid_request, "invalid_request", 400, kExitInvalid},
     {ErrorCode::start_out_of_limits, "start_out_of_limits", 422, kExitInvalid},
@@ -62,6 +67,10 @@ inline constexpr std::array<ErrorCodeInfo, 16> kErrorCodes = {{
     {ErrorCode::method_not_allowed, "method_not_allowed", 405, kExitFailed},
     {ErrorCode::overloaded, "overloaded", 429, kExitFailed},
     {ErrorCode::shutting_down, "shutting_down", 503, kExitFailed},
+    {ErrorCode::request_timeout, "request_timeout", 408, kExitFailed},
+    {ErrorCode::headers_too_large, "headers_too_large", 431, kExitFailed},
+    {ErrorCode::not_implemented, "not_implemented", 501, kExitFailed},
+    {ErrorCode::http_version_not_supported, "http_version_not_supported", 505, kExitFailed},
     {ErrorCode::internal_error, "internal_error", 500, kExitFailed},
 }};
 

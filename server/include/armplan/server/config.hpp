@@ -16,6 +16,8 @@ struct ServerConfig {
   double default_time_limit_ms = 10000;  // for requests that give no solver.time_limit_ms
   double max_time_limit_ms = 60000;      // requests asking more are refused (400)
   double drain_timeout_ms = 30000;       // on SIGTERM: time to finish queued and running plans
+  double head_timeout_ms = 10000;        // a request's head, from its first byte (else 408)
+  double body_timeout_ms = 30000;        // a request's body, from the end of its head (else 408)
   std::string log_level = "info";        // trace | debug | info | warn | error | off
   std::string log_format = "text";       // text | json (one object per line)
   std::string worker_executable;         // default: armplan-worker beside this executable

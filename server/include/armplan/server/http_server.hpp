@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -11,11 +12,11 @@
 #include "armplan/server/metrics.hpp"
 #include "armplan/server/worker_pool.hpp"
 
-namespace httplib {
-class Server;
-}
-
 namespace armplan::server {
+
+class HardenedServer;
+struct RequestHead;
+struct EarlyAnswer;
 
 class PlanServer {
  public:
@@ -40,11 +41,13 @@ class PlanServer {
 
  private:
   void install_routes();
+  // Before a body is read: 404 and 405 (with Allow), so that a body no route takes is never read.
+  std::optional<EarlyAnswer> screen_head(const RequestHead& head);
 
   ServerConfig config_;
   Metrics metrics_;
   std::unique_ptr<WorkerPool> pool_;
-  std::unique_ptr<httplib::Server> http_;
+  std::unique_ptr<HardenedServer> http_;
   std::thread listener_;
   int port_ = -1;
   std::atomic<bool> draining_{false};

@@ -1,0 +1,332 @@
+// The connection layer (server/src/http_connection.hpp): head parsing and chunked decoding as pure
+// functions, then the server in-process on an ephemeral port against clients that misbehave
+// (issue #13: slow clients, header floods, pipelining, truncated and refused bodies, drains).
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "armplan/server/http_server.hpp"
+#include "http_connection.hpp"
+
+namespace armplan::server {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// ---------------------------------------------------------------------------------- head parsing
+
+HeadParse parse(const std::string& text, RequestHead& head, ConnectionLimits limits = {}) {
+  std::string message;
+  return parse_request_head(text, limits, head, message);
+}
+
+TEST(RequestHeadParse, AcceptsHttp11AndReadsItsFraming) {
+  RequestHead h;
+  ASSERT_EQ(parse("POST /v1/plan?x=1 HTTP/1.1\r\nHost: a\r\ncontent-length: 0042\r\n", h), HeadParse::complete);
+  EXPECT_EQ(h.method, "POST");
+  EXPECT_EQ(h.path, "/v1/plan");
+  EXPECT_EQ(h.target, "/v1/plan?x=1");
+  EXPECT_EQ(h.content_length, 42u);
+  EXPECT_FALSE(h.chunked);
+  EXPECT_TRUE(h.keep_alive);
+  EXPECT_EQ(h.header("CONTENT-LENGTH"), "0042");
+
+  RequestHead c;
+  ASSERT_EQ(parse("POST / HTTP/1.1\r\nTransfer-Encoding: Chunked\r\nConnection: close\r\nExpect: 100-Continue\r\n", c),
+            HeadParse::complete);
+  EXPECT_TRUE(c.chunked);
+  EXPECT_FALSE(c.keep_alive);
+  EXPECT_TRUE(c.expect_continue);
+
+  RequestHead old;
+  ASSERT_EQ(parse("GET / HTTP/1.0\r\n", old), HeadParse::complete);
+  EXPECT_FALSE(old.keep_alive) << "HTTP/1.0 closes unless it asks for keep-alive";
+}
+
+TEST(RequestHeadParse, RefusesWhatBreaksHttp11) {
+  struct Case {
+    const char* text;
+    HeadParse want;
+  };
+  const Case cases[] = {
+      {"GET / HTTP/9.9\r\n", HeadParse::version_unsupported},
+      {"GET / HTTP/2.0\r\n", HeadParse::version_unsupported},
+      {"GET / HTTP/1.x\r\n", HeadParse::malformed},
+      {"GET /\r\n", HeadParse::malformed},
+      {"GET  / HTTP/1.1\r\n", HeadParse::malformed},
+      {"G(T / HTTP/1.1\r\n", HeadParse::malformed},
+      {"GET / HTTP/1.1\r\nNo-Colon\r\n", HeadParse::malformed},
+      {"GET / HTTP/1.1\r\nA : b\r\n", HeadParse::malformed},
+      {"GET / HTTP/1.1\r\nA: b\r\n folded\r\n", HeadParse::malformed},
+      {"POST / HTTP/1.1\r\nContent-Length: -1\r\n", HeadParse::malformed},
+      {"POST / HTTP/1.1\r\nContent-Length: 1e3\r\n", HeadParse::malformed},
+      {"POST / HTTP/1.1\r\nContent-Length: 5\r\nContent-Length: 6\r\n", HeadParse::malformed},
+      {"POST / HTTP/1.1\r\nContent-Length: 5\r\nTransfer-Encoding: chunked\r\n", HeadParse::malformed},
+      {"POST / HTTP/1.1\r\nTransfer-Encoding: chunked, gzip\r\n", HeadParse::malformed},
+      {"POST / HTTP/1.1\r\nTransfer-Encoding: chunked\r\nTransfer-Encoding: chunked\r\n", HeadParse::malformed},
+      {"POST / HTTP/1.1\r\nTransfer-Encoding: gzip, chunked\r\n", HeadParse::coding_unsupported},
+      {"POST / HTTP/1.1\r\nContent-Length: 2000000\r\n", HeadParse::body_too_large},
+      {"POST / HTTP/1.1\r\nContent-Length: 99999999999999999999999\r\n", HeadParse::body_too_large},
+      {"GET / HTTP/1.1\r\nExpect: 200-ok\r\n", HeadParse::malformed},
+  };
+  for (const Case& c : cases) {
+    RequestHead h;
+    EXPECT_EQ(parse(c.text, h), c.want) << c.text;
+  }
+  std::string many = "GET / HTTP/1.1\r\n";
+  for (int i = 0; i < 101; ++i) many += "X-" + std::to_string(i) + ": v\r\n";
+  RequestHead h;
+  EXPECT_EQ(parse(many, h), HeadParse::too_large);
+  RequestHead l;
+  EXPECT_EQ(parse("GET / HTTP/1.1\r\nX: " + std::string(9000, 'v') + "\r\n", l), HeadParse::too_large);
+}
+
+// ------------------------------------------------------------------------------- chunked decoder
+
+TEST(ChunkedDecoder, DecodesAnyFeedingAndStopsAtTheEnd) {
+  const std::string wire = "5;ext=1\r\nhello\r\n1A\r\nabcdefghijklmnopqrstuvwxyz\r\n0\r\nTrailer: x\r\n\r\nGET / HTTP/1.1";
+  ChunkedDecoder whole(1000, 100);
+  ASSERT_EQ(whole.feed(wire), ChunkedDecoder::State::done);
+  EXPECT_EQ(whole.body(), "helloabcdefghijklmnopqrstuvwxyz");
+  EXPECT_EQ(wire.substr(whole.consumed()), "GET / HTTP/1.1") << "the next request is left alone";
+  ChunkedDecoder trickle(1000, 100);
+  ChunkedDecoder::State state = ChunkedDecoder::State::need_more;
+  for (size_t n = 1; n <= wire.size() && state == ChunkedDecoder::State::need_more; ++n)
+    state = trickle.feed(std::string_view(wire).substr(0, n));
+  EXPECT_EQ(state, ChunkedDecoder::State::done);
+  EXPECT_EQ(trickle.body(), whole.body());
+}
+
+TEST(ChunkedDecoder, RefusesBadFramingAndBodiesOverTheLimitBeforeTheyArrive) {
+  EXPECT_EQ(ChunkedDecoder(1000, 100).feed("zz\r\nhi\r\n0\r\n\r\n"), ChunkedDecoder::State::malformed);
+  EXPECT_EQ(ChunkedDecoder(1000, 100).feed("2\r\nhiX\r\n0\r\n\r\n"), ChunkedDecoder::State::malformed);
+  EXPECT_EQ(ChunkedDecoder(1000, 100).feed("\r\n"), ChunkedDecoder::State::malformed);
+  EXPECT_EQ(ChunkedDecoder(1000, 10).feed(std::string(11, '1')), ChunkedDecoder::State::malformed);
+  // 200 MB announced: refused on the size line, nothing of it buffered.
+  EXPECT_EQ(ChunkedDecoder(1000, 100).feed("C800000\r\n"), ChunkedDecoder::State::too_large);
+  EXPECT_EQ(ChunkedDecoder(1000, 100).feed("FFFFFFFFFFFFFFFF\r\n"), ChunkedDecoder::State::too_large);
+  ChunkedDecoder sum(10, 100);
+  EXPECT_EQ(sum.feed("6\r\nabcdef\r\n6\r\n"), ChunkedDecoder::State::too_large) << "the sum counts";
+}
+
+// ------------------------------------------------------------------------------- the live server
+
+ServerConfig config_for_tests() {
+  ServerConfig c;
+  c.host = "127.0.0.1";
+  c.port = 0;
+  c.workers = 1;
+  c.queue = 4;
+  c.worker_executable = ARMPLAN_WORKER_PATH;
+  c.log_level = "off";
+  c.head_timeout_ms = 600;
+  c.body_timeout_ms = 600;
+  c.drain_timeout_ms = 2000;
+  return c;
+}
+
+struct Live {
+  explicit Live(ServerConfig c = config_for_tests()) : server(std::move(c)) {
+    std::string error;
+    if (!server.start(error)) ADD_FAILURE() << error;
+  }
+  ~Live() { server.shutdown(); }
+  PlanServer server;
+};
+
+int connect_to(int port) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    ::close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+void send_text(int fd, const std::string& text) {
+  size_t sent = 0;
+  while (sent < text.size()) {
+    const ssize_t n = ::send(fd, text.data() + sent, text.size() - sent, MSG_NOSIGNAL);
+    if (n <= 0) return;
+    sent += static_cast<size_t>(n);
+  }
+}
+
+// Everything the server sends until it closes the connection or `timeout_s` passes.
+std::string read_all(int fd, double timeout_s) {
+  std::string out;
+  const Clock::time_point end = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
+  for (;;) {
+    const int left = static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()).count());
+    if (left <= 0) return out;
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, left) <= 0) return out;
+    char buf[65536];
+    const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+    if (n <= 0) return out;
+    out.append(buf, static_cast<size_t>(n));
+  }
+}
+
+// Status codes of the responses in `text`, in order.
+std::vector<int> statuses(const std::string& text) {
+  std::vector<int> out;
+  for (size_t at = text.find("HTTP/1.1 "); at != std::string::npos; at = text.find("HTTP/1.1 ", at + 1))
+    out.push_back(std::stoi(text.substr(at + 9, 3)));
+  return out;
+}
+
+std::string get(const std::string& path) { return "GET " + path + " HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n"; }
+
+long resident_kib() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+  return -1;
+}
+
+TEST(HttpConnections, ClientsThatTrickleBytesDelayNobodyElse) {
+  Live live;
+  std::vector<int> slow;
+  for (int i = 0; i < 80; ++i) {
+    const int fd = connect_to(live.server.port());
+    ASSERT_GE(fd, 0);
+    send_text(fd, "G");  // then nothing
+    slow.push_back(fd);
+  }
+  for (const char* path : {"/healthz", "/readyz"}) {
+    const Clock::time_point t0 = Clock::now();
+    const int fd = connect_to(live.server.port());
+    send_text(fd, get(path));
+    const std::string answer = read_all(fd, 5);
+    ::close(fd);
+    EXPECT_EQ(statuses(answer), std::vector<int>{200}) << path;
+    EXPECT_LT(seconds_since(t0), 0.5) << path << " waited behind the slow clients";
+  }
+  // Each slow client is cut off at the head timeout with a 408.
+  const std::string cut = read_all(slow[0], 5);
+  EXPECT_EQ(statuses(cut), std::vector<int>{408});
+  for (const int fd : slow) ::close(fd);
+}
+
+TEST(HttpConnections, AHeaderFloodIsRefusedWithoutGrowingMemory) {
+  Live live;
+  const long before = resident_kib();
+  std::vector<std::thread> floods;
+  std::vector<std::string> answers(4);
+  for (int i = 0; i < 4; ++i) {
+    floods.emplace_back([&, i] {
+      const int fd = connect_to(live.server.port());
+      send_text(fd, "GET /healthz HTTP/1.1\r\nHost: t\r\n");
+      const std::string line = "X-Flood: " + std::string(100, 'a') + "\r\n";
+      std::string block;
+      for (int j = 0; j < 1000; ++j) block += line;  // 111 KB
+      for (int j = 0; j < 500; ++j) send_text(fd, block);  // up to 55 MB, until the server closes
+      answers[static_cast<size_t>(i)] = read_all(fd, 5);
+      ::close(fd);
+    });
+  }
+  for (std::thread& t : floods) t.join();
+  for (const std::string& a : answers) EXPECT_EQ(statuses(a), std::vector<int>{431});
+  EXPECT_LT(resident_kib() - before, 20 * 1024) << "KiB of resident memory added by 4 floods";
+}
+
+TEST(HttpConnections, PipelinedRequestsAreAllAnsweredInOrder) {
+  Live live;
+  const int fd = connect_to(live.server.port());
+  send_text(fd, "GET /healthz HTTP/1.1\r\nHost: t\r\n\r\n"
+                "POST /v1/plan HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\nContent-Length: 2\r\n\r\n{}"
+                "GET /nope HTTP/1.1\r\nHost: t\r\n\r\n" + get("/readyz"));
+  EXPECT_EQ(statuses(read_all(fd, 5)), (std::vector<int>{200, 400, 404, 200}));
+  ::close(fd);
+}
+
+TEST(HttpConnections, ATruncatedBodyIsAnswered408AndNeverPlanned) {
+  Live live;
+  for (const std::string& partial :
+       {std::string("Content-Length: 5000\r\n\r\n{\"method\": \"direct\", \"start\": [0, 0, 0]"),
+        std::string("Transfer-Encoding: chunked\r\n\r\n10\r\n{\"method\": \"dire")}) {
+    const Clock::time_point t0 = Clock::now();
+    const int fd = connect_to(live.server.port());
+    send_text(fd, "POST /v1/plan HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n" + partial);
+    const std::string answer = read_all(fd, 5);
+    ::close(fd);
+    EXPECT_EQ(statuses(answer), std::vector<int>{408}) << partial;
+    EXPECT_NE(answer.find("request_timeout"), std::string::npos);
+    EXPECT_NEAR(seconds_since(t0), 0.6, 0.4) << "the body timeout is 600 ms";
+  }
+  EXPECT_EQ(live.server.pool().busy(), 0);
+}
+
+TEST(HttpConnections, ARefusedBodyIsNeverReadAsRequests) {
+  Live live;
+  const std::string hidden = "GET /v1/presets HTTP/1.1\r\nHost: t\r\n\r\n";
+  std::string hiding;
+  for (int i = 0; i < 100; ++i) hiding += hidden;
+  // Over the limit by its chunks, by its Content-Length, and sent to a route that takes no body.
+  for (const std::string& request :
+       {"POST /v1/plan HTTP/1.1\r\nHost: t\r\nTransfer-Encoding: chunked\r\n\r\n200000\r\n" + hiding,
+        "POST /v1/plan HTTP/1.1\r\nHost: t\r\nContent-Length: 5000000\r\n\r\n" + hiding,
+        "POST /healthz HTTP/1.1\r\nHost: t\r\nTransfer-Encoding: chunked\r\n\r\nC800000\r\n" + hiding,
+        "PUT /v1/plan HTTP/1.1\r\nHost: t\r\nContent-Length: 3800\r\n\r\n" + hiding}) {
+    const int fd = connect_to(live.server.port());
+    send_text(fd, request);
+    const std::vector<int> got = statuses(read_all(fd, 5));
+    ::close(fd);
+    ASSERT_EQ(got.size(), 1u) << request.substr(0, 60);
+    EXPECT_TRUE(got[0] == 413 || got[0] == 405) << got[0];
+  }
+}
+
+TEST(HttpConnections, EveryMethodOnAKnownPathThatItDoesNotServeIs405WithAllow) {
+  Live live;
+  for (const char* method : {"PUT", "PATCH", "TRACE", "DELETE", "FROB", "HEAD"}) {
+    const int fd = connect_to(live.server.port());
+    send_text(fd, std::string(method) + " /v1/plan HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n");
+    const std::string answer = read_all(fd, 5);
+    ::close(fd);
+    EXPECT_EQ(statuses(answer), std::vector<int>{405}) << method;
+    EXPECT_NE(answer.find("Allow: POST"), std::string::npos) << method;
+    if (std::string(method) != "HEAD") {
+      EXPECT_NE(answer.find(std::string(method) + " is not allowed"), std::string::npos) << answer;
+    }
+  }
+}
+
+TEST(HttpConnections, ADrainIsNotHeldBySlowClients) {
+  ServerConfig c = config_for_tests();
+  c.head_timeout_ms = 60000;  // the slow clients would hold for a minute
+  Live live(c);
+  std::vector<int> slow;
+  for (int i = 0; i < 3; ++i) {
+    slow.push_back(connect_to(live.server.port()));
+    send_text(slow.back(), "GET /healthz HTTP/1.1\r\n");
+  }
+  const int idle = connect_to(live.server.port());  // a keep-alive client between requests
+  send_text(idle, "GET /healthz HTTP/1.1\r\nHost: t\r\n\r\n");
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const Clock::time_point t0 = Clock::now();
+  EXPECT_TRUE(live.server.shutdown());
+  EXPECT_LT(seconds_since(t0), 1.5) << "drain timeout 2 s; nothing was in flight";
+  for (const int fd : slow) ::close(fd);
+  ::close(idle);
+}
+
+}  // namespace
+}  // namespace armplan::server
