@@ -37,11 +37,21 @@ const char* type_name(const json& value) {
 
 std::string number_text(double value) { return json(value).dump(); }
 
+namespace {
+// A client's own text quoted in a message, cut short: an error body echoes a 900 KB member name
+// once (in `field`, which must name it exactly), not three times.
+// Quoted pointers of up to 256 characters (deep but legitimate nesting) stay whole.
+std::string quoted_briefly(const std::string& text, std::size_t keep = 256) {
+  if (text.size() <= keep) return text;
+  return text.substr(0, keep) + "... (" + std::to_string(text.size()) + " characters)";
+}
+}  // namespace
+
 void fail(const std::string& field, std::string_view rule, const std::string& what, json extra) {
   ApiError error;
   error.code = ErrorCode::invalid_request;
   error.field = field;
-  error.message = (field.empty() ? std::string("request") : field) + ": " + what;
+  error.message = (field.empty() ? std::string("request") : quoted_briefly(field)) + ": " + what;
   error.details = extra.is_object() ? std::move(extra) : json::object();
   error.details["rule"] = std::string(rule);
   throw ReadError{std::move(error)};
@@ -65,7 +75,8 @@ void require_members(const json& value, const std::string& pointer, std::initial
     if (std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
       json names = json::array();
       for (const auto name : allowed) names.push_back(std::string(name));
-      fail(child(pointer, key), "unknown field", "unknown field \"" + key + "\"", {{"allowed", std::move(names)}});
+      fail(child(pointer, key), "unknown field", "unknown field \"" + quoted_briefly(key, 64) + "\"",
+           {{"allowed", std::move(names)}});
     }
   }
 }

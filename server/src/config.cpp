@@ -1,5 +1,7 @@
 #include "armplan/server/config.hpp"
 
+#include "armplan/api/limits.hpp"
+
 #include <algorithm>
 #include <cerrno>
 #include <cstdlib>
@@ -89,13 +91,14 @@ const std::vector<Option>& options() {
        integer_int(1, 256, &ServerConfig::workers)},
       {"--queue", "ARMPLAN_QUEUE", "plans that may wait for a worker before 429 (default 64)",
        integer_int(0, 100000, &ServerConfig::queue)},
-      {"--max-body-bytes", "ARMPLAN_MAX_BODY_BYTES", "largest request body, bytes (default 1048576)",
-       integer(1024, 64L << 20, &ServerConfig::max_body_bytes)},
+      // The contract's limits bound these (api/limits.hpp): a server may be stricter, never looser.
+      {"--max-body-bytes", "ARMPLAN_MAX_BODY_BYTES", "largest request body, bytes (default and at most 1048576)",
+       integer(1024, static_cast<long>(api::limits::kMaxBodyBytes), &ServerConfig::max_body_bytes)},
       {"--default-time-limit-ms", "ARMPLAN_DEFAULT_TIME_LIMIT_MS",
        "time limit of requests that set none, queue wait included (default 10000)",
-       milliseconds(1, 600000, &ServerConfig::default_time_limit_ms)},
-      {"--max-time-limit-ms", "ARMPLAN_MAX_TIME_LIMIT_MS", "largest time limit a request may ask (default 60000)",
-       milliseconds(1, 600000, &ServerConfig::max_time_limit_ms)},
+       milliseconds(api::limits::kMinTimeLimitMs, api::limits::kMaxTimeLimitMs, &ServerConfig::default_time_limit_ms)},
+      {"--max-time-limit-ms", "ARMPLAN_MAX_TIME_LIMIT_MS", "largest time limit a request may ask (default and at most 60000)",
+       milliseconds(api::limits::kMinTimeLimitMs, api::limits::kMaxTimeLimitMs, &ServerConfig::max_time_limit_ms)},
       {"--drain-timeout-ms", "ARMPLAN_DRAIN_TIMEOUT_MS",
        "on SIGTERM/SIGINT, time to finish queued and running plans (default 30000)",
        milliseconds(0, 3600000, &ServerConfig::drain_timeout_ms)},

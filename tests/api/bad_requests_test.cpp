@@ -101,3 +101,21 @@ TEST(BadRequestCorpus, TruncatedAndCorruptedBodiesNeverThrow) {
 
 }  // namespace
 }  // namespace armplan::api::test
+
+namespace armplan::api::test {
+namespace {
+
+// An unknown member with a 900 KB name is named exactly once (the field), not echoed in the message.
+TEST(BadRequestEcho, AHugeUnknownKeyIsEchoedOnce) {
+  const std::string key(900 * 1024, 'k');
+  const Expected<PlanRequest> r =
+      parse_plan_request(R"({"method": "direct", "start": [0, 0, 0], "target": [0.5, 0, 0.5], ")" + key + R"(": 1})");
+  ASSERT_FALSE(r.has_value());
+  EXPECT_EQ(r.error().field, "/" + key);
+  const std::string body = dump_json(error_body(r.error()));
+  EXPECT_LT(body.size(), key.size() + 2048) << "the key appears more than once";
+  EXPECT_NE(r.error().message.find("921600 characters"), std::string::npos) << r.error().message.substr(0, 200);
+}
+
+}  // namespace
+}  // namespace armplan::api::test

@@ -92,6 +92,15 @@ TEST(ServerBinary, HelpAndBadFlags) {
   EXPECT_TRUE(WIFEXITED(unknown) && WEXITSTATUS(unknown) == 2);
 }
 
+// A server may be stricter than the contract's limits, never looser: one source of truth
+// (api/limits.hpp), so a flag cannot admit what every request would then be refused for.
+TEST(ServerBinary, FlagsCannotExceedTheContractsLimits) {
+  for (const char* flags : {"--max-body-bytes 1048577", "--max-time-limit-ms 60001", "--default-time-limit-ms 600000"}) {
+    const int rc = std::system((std::string(ARMPLAN_SERVER_PATH) + " " + flags + " 2>/dev/null").c_str());
+    EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 2) << flags;
+  }
+}
+
 TEST(ServerBinary, ServesAndDrainsOnSigterm) {
   Child c = start_server({"--port", "0", "--workers", "2", "--log-format", "json"});
   ASSERT_GT(c.pid, 0);
