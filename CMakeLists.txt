@@ -10,6 +10,7 @@ option(ARMPLAN_WERROR "Treat warnings as errors on armplan's own targets" OFF)
 option(ARMPLAN_BUILD_TESTS "Build the test suite" ON)
 option(ARMPLAN_BUILD_BENCH "Build the benchmarks" ON)
 option(ARMPLAN_TCMALLOC "Link planning executables with tcmalloc (off in the sanitizer presets)" ON)
+option(ARMPLAN_FUZZ "Also build the libFuzzer targets of tests/fuzz (needs clang; the fuzz preset)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)

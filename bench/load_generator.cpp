@@ -31,7 +31,7 @@ using Clock = std::chrono::steady_clock;
 
 struct Sample {
   int status = 0;  // 0: no answer
-  double client_ms = 0, solve_ms = 0, queue_ms = 0;
+  double client_ms = 0, solve_ms = 0, queue_ms = 0, total_ms = 0;
 };
 
 using armplan::testing::percentile;
@@ -105,6 +105,7 @@ int main(int argc, char** argv) {
       if (!j.is_discarded() && j.contains("timing")) {
         s.solve_ms = j["timing"].value("solve_ms", 0.0);
         s.queue_ms = j["timing"].value("queue_ms", 0.0);
+        s.total_ms = j["timing"].value("total_ms", 0.0);
       }
     }
     return s;
@@ -136,7 +137,7 @@ int main(int argc, char** argv) {
   const double wall_s = std::chrono::duration<double>(Clock::now() - start).count();
 
   std::map<int, int> by_status;
-  std::vector<double> client, solve, queue, overhead;
+  std::vector<double> client, solve, queue, overhead, edge;
   for (const Sample& s : samples) {
     ++by_status[s.status];
     if (s.status != 200) continue;
@@ -144,6 +145,8 @@ int main(int argc, char** argv) {
     solve.push_back(s.solve_ms);
     queue.push_back(s.queue_ms);
     overhead.push_back(s.client_ms - s.queue_ms - s.solve_ms);
+    // The service's own cost: HTTP, validation, the pipe to a worker and back, serialisation.
+    edge.push_back(s.client_ms - s.queue_ms - s.total_ms);
   }
   const double p50_solve = percentile(solve, 50);
   nlohmann::json out = {{"concurrency", a.concurrency},
@@ -156,6 +159,8 @@ int main(int argc, char** argv) {
                         {"queue_ms_p50", percentile(queue, 50)},
                         // What HTTP, JSON and the hop to the worker add to one plan, beyond waiting and solving.
                         {"overhead_ms_p50", percentile(overhead, 50)},
+                        {"edge_ms_p50", percentile(edge, 50)},
+                        {"edge_ms_p90", percentile(edge, 90)},
                         {"overhead_pct_of_solve_p50", p50_solve > 0 ? 100.0 * percentile(overhead, 50) / p50_solve : 0.0}};
   nlohmann::json statuses = nlohmann::json::object();
   for (const auto& [status, n] : by_status) statuses[std::to_string(status)] = n;
@@ -169,11 +174,12 @@ int main(int argc, char** argv) {
     std::printf("%s\n", out.dump().c_str());
   } else {
     std::printf("concurrency %d: %d answers (%d ok, %d lost) in %.2f s: %.2f plans/s; client p50 %.1f p90 %.1f p99 %.1f ms; "
-                "solve p50 %.1f ms; queue p50 %.1f ms; overhead p50 %.2f ms (%.2f%% of solve)\n",
+                "solve p50 %.1f ms; queue p50 %.1f ms; overhead p50 %.2f ms (%.2f%% of solve); "
+                "edge (round trip - total_ms - queue_ms) p50 %.3f p90 %.3f ms\n",
                 a.concurrency, static_cast<int>(samples.size()), by_status[200], by_status[0], wall_s,
                 out["throughput_rps"].get<double>(), percentile(client, 50), percentile(client, 90),
                 percentile(client, 99), p50_solve, percentile(queue, 50), percentile(overhead, 50),
-                out["overhead_pct_of_solve_p50"].get<double>());
+                out["overhead_pct_of_solve_p50"].get<double>(), percentile(edge, 50), percentile(edge, 90));
   }
   return by_status[0] == 0 ? 0 : 1;
 }

@@ -1,0 +1,42 @@
+#!/usr/bin/env python3
+"""Writes the fuzz seeds (tests/fuzz/seeds/): every example request and every body of the
+bad-request corpus for plan_request; for http_request, raw requests framed every way the
+connection layer reads (Content-Length, chunked, pipelined, and some of the refusals)."""
+import glob, json, os, sys
+
+here = os.path.dirname(os.path.abspath(__file__))
+source = os.path.dirname(os.path.dirname(here))
+sys.path.insert(0, os.path.join(source, "tests", "api"))
+from contract_test import corpus_bodies  # noqa: E402
+
+plan = os.path.join(here, "seeds", "plan_request")
+http = os.path.join(here, "seeds", "http_request")
+for d in (plan, http):
+    os.makedirs(d, exist_ok=True)
+bodies = [open(p, "rb").read() for p in sorted(glob.glob(os.path.join(source, "examples", "*.json")))]
+bodies += [b.encode("utf-8", "surrogateescape") for _, b, _ in corpus_bodies(source)]
+for i, b in enumerate(bodies):
+    open(os.path.join(plan, "%03d.json" % i), "wb").write(b)
+
+
+def chunked(body, size):
+    out = b"".join(b"%x\r\n%s\r\n" % (len(body[i:i + size]), body[i:i + size]) for i in range(0, len(body), size))
+    return out + b"0\r\n\r\n"
+
+
+seed = bodies[0][:600]
+head = b"POST /v1/plan HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n"
+raw = [
+    head + b"Content-Length: %d\r\n\r\n" % len(seed) + seed,
+    head + b"Transfer-Encoding: chunked\r\n\r\n" + chunked(seed, 100),
+    head + b"Transfer-Encoding: Chunked\r\n\r\n5;x=y\r\nhello\r\n0\r\nT: v\r\n\r\n",
+    b"GET /healthz HTTP/1.1\r\nHost: t\r\n\r\nGET /readyz HTTP/1.1\r\nHost: t\r\n\r\n",
+    b"GET /healthz HTTP/1.0\r\nConnection: keep-alive\r\n\r\n",
+    b"GET / HTTP/9.9\r\n\r\n",
+    head + b"Transfer-Encoding: gzip, chunked\r\n\r\n",
+    head + b"Content-Length: 5\r\nTransfer-Encoding: chunked\r\n\r\n",
+    head + b"Expect: 100-continue\r\nContent-Length: 2\r\n\r\n{}",
+]
+for i, r in enumerate(raw):
+    open(os.path.join(http, "%03d.http" % i), "wb").write(r)
+print(f"{len(bodies)} plan_request seeds, {len(raw)} http_request seeds")
