@@ -24,3 +24,13 @@ add_executable(kkt_leaf_tests leaf_rows_test.cpp)
 target_link_libraries(kkt_leaf_tests PRIVATE armplan_kkt GTest::gtest_main)
 armplan_warnings(kkt_leaf_tests)
 gtest_discover_tests(kkt_leaf_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# libhsl.so through its exported entry points, loaded as Ipopt loads it (no Ipopt): what a
+# factorisation that did not fit leaves for the solve. Small, so that it builds quickly under the
+# sanitizers, which are what tell a read past the arrays.
+add_executable(kkt_entry_tests hsl_entry_test.cpp)
+target_link_libraries(kkt_entry_tests PRIVATE GTest::gtest_main ${CMAKE_DL_LIBS})
+target_compile_definitions(kkt_entry_tests PRIVATE ARMPLAN_HSL_PATH="$<TARGET_FILE:hsl>")
+add_dependencies(kkt_entry_tests hsl)
+armplan_warnings(kkt_entry_tests)
+gtest_discover_tests(kkt_entry_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

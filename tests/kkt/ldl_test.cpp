@@ -110,7 +110,7 @@ Outcome ipopt_sequence(const Triplets& t, const Eigen::VectorXd& b, double pivto
   out.negative = info[14];
   if (out.flag == 0 || out.flag == 3) {
     out.x = b;
-    ma27_solve(t.n, a.data(), iw.data(), out.x.data());
+    ma27_solve(t.n, a.data(), la, iw.data(), liw, out.x.data());
   }
   return out;
 }
@@ -420,7 +420,7 @@ TEST(Ldl, HostileInputsNeverCrash) {
   // A solve on arrays that hold no factorisation gives NaN, not a crash.
   int empty_iw[8] = {0};
   double rhs[1] = {1.0};
-  ma27_solve(1, a, empty_iw, rhs);
+  ma27_solve(1, a, 2, empty_iw, 8, rhs);
   EXPECT_TRUE(std::isnan(rhs[0]));
 }
 
@@ -506,7 +506,7 @@ TEST(Ldl, PatternCachesNeverChangeAResult) {
                 static_cast<int>(iw.size()), ikeep.data(), &maxfrt, cntl, info);
     EXPECT_EQ(info[0], 0);
     Eigen::VectorXd x = b1;
-    ma27_solve(n, a.data(), iw.data(), x.data());
+    ma27_solve(n, a.data(), static_cast<int>(a.size()), iw.data(), static_cast<int>(iw.size()), x.data());
     return x;
   };
   std::vector<int> natural(3 * static_cast<size_t>(t1.n), 0), reversed = natural;

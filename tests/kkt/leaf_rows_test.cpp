@@ -83,7 +83,7 @@ Factorisation factor_and_solve(const InequalityKkt& k, const Analysis& an, std::
   std::vector<double> b(static_cast<size_t>(k.n));
   for (double& v : b) v = u(rng);
   std::vector<double> x = b;
-  ma27_solve(k.n, a.data(), iw.data(), x.data());
+  ma27_solve(k.n, a.data(), la, iw.data(), liw, x.data());
   // Componentwise backward error max |A x - b|_i / (|A| |x| + |b|)_i: the barrier terms span 16
   // orders of magnitude, and a normwise residual would see only the largest.
   std::vector<double> ax(b.size(), 0.0), scale(b.size(), 0.0);

@@ -30,8 +30,7 @@ ARMPLAN_HSL_EXPORT void ma27bd_(int* n, int* nz, const int* irn, const int* jcn,
 #endif
 }
 
-ARMPLAN_HSL_EXPORT void ma27cd_(int* n, double* a, int* /*la*/, int* iw, int* /*liw*/, double* /*w*/,
-                                int* /*maxfrt*/, double* rhs, int* /*iw1*/, int* /*nsteps*/, int* /*icntl*/,
-                                double* /*cntl*/) {
-  armplan::kkt::ma27_solve(*n, a, iw, rhs);
+ARMPLAN_HSL_EXPORT void ma27cd_(int* n, double* a, int* la, int* iw, int* liw, double* /*w*/, int* /*maxfrt*/,
+                                double* rhs, int* /*iw1*/, int* /*nsteps*/, int* /*icntl*/, double* /*cntl*/) {
+  armplan::kkt::ma27_solve(*n, a, *la, iw, *liw, rhs);
 }

@@ -142,11 +142,16 @@ class Factoriser {
     }
   }
 
+  // The header is what solve() trusts: written only when the whole factor fit. Otherwise its first
+  // entry stays the 0 the constructor wrote (or the arrays have no room even for that), the sizes
+  // needed go back to the caller (MA27's -3/-4), and a solve on these arrays refuses instead of
+  // reading steps that were never stored.
   void finish() {
     check_int_range(out_.ints() + static_cast<std::int64_t>(w_.table.size()));
     const int table_at = static_cast<int>(out_.ints());
     for (int v : w_.table) out_.integer(v);
     check_int_range(out_.reals());
+    if (!out_.fits()) return;
     out_.set_integer(0, kMagic);
     out_.set_integer(1, n_);
     out_.set_integer(2, static_cast<int>(w_.table.size() / 2));
@@ -510,8 +515,17 @@ void factorize(const Coordinates& matrix, const double* values, const std::vecto
   }
 }
 
-bool solve(const double* reals, const int* ints, double* x) {
-  if (ints == nullptr || reals == nullptr || ints[0] != kMagic) return false;
+void invalidate(int* ints, std::int64_t ints_size) {
+  if (ints != nullptr && ints_size > 0) ints[0] = 0;
+}
+
+bool solve(const double* reals, std::int64_t reals_size, const int* ints, std::int64_t ints_size, int n, double* x) {
+  // The header is only read once it is known to be there, and the factor only when it lies within
+  // the arrays as given (a caller's copy may be shorter than the factor it holds).
+  if (ints == nullptr || reals == nullptr || ints_size < kHeader || ints[0] != kMagic || ints[1] != n ||
+      ints[4] > reals_size || ints[5] > ints_size) {
+    return false;
+  }
   const int steps = ints[2];
   const int* table = ints + ints[3];
   // Forward: L z = b, with D^-1 applied as each pivot's z is final.

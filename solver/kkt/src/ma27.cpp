@@ -169,6 +169,9 @@ void ma27_analyse(int n, int nz, const int* irn, const int* jcn, int* ikeep, int
 void ma27_factor(int n, int nz, const int* irn, const int* jcn, double* a, int la, int* iw, int liw,
                  const int* ikeep, int* maxfrt, const double* cntl, int* info) {
   std::fill(info, info + 20, 0);
+  // A now holds new values, not the factor a previous call may have left in these arrays: whatever
+  // this call ends with, IW marks no factor until a factorisation that fits writes one.
+  invalidate(iw, liw);
   if (n < 1) {
     info[0] = -1;
     info[1] = n;
@@ -234,8 +237,8 @@ void ma27_factor(int n, int nz, const int* irn, const int* jcn, double* a, int l
   }
 }
 
-void ma27_solve(int n, const double* a, const int* iw, double* rhs) {
-  if (!solve(a, iw, rhs)) std::fill(rhs, rhs + n, std::numeric_limits<double>::quiet_NaN());
+void ma27_solve(int n, const double* a, int la, const int* iw, int liw, double* rhs) {
+  if (!solve(a, la, iw, liw, n, rhs)) std::fill(rhs, rhs + n, std::numeric_limits<double>::quiet_NaN());
 }
 
 }  // namespace armplan::kkt

@@ -88,8 +88,8 @@ void factorize(const Coordinates& matrix, const double* values, const std::vecto
 
 // The same, writing the factor straight into caller arrays of the given capacities (e.g. Ipopt's
 // MA27 A and IW; `values` may alias `reals`: they are read before anything is written). Entries
-// beyond a capacity are counted, not stored: when `fits` is false the arrays hold no usable
-// factor and `reals`/`ints` are the sizes needed.
+// beyond a capacity are counted, not stored: when `fits` is false the arrays hold no factor (solve
+// refuses them) and `reals`/`ints` are the sizes needed.
 struct FactorSize {
   std::int64_t reals = 0, ints = 0;
   bool fits = false;
@@ -135,9 +135,15 @@ FactorSize factorize_assembled(const Assembly& assembly, const double* values, c
                                double* reals, std::int64_t reals_capacity, int* ints, std::int64_t ints_capacity,
                                FactorStats& stats, FactorWorkspace& workspace);
 
-// Solves A x = b in place (rhs holds b on entry, x on return; zero pivots give x = 0 there).
-// Returns false when the arrays do not hold a factorisation.
-bool solve(const double* reals, const int* ints, double* rhs);
+// Marks arrays of `ints_size` ints as holding no factorisation (solve refuses them until a
+// factorisation that fits is written there).
+void invalidate(int* ints, std::int64_t ints_size);
+
+// Solves A x = b in place (rhs: n values, b on entry, x on return; zero pivots give x = 0 there).
+// `reals_size`/`ints_size` are the arrays' lengths. Returns false, rhs untouched, unless the arrays
+// hold a factorisation of order n that lies within those lengths (none was written, one did not fit,
+// or they were invalidated since), so that nothing is read beyond them.
+bool solve(const double* reals, std::int64_t reals_size, const int* ints, std::int64_t ints_size, int n, double* rhs);
 
 // Sizes of a factorisation held in the arrays (for copying), or -1 when they hold none.
 std::int64_t stored_reals(const int* ints);
@@ -150,7 +156,8 @@ std::int64_t stored_ints(const int* ints);
 //   factor:  A holds the NZ values on entry and the factor on return; INFO(1) = 0, 3 (rank
 //            deficient, rank in INFO(2)), -3/-4 (LIW/LA too small, the size needed in INFO(2));
 //            INFO(15) = negative eigenvalues; MAXFRT sizes the solve's W.
-//   solve:   RHS overwritten by the solution.
+//   solve:   RHS overwritten by the solution; all NaN when A/IW (of lengths LA/LIW) hold no factor of
+//            order N, e.g. after a factorisation that ended -3/-4 (or any other error).
 // Our control values: CNTL(1) pivot threshold (Ipopt sets its ma27_pivtol there), CNTL(3) zero
 // tolerance, CNTL(4) a floor on the pivot threshold (ours; default 0.01, so Ipopt's 1e-8 does not
 // make the factorisation unstable). ICNTL is unused.
@@ -159,6 +166,6 @@ void ma27_analyse(int n, int nz, const int* irn, const int* jcn, int* ikeep, int
                   const double* cntl, int* info, double* ops);
 void ma27_factor(int n, int nz, const int* irn, const int* jcn, double* a, int la, int* iw, int liw,
                  const int* ikeep, int* maxfrt, const double* cntl, int* info);
-void ma27_solve(int n, const double* a, const int* iw, double* rhs);
+void ma27_solve(int n, const double* a, int la, const int* iw, int liw, double* rhs);
 
 }  // namespace armplan::kkt
