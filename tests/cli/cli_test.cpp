@@ -3,14 +3,19 @@
 // The --server tests run a scripted HTTP server (tests/client/scripted_server.hpp) in this process and
 // point the CLI at its port.
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -99,6 +104,41 @@ class Cli : public ::testing::Test {
     const int status = std::system(command.c_str());
     Outcome r;
     r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = read_text(out);
+    r.err = read_text(err);
+    return r;
+  }
+
+  // As run() (no input), with the CLI started directly rather than through the shell, so that its
+  // own peak resident memory can be read (wait4's ru_maxrss, KiB) into `max_rss_kib`.
+  Outcome run_measured(const std::vector<std::string>& args, long& max_rss_kib) const {
+    const std::string out = file("stdout").string();
+    const std::string err = file("stderr").string();
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    std::vector<std::string> argv_strings = {ARMPLAN_CLI};
+    argv_strings.insert(argv_strings.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : argv_strings) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    pid_t pid = -1;
+    const int spawned = posix_spawn(&pid, ARMPLAN_CLI, &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    Outcome r;
+    max_rss_kib = -1;
+    if (spawned != 0) {
+      ADD_FAILURE() << "cannot start " << ARMPLAN_CLI;
+      return r;
+    }
+    int status = 0;
+    rusage usage{};
+    if (::wait4(pid, &status, 0, &usage) == pid) {
+      r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      max_rss_kib = usage.ru_maxrss;
+    }
     r.out = read_text(out);
     r.err = read_text(err);
     return r;
@@ -396,6 +436,45 @@ TEST_F(CliServer, AnAnswerOutsideTheContractIsAnInvalidResponse) {
   EXPECT_EQ(e.at("details").value("http_status", 0), 502);
   server.set_script({served(200, json::array({1, 2}))});
   expect_failure(run("plan " + server_arg(server) + quote(example("seed-direct.json").string())), 3, "invalid_response");
+}
+
+// A server that never stops sending (here 512 MiB, 64 times the client's limit): the CLI stops
+// reading at the limit and reports invalid_response at once, its memory bounded.
+TEST_F(CliServer, AnAnswerThatDoesNotEndIsAnInvalidResponse) {
+  const std::string request = example("seed-direct.json").string();
+  // The CLI's own footprint (which the sanitizers multiply), answering a small error body.
+  ScriptedServer small({served(422, service_error("infeasible"))});
+  long baseline_kib = -1;
+  EXPECT_EQ(run_measured({"plan", "--server", small.url(), request}, baseline_kib).exit_code, 3);
+  ASSERT_GT(baseline_kib, 0);
+
+  Canned endless = armplan::testing::respond(200, "[0.12345678901234567," + std::string(1 << 16, ' '));
+  endless.stream_bytes = std::size_t{512} << 20;
+  ScriptedServer server({endless});
+  for (const char* command : {"plan", "compare"}) {
+    SCOPED_TRACE(command);
+    long max_rss_kib = -1;
+    const auto start = std::chrono::steady_clock::now();
+    const Outcome r = run_measured({command, "--server", server.url(), request}, max_rss_kib);
+    const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (std::string(command) == "plan") {
+      const json e = expect_failure(r, 3, "invalid_response");
+      EXPECT_EQ(e.value("details", json::object()).value("reason", ""), "response_too_large") << e.dump();
+    } else {
+      EXPECT_EQ(r.exit_code, 3) << r.err;
+      EXPECT_NE(r.out.find("invalid_response"), std::string::npos) << r.out;
+      EXPECT_EQ(json::parse(last_line(r.err), nullptr, false).value("error", json::object()).value("code", ""),
+                "invalid_response");
+    }
+    // The 8 MiB the client holds at most, as the string grows to it, and the sockets' buffers.
+    EXPECT_LT(max_rss_kib - baseline_kib, 64L << 10) << "peak RSS " << max_rss_kib << " KiB, " << baseline_kib
+                                                     << " KiB answering a small error";
+    EXPECT_LT(elapsed_s, 30.0);
+    std::cout << "[ measured ] " << command << ": peak RSS " << max_rss_kib << " KiB (small error: " << baseline_kib
+              << " KiB), " << elapsed_s << " s\n";
+  }
+  EXPECT_EQ(server.count(), 2u) << "not retried";
+  EXPECT_LT(server.streamed_bytes(), std::size_t{128} << 20) << "the CLI read on";
 }
 
 TEST_F(CliServer, BadServerOptionsAreUsageErrors) {

@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <iostream>
+#include <limits>
 #include <set>
 #include <string>
 #include <thread>
@@ -109,6 +111,8 @@ PlanRequest seed() {
   r.solver.time_limit_ms = std::min(r.solver.time_limit_ms, api::limits::kMaxTimeLimitMs);
   return r;
 }
+
+std::string seed_body() { return api::dump_json(api::serialize_plan_request(seed())); }
 
 // ------------------------------------------------------------------------------------------ 200
 
@@ -413,6 +417,128 @@ TEST(Client, AServerClosingMidBodyDoesNotRaiseSigpipe) {
   EXPECT_EQ(sigismember(&pending, SIGPIPE), 0) << "a SIGPIPE was left pending";
 }
 
+// ------------------------------------------------------------------------------------------ response size
+
+// A number of a trajectory at its longest in JSON: 17 significant digits, a sign and a 3-digit exponent.
+constexpr double kLongestNumber = -1.2345678901234567e-300;
+
+// The largest 200 body the contract admits (client.hpp, kMaxResponseBytes): an MPC run of the most
+// steps, of a 7-joint arm with the longest chain and the most collision spheres, every start
+// reported, every number at its longest.
+std::string largest_plan_body() {
+  constexpr int kJoints = api::limits::kMaxJoints;
+  constexpr int kSteps = api::limits::kMaxMpcSteps;
+  Problem problem;
+  Arm& arm = problem.arm;
+  arm.name = "custom";
+  for (std::size_t t = 0; t < api::limits::kMaxChainTransforms; ++t) {
+    ElementaryTransform e;
+    const int joint = static_cast<int>(t);
+    e.kind = joint < kJoints ? ElementaryTransform::Kind::rotation : ElementaryTransform::Kind::translation;
+    e.axis = Axis::y;
+    e.value_m = kLongestNumber;
+    e.offset_rad = kLongestNumber;
+    e.joint = joint < kJoints ? joint : -1;
+    e.sign = -1.0;
+    arm.chain.transforms.push_back(e);
+  }
+  arm.chain.joint_count = kJoints;
+  for (std::size_t i = 0; i < api::limits::kMaxCollisionSpheres; ++i) {
+    arm.collision_spheres.push_back(
+        {static_cast<int>(api::limits::kMaxChainTransforms), Eigen::Vector3d::Constant(kLongestNumber), 12.345678901234567});
+  }
+  const std::vector<double> n_numbers(kJoints, kLongestNumber);
+  arm.joint_min_rad = arm.joint_max_rad = arm.velocity_min_rad_s = arm.velocity_max_rad_s = n_numbers;
+  problem.collision.substeps = api::limits::kMaxSubsteps;
+
+  PlanResult r = synthetic_plan();
+  r.method = Method::mpc;
+  r.status = PlanStatus::step_limit;
+  r.steps = kSteps;
+  r.dt_s = kLongestNumber;
+  r.controls_rad_s.assign(kSteps, n_numbers);
+  r.joints_rad.assign(kSteps + 1, n_numbers);
+  r.end_effector_m.assign(kSteps + 1, Eigen::Vector3d::Constant(kLongestNumber));
+  r.distance_to_target_m.assign(kSteps + 1, kLongestNumber);
+  r.step_iterations.assign(kSteps, api::limits::kMaxIterations);
+  r.step_solve_ms.assign(kSteps, kLongestNumber);
+  r.iterations = std::numeric_limits<int>::max();
+  r.min_clearance_m = kLongestNumber;
+  r.min_clearance_at = ClearanceLocation{kSteps - 1, 0.12345678901234567, 63, static_cast<int>(api::limits::kMaxObstacles) - 1};
+  r.substeps = api::limits::kMaxSubsteps;
+  StartReport start = r.starts.front();
+  start.name = "straight_to_inverse_kinematics_solution_99";
+  start.cost = start.solve_ms = kLongestNumber;
+  r.starts.assign(api::limits::kMaxStarts, start);
+  r.cost = r.solve_ms = r.total_ms = r.final_distance_m = kLongestNumber;
+  json body = api::serialize_plan(r, problem);
+  body["request_id"] = std::string(128, 'x');  // the longest the service echoes
+  body["timing"]["queue_ms"] = kLongestNumber;
+  return body.dump();
+}
+
+TEST(Client, TheLargestPlanFitsTheResponseLimit) {
+  const std::string body = largest_plan_body();
+  std::cout << "[ size     ] largest plan body " << body.size() << " bytes, limit " << kMaxResponseBytes << "\n";
+  EXPECT_LT(body.size(), kMaxResponseBytes);
+  // And it comes through as a plan with the default options.
+  ScriptedServer server({testing::respond(200, body)});
+  Client client(fast(server.url()));
+  const ClientResult<PlanReply> reply = client.plan(seed());
+  ASSERT_TRUE(reply.has_value()) << client_error_body(reply.error()).dump().substr(0, 500);
+  EXPECT_EQ(reply->result.steps, api::limits::kMaxMpcSteps);
+}
+
+// A server that never stops sending (here: 512 MiB, 64 times the limit, then it would stop) must
+// not make the client buffer it: the read stops at max_response_bytes, the call fails at once with
+// invalid_response and is not retried.
+TEST(Client, AResponseThatDoesNotEndIsCutAtTheLimit) {
+  for (const bool with_length : {false, true}) {
+    SCOPED_TRACE(with_length ? "Content-Length" : "chunked");
+    Canned endless = testing::respond(200, "[0.12345678901234567," + std::string(1 << 16, ' '));
+    endless.stream_bytes = std::size_t{512} << 20;
+    endless.stream_with_length = with_length;
+    ScriptedServer server({endless});
+    Client client(fast(server.url()));
+    const Clock::time_point start = Clock::now();
+    const ClientResult<RawReply> raw = client.plan_body(seed_body(), "endless-1");
+    const double elapsed = ms_since(start);
+    ASSERT_FALSE(raw.has_value()) << raw->body.size() << " bytes read";
+    const ClientError& e = raw.error();
+    EXPECT_EQ(e.code, kInvalidResponse);
+    EXPECT_EQ(e.details.value("reason", ""), "response_too_large") << e.details.dump();
+    EXPECT_EQ(e.details.value("limit_bytes", std::size_t{0}), kMaxResponseBytes);
+    EXPECT_EQ(e.http_status, 200);
+    EXPECT_EQ(e.request_id, "endless-1");
+    EXPECT_FALSE(e.retriable);
+    EXPECT_EQ(e.attempts, 1);
+    EXPECT_EQ(exit_code(e), api::kExitFailed);
+    EXPECT_EQ(server.count(), 1u);
+    // What the server got rid of before the client hung up: the limit plus the sockets' buffers.
+    EXPECT_LT(server.streamed_bytes(), std::size_t{64} << 20);
+    EXPECT_LT(elapsed, 10000.0);
+  }
+}
+
+TEST(Client, MaxResponseBytesIsTheLongestBodyRead) {
+  const std::string body = plan_body();
+  ScriptedServer server({testing::respond(200, body)});
+  ClientOptions options = fast(server.url());
+  options.max_response_bytes = body.size();
+  EXPECT_TRUE(Client(options).plan(seed()).has_value());
+  options.max_response_bytes = body.size() - 1;
+  const ClientResult<PlanReply> cut = Client(options).plan(seed());
+  ASSERT_FALSE(cut.has_value());
+  EXPECT_EQ(cut.error().code, kInvalidResponse);
+  EXPECT_EQ(cut.error().details.value("limit_bytes", std::size_t{0}), body.size() - 1);
+  // Error bodies are bounded alike.
+  server.set_script({status(api::ErrorCode::infeasible)});
+  options.max_response_bytes = 16;
+  const ClientResult<RawReply> raw = Client(options).plan_body(seed_body());
+  ASSERT_FALSE(raw.has_value());
+  EXPECT_EQ(raw.error().details.value("http_status", 0), 422);
+}
+
 // ------------------------------------------------------------------------------------------ concurrency
 
 TEST(Client, ConcurrentCallsFromSixteenThreads) {
@@ -499,6 +625,9 @@ TEST(ClientOptions, AreValidated) {
   o = ClientOptions{};
   o.backoff_max_ms = 10;
   o.backoff_initial_ms = 20;
+  EXPECT_NE(validate_options(o), "");
+  o = ClientOptions{};
+  o.max_response_bytes = 0;
   EXPECT_NE(validate_options(o), "");
 }
 

@@ -9,6 +9,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstddef>
@@ -30,6 +31,11 @@ struct Canned {
   int delay_ms = 0;                            // sleep before answering (read timeouts)
   bool echo_request_id = true;                 // X-Request-Id of the request back in the response
   std::string content_type = "application/json";
+  // When > 0: a server that never stops sending. `body` is sent again and again until this many
+  // bytes have gone or the client stops reading (chunked, or with a Content-Length of stream_bytes
+  // when stream_with_length).
+  std::size_t stream_bytes = 0;
+  bool stream_with_length = false;
 };
 
 inline Canned respond(int status, std::string body) {
@@ -88,6 +94,8 @@ class ScriptedServer {
     const std::lock_guard<std::mutex> lock(mutex_);
     return received_.size();
   }
+  // Bytes of streamed bodies (Canned::stream_bytes) the client accepted, over all responses.
+  std::size_t streamed_bytes() const { return streamed_; }
 
  private:
   void answer(const httplib::Request& req, httplib::Response& res) {
@@ -109,7 +117,38 @@ class ScriptedServer {
     res.status = c.status;
     for (const auto& [name, value] : c.headers) res.set_header(name, value);
     if (c.echo_request_id && !r.request_id.empty()) res.set_header("X-Request-Id", r.request_id);
+    if (c.stream_bytes > 0) {
+      stream(c, res);
+      return;
+    }
     res.set_content(c.body, c.content_type.c_str());
+  }
+
+  void stream(const Canned& c, httplib::Response& res) {
+    const std::string unit = c.body.empty() ? std::string(1 << 16, ' ') : c.body;
+    const std::size_t total = c.stream_bytes;
+    // Writes the next piece at `offset` (at most `limit` bytes); false once the client is gone.
+    auto write = [this, unit, total](std::size_t offset, std::size_t limit, httplib::DataSink& sink) {
+      const std::size_t at = offset % unit.size();
+      const std::size_t n = std::min({unit.size() - at, total - offset, limit});
+      if (!sink.write(unit.data() + at, n)) return false;
+      streamed_ += n;
+      return true;
+    };
+    if (c.stream_with_length) {
+      res.set_content_provider(total, c.content_type.c_str(),
+                               [write](std::size_t offset, std::size_t length, httplib::DataSink& sink) {
+                                 return write(offset, length, sink);
+                               });
+    } else {
+      res.set_chunked_content_provider(c.content_type.c_str(), [write, total](std::size_t offset, httplib::DataSink& sink) {
+        if (offset >= total) {
+          sink.done();
+          return true;
+        }
+        return write(offset, total - offset, sink);
+      });
+    }
   }
 
   httplib::Server server_;
@@ -120,6 +159,7 @@ class ScriptedServer {
   std::size_t next_ = 0;
   std::function<Canned(const Received&, std::size_t)> responder_;
   std::vector<Received> received_;
+  std::atomic<std::size_t> streamed_{0};
 };
 
 // A port on which nothing listens: bound without listen() to learn a free port, then closed. Nothing

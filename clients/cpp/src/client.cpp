@@ -143,6 +143,7 @@ std::string validate_options(const ClientOptions& o) {
   if (o.max_attempts < 1) return "max_attempts must be at least 1";
   if (o.backoff_initial_ms < 0) return "backoff_initial_ms must not be negative";
   if (o.backoff_max_ms < o.backoff_initial_ms) return "backoff_max_ms must be at least backoff_initial_ms";
+  if (o.max_response_bytes < 1) return "max_response_bytes must be at least 1";
   return {};
 }
 
@@ -261,21 +262,58 @@ ClientResult<RawReply> Client::call(bool post, const std::string& path, const st
     // Sending at most 1 MiB never takes long unless the server stopped reading; bound it as the read.
     http.set_write_timeout(std::chrono::milliseconds(options_.read_timeout_ms));
 
+    httplib::Request request;
+    request.method = post ? "POST" : "GET";
+    request.path = full_path;
+    request.headers = headers;
+    if (post) {
+      request.headers.emplace("Content-Type", "application/json");
+      request.body = body;
+    }
+    // httplib would append a body to its Response without limit (a server that never stops sending
+    // took the CLI to 5.8 GB in 40 s, issue #13): the body is received here instead, and the first
+    // byte beyond max_response_bytes cancels the read (the connection is then closed).
+    std::string received;
+    bool too_large = false;
+    request.content_receiver = [&](const char* data, std::size_t size, std::uint64_t, std::uint64_t) {
+      if (size > options_.max_response_bytes - received.size()) {
+        too_large = true;
+        return false;
+      }
+      received.append(data, size);
+      return true;
+    };
+    httplib::Response response;
+    httplib::Error error = httplib::Error::Success;
     const Clock::time_point attempt_start = Clock::now();
-    const httplib::Result result = [&] {
+    const bool answered = [&] {
       const SigpipeBlock no_sigpipe;
-      return post ? http.Post(full_path, headers, body, "application/json") : http.Get(full_path, headers);
+      return http.send(request, response, error);
     }();
     const double attempt_ms = ms_since(attempt_start);
+    const std::string reply_id = response.has_header("X-Request-Id") ? response.get_header_value("X-Request-Id") : id;
 
+    if (too_large) {
+      ClientError e = make_client_error(
+          std::string(kInvalidResponse),
+          "HTTP " + std::to_string(response.status) + " response longer than " +
+              std::to_string(options_.max_response_bytes) + " bytes, not read further",
+          {{"reason", "response_too_large"},
+           {"limit_bytes", options_.max_response_bytes},
+           {"http_status", response.status}},
+          attempt);
+      e.http_status = response.status;
+      e.request_id = reply_id;
+      return e;
+    }
     int wait_ms = 0;
-    if (result) {
+    if (answered) {
       RawReply reply;
-      reply.http_status = result->status;
-      reply.body = result->body;
-      reply.content_type = result->get_header_value("Content-Type");
-      reply.request_id = result->has_header("X-Request-Id") ? result->get_header_value("X-Request-Id") : id;
-      if (result->has_header("Retry-After")) reply.retry_after_s = parse_retry_after(result->get_header_value("Retry-After"));
+      reply.http_status = response.status;
+      reply.body = std::move(received);
+      reply.content_type = response.get_header_value("Content-Type");
+      reply.request_id = reply_id;
+      if (response.has_header("Retry-After")) reply.retry_after_s = parse_retry_after(response.get_header_value("Retry-After"));
       reply.round_trip_ms = attempt_ms;
       reply.attempts = attempt;
       reply.total_ms = ms_since(call_start);
@@ -288,7 +326,6 @@ ClientResult<RawReply> Client::call(bool post, const std::string& path, const st
         wait_ms = std::max(wait_ms, floor_ms);
       }
     } else {
-      const httplib::Error error = result.error();
       // httplib reports a read timeout as a plain read error; the elapsed time tells them apart
       // (select() waits at least the timeout).
       const bool read_timeout = error == httplib::Error::Read && attempt_ms >= options_.read_timeout_ms;

@@ -11,9 +11,10 @@
 //     anything twice that matters: it is safe.
 //   - never retried: every other HTTP status (400, 404, 405, 413, 415, 422: the request itself is the
 //     problem; 500: a worker crashed on it and may again; 504: the request's own time budget ran out,
-//     and a second try would only spend it again), a 200 that is not a plan (invalid_response), and a
-//     read timeout (the server was silent for longer than any plan may take, 60 s: resending would only
-//     multiply the wait).
+//     and a second try would only spend it again), a 200 that is not a plan (invalid_response), a
+//     response body longer than max_response_bytes (invalid_response: whatever sent it would again),
+//     and a read timeout (the server was silent for longer than any plan may take, 60 s: resending
+//     would only multiply the wait).
 //   - wait before retry r (r = 1, 2, ...): "full jitter", uniform in [0, min(backoff_max_ms,
 //     backoff_initial_ms * 2^(r-1))]. A Retry-After of s seconds (delta-seconds; an HTTP date is
 //     ignored) is a floor: the wait is max(jittered, 1000 * s ms). When that floor exceeds backoff_max_ms
@@ -47,6 +48,16 @@
 
 namespace armplan {
 
+// The default bound on a response body (ClientOptions::max_response_bytes), 8 MiB. The largest body
+// the contract lets the service send is the plan of an MPC run of limits::kMaxMpcSteps (10000) steps
+// of a limits::kMaxJoints (7) joint arm: per step 7 controls, 7 joints, 3 end-effector coordinates, a
+// distance, an iteration count and a solve time, about 490 bytes with every number at its longest
+// (17 significant digits and an exponent), ~4.9 MB in all; the arm (<= 64 transforms, 64 spheres)
+// and 16 starts add tens of KiB (tests/client: Client.TheLargestPlanFitsTheResponseLimit). 8 MiB
+// leaves room above that and keeps a client that meets a server which never stops sending at a few
+// tens of MiB.
+inline constexpr std::size_t kMaxResponseBytes = std::size_t{8} << 20;
+
 struct ClientOptions {
   std::string base_url = "http://127.0.0.1:8080";  // scheme://host[:port][/path prefix]; http or https
   int connect_timeout_ms = 2000;
@@ -61,6 +72,11 @@ struct ClientOptions {
   // service's 413 back: the service answers before reading the body and closes, and cpp-httplib's
   // client then only sees a broken pipe.
   std::size_t max_body_bytes = api::limits::kMaxBodyBytes;
+  // A response body (after any Content-Encoding is undone) longer than this is not read further: the
+  // attempt ends with invalid_response, details {"reason": "response_too_large", "limit_bytes",
+  // "http_status"}, not retried. Bytes; at least 1. What the client holds of a response is bounded
+  // by it, whatever the server sends.
+  std::size_t max_response_bytes = kMaxResponseBytes;
 };
 
 // Empty when `options` can be used, otherwise what is wrong (the Client constructor throws it).
@@ -143,7 +159,9 @@ class Client {
   ClientResult<PlanReply> plan(const PlanRequest& request, const std::string& request_id = {});
 
   // POSTs a body as it is and returns the response as it came, whatever its status, after the same
-  // retries as plan(); the error is a transport_error only. For callers that hold raw JSON (the CLI).
+  // retries as plan(); the error is a transport_error, body_too_large (the request, before sending)
+  // or invalid_response (a response longer than max_response_bytes). For callers that hold raw JSON
+  // (the CLI).
   ClientResult<RawReply> plan_body(std::string json_body, const std::string& request_id = {});
 
   // GET `path` (e.g. "/healthz", "/readyz", "/v1/presets", "/metrics"), with the same retries.
