@@ -63,7 +63,8 @@ constexpr const char* kPlanUsage =
     "sends it to the armplan-server at URL, retrying while it is overloaded or unreachable) and\n"
     "prints the response JSON on stdout (one line; indented with --pretty).\n"
     "exit codes: 0 planned, 2 invalid request, 3 planning failed (or the server could not be\n"
-    "reached: transport_error), 4 time limit exceeded.\n";
+    "reached: transport_error, or answered outside the contract: invalid_response), 4 time limit\n"
+    "exceeded.\n";
 
 constexpr const char* kCompareUsage =
     "usage: armplan compare [--server URL] FILE...\n"
@@ -116,34 +117,47 @@ Expected<std::string> read_input(const std::string& path) {
 
 // What a request came to: the body to print (a plan, or an error body) and, for a failure, its code
 // (a wire code of api's table, or the client-side transport_error / invalid_response) and exit code.
+// A plan carries its result as api reads it back, so that nothing here reads the body's JSON.
 struct Outcome {
   json body;
   std::string error_code;  // empty for a plan
   int exit_code = 0;
+  std::optional<armplan::PlanResult> plan;  // set exactly for a plan
 };
 
 Outcome local_outcome(const JsonResponse& response) {
-  if (!response.error) return {response.body, {}, 0};
-  return {response.body, std::string(armplan::api::to_string(*response.error)), armplan::api::exit_code(*response.error)};
+  if (response.error) {
+    return {response.body, std::string(armplan::api::to_string(*response.error)), armplan::api::exit_code(*response.error), {}};
+  }
+  Expected<armplan::PlanResult> plan = armplan::api::parse_plan_response(response.body);
+  if (!plan) {
+    // api's own 200 body that api cannot read back: a bug, said as one.
+    const ApiError error = armplan::api::make_error(ErrorCode::internal_error,
+                                                    "the plan does not read back: " + plan.error().message,
+                                                    {}, {{"response_field", plan.error().field}});
+    return local_outcome(armplan::api::error_response(error));
+  }
+  return {response.body, {}, 0, std::move(plan).value()};
 }
 
 Outcome client_failure(const armplan::ClientError& error) {
-  return {armplan::client_error_body(error), error.code, armplan::exit_code(error)};
+  return {armplan::client_error_body(error), error.code, armplan::exit_code(error), {}};
 }
 
-// The service's answer as it came (parsed only to print it as one line, or indented): a 200 JSON
-// object is the plan; an error body keeps its request_id; anything else is invalid_response.
+// The service's answer as it came (parsed only to print it as one line, or indented): a 200 that
+// the client reads as a plan is the plan; an error body keeps its request_id; anything else
+// (including a 200 that is not a plan) is invalid_response.
 Outcome remote_outcome(const armplan::ClientResult<armplan::RawReply>& reply) {
   if (!reply) return client_failure(reply.error());
-  json body = json::parse(reply->body, nullptr, false);
-  if (reply->http_status == 200 && body.is_object()) return {std::move(body), {}, 0};
-  armplan::ClientError error = armplan::error_from_reply(*reply);
-  if (reply->http_status == 200) {
-    error.code = std::string(armplan::kInvalidResponse);
-    error.message = "HTTP 200 response that is not a JSON object";
+  armplan::ClientResult<armplan::PlanReply> plan = armplan::plan_from_reply(*reply);
+  if (!plan) {
+    const armplan::ClientError& error = plan.error();
+    if (error.code == armplan::kInvalidResponse) return client_failure(error);
+    return {json::parse(reply->body, nullptr, false), error.code, armplan::exit_code(error), {}};
   }
-  if (error.code == armplan::kInvalidResponse) return client_failure(error);
-  return {std::move(body), error.code, armplan::exit_code(error)};
+  // The client parsed the body already; printing it as it came (request_id and queue_ms included)
+  // takes the document itself.
+  return {json::parse(reply->body, nullptr, false), {}, 0, std::move(plan->result)};
 }
 
 // --server URL or --server=URL at args[i]; advances i past the value. Returns false when args[i] is
@@ -240,31 +254,30 @@ std::string formulation_of(const armplan::CollisionSettings& c) {
 // The plan judged the way it is executed: every collision sphere of the arm, along the whole motion,
 // whatever the request's own collision setting (so that the seed's formulation can be seen beside
 // the default).
-std::string whole_arm_clearance(const armplan::PlanRequest& request, const nlohmann::json& joints) {
+std::string whole_arm_clearance(const armplan::PlanRequest& request, const std::vector<std::vector<double>>& joints) {
   armplan::Problem judged = request.problem;
   judged.collision = armplan::CollisionSettings{};
   if (judged.arm.collision_spheres.empty()) return "-";
-  const auto c = armplan::motion_clearance(judged, joints.get<std::vector<std::vector<double>>>());
+  const auto c = armplan::motion_clearance(judged, joints);
   return c ? format("%.4f", c->value_m) : "-";
 }
 
 std::vector<std::string> row_of(const std::string& file, const std::optional<armplan::PlanRequest>& request,
                                 const Outcome& outcome) {
-  const nlohmann::json& b = outcome.body;
   const std::string formulation = request ? formulation_of(request->problem.collision) : "-";
-  if (!outcome.error_code.empty()) return {file, "-", formulation, outcome.error_code, "-", "-", "-", "-", "-", "-", "-"};
-  const nlohmann::json& clearance = b.at("min_clearance");
+  if (!outcome.plan) return {file, "-", formulation, outcome.error_code, "-", "-", "-", "-", "-", "-", "-"};
+  const armplan::PlanResult& p = *outcome.plan;
   return {file,
-          b.at("method").get<std::string>(),
+          armplan::to_string(p.method),
           formulation,
-          b.at("status").get<std::string>(),
-          std::to_string(b.at("steps").get<int>()),
-          format("%.6g", b.at("cost").get<double>()),
-          format("%.3e", b.at("final_distance").get<double>()),
-          clearance.is_null() ? "-" : format("%.4f", clearance.get<double>()),
-          request ? whole_arm_clearance(*request, b.at("joints")) : "-",
-          std::to_string(b.at("solver").at("iterations").get<int>()),
-          format("%.1f", b.at("timing").at("solve_ms").get<double>())};
+          armplan::to_string(p.status),
+          std::to_string(p.steps),
+          format("%.6g", p.cost),
+          format("%.3e", p.final_distance_m),
+          p.min_clearance_m ? format("%.4f", *p.min_clearance_m) : "-",
+          request ? whole_arm_clearance(*request, p.joints_rad) : "-",
+          std::to_string(p.iterations),
+          format("%.1f", p.solve_ms)};
 }
 
 void print_table(const std::vector<std::vector<std::string>>& rows) {

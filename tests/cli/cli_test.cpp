@@ -438,6 +438,34 @@ TEST_F(CliServer, AnAnswerOutsideTheContractIsAnInvalidResponse) {
   expect_failure(run("plan " + server_arg(server) + quote(example("seed-direct.json").string())), 3, "invalid_response");
 }
 
+// A 200 the client cannot read as a plan (api's parse_plan_response) is invalid_response for both
+// commands: nothing printed as a plan, no abort.
+TEST_F(CliServer, A200ThatIsNotAPlanIsAnInvalidResponse) {
+  const std::string plan = service_plan().dump();
+  const std::vector<std::string> bodies = {"{}", R"({"status":"optimal"})", plan.substr(0, plan.size() / 2), "[1,2,3]"};
+  for (const std::string& body : bodies) {
+    SCOPED_TRACE(body.substr(0, 60));
+    ScriptedServer server({armplan::testing::respond(200, body)});
+    const std::string request = quote(example("seed-direct.json").string());
+
+    const json e = expect_failure(run("plan " + server_arg(server) + request), 3, "invalid_response");
+    EXPECT_EQ(e.value("details", json::object()).value("http_status", 0), 200);
+
+    const Outcome compared = run("compare " + server_arg(server) + request);
+    EXPECT_EQ(compared.exit_code, 3) << compared.err;
+    std::istringstream lines(compared.out);
+    std::string header, row, extra;
+    std::getline(lines, header);
+    std::getline(lines, row);
+    EXPECT_NE(row.find("invalid_response"), std::string::npos) << compared.out;
+    EXPECT_FALSE(std::getline(lines, extra)) << "unexpected line: " << extra;
+    const json line = json::parse(last_line(compared.err), nullptr, false);
+    ASSERT_TRUE(line.is_object()) << compared.err;
+    EXPECT_EQ(line.at("error").at("code"), "invalid_response") << line.dump();
+    EXPECT_EQ(server.count(), 2u) << "not retried";
+  }
+}
+
 // A server that never stops sending (here 512 MiB, 64 times the client's limit): the CLI stops
 // reading at the limit and reports invalid_response at once, its memory bounded.
 TEST_F(CliServer, AnAnswerThatDoesNotEndIsAnInvalidResponse) {

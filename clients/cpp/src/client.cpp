@@ -373,15 +373,12 @@ ClientResult<RawReply> Client::get(const std::string& path, const std::string& r
   }
 }
 
-ClientResult<PlanReply> Client::plan(const PlanRequest& request, const std::string& request_id) {
+ClientResult<PlanReply> plan_from_reply(const RawReply& raw) {
   try {
-    ClientResult<RawReply> raw = plan_body(api::dump_json(api::serialize_plan_request(request)), request_id);
-    if (!raw) return std::move(raw).error();
-    if (raw->http_status != 200) return error_from_reply(*raw);
-
-    json body = json::parse(raw->body, nullptr, false);
+    if (raw.http_status != 200) return error_from_reply(raw);
+    json body = json::parse(raw.body, nullptr, false);
     PlanReply reply;
-    reply.request_id = raw->request_id;
+    reply.request_id = raw.request_id;
     // The service's envelope (request_id, timing.queue_ms) around api's 200 body, which is then
     // checked strictly.
     if (body.is_object()) {
@@ -400,18 +397,28 @@ ClientResult<PlanReply> Client::plan(const PlanRequest& request, const std::stri
         body.is_discarded() ? api::Expected<PlanResult>(api::make_error(api::ErrorCode::invalid_json, "not JSON"))
                             : api::parse_plan_response(body);
     if (!result) {
-      ClientError e = error_from_reply(*raw);  // invalid_response with the status and an excerpt
+      ClientError e = error_from_reply(raw);  // invalid_response with the status and an excerpt
       e.message = "HTTP 200 response that is not a plan: " + result.error().message;
       // Where the body breaks the contract; `field` stays for the request's members, as in the service.
       e.details["response_field"] = result.error().field;
       return e;
     }
     reply.result = std::move(result).value();
-    reply.round_trip_ms = raw->round_trip_ms;
-    reply.total_ms = raw->total_ms;
-    reply.attempts = raw->attempts;
-    reply.http_status = raw->http_status;
+    reply.round_trip_ms = raw.round_trip_ms;
+    reply.total_ms = raw.total_ms;
+    reply.attempts = raw.attempts;
+    reply.http_status = raw.http_status;
     return reply;
+  } catch (const std::exception& e) {
+    return make_client_error("internal_error", std::string("client failure: ") + e.what(), json::object(), 0);
+  }
+}
+
+ClientResult<PlanReply> Client::plan(const PlanRequest& request, const std::string& request_id) {
+  try {
+    ClientResult<RawReply> raw = plan_body(api::dump_json(api::serialize_plan_request(request)), request_id);
+    if (!raw) return std::move(raw).error();
+    return plan_from_reply(*raw);
   } catch (const std::exception& e) {
     return make_client_error("internal_error", std::string("client failure: ") + e.what(), json::object(), 0);
   }

@@ -139,6 +139,13 @@ using ClientResult = api::Expected<T, ClientError>;
 // request_id), or invalid_response when the body is not one. Also used by the CLI on raw replies.
 ClientError error_from_reply(const RawReply& reply);
 
+// A reply read as plan() reads it. A 200: the service's envelope (the body's request_id,
+// timing.queue_ms) around api's 200 body, which api::parse_plan_response checks strictly; any other
+// 200 body (not JSON, not an object, not a plan) is invalid_response, with details.response_field
+// the JSON Pointer where it breaks the contract. Another status: the error it stands for
+// (error_from_reply). round_trip_ms, total_ms and attempts are the reply's. Never throws.
+ClientResult<PlanReply> plan_from_reply(const RawReply& reply);
+
 // The backoff ceiling before retry `retry` (1-based): min(backoff_max_ms, backoff_initial_ms * 2^(retry-1)).
 int backoff_ceiling_ms(const ClientOptions& options, int retry);
 // A Retry-After header's delta-seconds (0 .. 1 day); nullopt for anything else (HTTP dates included).
@@ -161,7 +168,7 @@ class Client {
   // POSTs a body as it is and returns the response as it came, whatever its status, after the same
   // retries as plan(); the error is a transport_error, body_too_large (the request, before sending)
   // or invalid_response (a response longer than max_response_bytes). For callers that hold raw JSON
-  // (the CLI).
+  // (the CLI); plan_from_reply() reads a 200 reply as plan() does.
   ClientResult<RawReply> plan_body(std::string json_body, const std::string& request_id = {});
 
   // GET `path` (e.g. "/healthz", "/readyz", "/v1/presets", "/metrics"), with the same retries.
