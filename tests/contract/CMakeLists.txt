@@ -8,5 +8,9 @@ if(TARGET armplan-server)
   add_test(NAME contract_readme_curl
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/readme_curl_test.py
             --source-dir ${PROJECT_SOURCE_DIR} --server $<TARGET_FILE:armplan-server>)
-  set_tests_properties(contract_http contract_readme_curl PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+  # Load and abuse (issue #13): every kind of client at once for a bounded time, worker kills included.
+  add_test(NAME contract_abuse
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/abuse_test.py
+            --source-dir ${PROJECT_SOURCE_DIR} --server $<TARGET_FILE:armplan-server> --seconds 20)
+  set_tests_properties(contract_http contract_readme_curl contract_abuse PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()

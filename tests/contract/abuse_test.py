@@ -1,0 +1,164 @@
+#!/usr/bin/env python3
+"""Load and abuse (issue #13): a real armplan-server on loopback, for a bounded time, under valid plans
+of both methods, every bad input of the corpus, slow, pipelined and truncating clients, oversized heads
+and bodies, and worker kills, all at once. Checks that nothing is lost (every request gets an answer),
+no 5xx comes but the 500s of plans whose worker was killed, every answer is the one the contract gives
+(status and error code), and /metrics counts exactly what the clients saw, route by route.
+
+  abuse_test.py --source-dir . --server build/release/server/armplan-server [--seconds 20]
+"""
+import argparse, collections, json, os, random, signal, sys, threading, time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "api"))
+from harness import ServerProcess, request, wait_until, SANITIZED, SLOWDOWN  # noqa: E402
+from contract_test import corpus_bodies  # noqa: E402
+from http_contract_test import raw_exchange, parse_metrics, metric  # noqa: E402
+
+MAX_BODY = 16384
+TIMEOUT_MS = 800  # the server's head and body timeouts here
+
+lock = threading.Lock()
+seen = collections.Counter()      # (route label as the server counts it, status) -> answers
+problems = []                     # what broke the contract
+outcomes = collections.Counter()  # client kind -> answers
+
+
+def record(kind, route, status, ok, what):
+    with lock:
+        seen[(route, str(status))] += 1
+        outcomes[kind] += 1
+        if not ok:
+            problems.append(f"{kind}: {what}")
+
+
+def example(source, name, **solver):
+    r = json.load(open(os.path.join(source, "examples", name)))
+    r.setdefault("solver", {}).update(solver)
+    return r
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--source-dir", required=True)
+    ap.add_argument("--server", required=True)
+    ap.add_argument("--seconds", type=float, default=20.0)
+    a = ap.parse_args()
+    source = os.path.abspath(a.source_dir)
+    seconds = a.seconds if not SANITIZED else min(a.seconds, 10.0)
+    rng = random.Random(13)
+    bad = [(case, body) for case, body, _ in corpus_bodies(source) if len(body.encode("utf-8", "surrogateescape")) <= MAX_BODY]
+    plans = [json.dumps(example(source, n, time_limit_ms=60000 if SANITIZED else 20000)).encode()
+             for n in ("seed-formulation-direct.json", "seed-formulation-mpc.json")]
+    args = ["--workers", "2", "--queue", "16", "--max-body-bytes", str(MAX_BODY), "--head-timeout-ms", str(TIMEOUT_MS),
+            "--body-timeout-ms", str(TIMEOUT_MS), "--log-level", "warn"]
+    server = ServerProcess(a.server, args)
+    stop = time.monotonic() + seconds
+    kills = [0]
+
+    def valid_plans():
+        while time.monotonic() < stop:
+            body = rng.choice(plans)
+            r = request(server.port, "POST", "/v1/plan", body, {"Content-Type": "application/json"}, timeout_s=120 * SLOWDOWN)
+            code = None
+            try:
+                code = r.json().get("error", {}).get("code")
+            except ValueError:
+                pass
+            # A plan, a full queue (429), or a 500 when its worker was the one killed.
+            ok = r.status == 200 or (r.status == 429 and code == "overloaded") or \
+                (r.status == 500 and code == "internal_error" and kills[0] > 0)
+            record("plan", "/v1/plan", r.status, ok, f"HTTP {r.status} {r.body[:200]!r}")
+
+    def bad_inputs():
+        while time.monotonic() < stop:
+            case, body = rng.choice(bad)
+            r = request(server.port, "POST", "/v1/plan", body.encode("utf-8", "surrogateescape"),
+                        {"Content-Type": "application/json"}, timeout_s=60 * SLOWDOWN)
+            want = 400 if case["code"] in ("invalid_json", "invalid_request") else 422
+            try:
+                got = r.json()["error"]["code"]
+            except (ValueError, KeyError, TypeError):
+                got = None
+            record("bad input", "/v1/plan", r.status, r.status == want and got == case["code"],
+                   f"{case['name']}: HTTP {r.status} {got}, want {want} {case['code']}")
+
+    def misbehaving():
+        head = b"POST /v1/plan HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\n"
+        while time.monotonic() < stop:
+            kind = rng.choice(["slow head", "truncated body", "pipelined", "oversized head", "oversized body",
+                               "oversized chunked", "unknown path"])
+            if kind == "slow head":
+                pieces = [b"GET /healthz HTTP/1.1\r\n"[i:i + 1] for i in range(23)]
+                answers, closed = raw_exchange(server.port, pieces, pause_s=TIMEOUT_MS / 1000 / 10, timeout_s=10)
+                want = [(408, "other")]
+            elif kind == "truncated body":
+                answers, closed = raw_exchange(server.port, head + b"Content-Length: 900\r\n\r\n" + plans[0][:100], timeout_s=10)
+                want = [(408, "/v1/plan")]
+            elif kind == "pipelined":
+                answers, closed = raw_exchange(server.port, b"GET /healthz HTTP/1.1\r\nHost: t\r\n\r\n" * 2
+                                               + b"GET /v1/presets HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n",
+                                               responses=3, timeout_s=10)
+                want = [(200, "/healthz"), (200, "/healthz"), (200, "/v1/presets")]
+            elif kind == "oversized head":
+                answers, closed = raw_exchange(server.port, b"GET /healthz HTTP/1.1\r\n" + b"X-Pad: " + b"p" * 64 + b"\r\n" * 1
+                                               + b"".join(b"X-%d: v\r\n" % i for i in range(300)) + b"\r\n", timeout_s=10)
+                want = [(431, "other")]
+            elif kind == "oversized body":
+                answers, closed = raw_exchange(server.port, head + b"Content-Length: %d\r\n\r\n" % (MAX_BODY + 1) + b"{", timeout_s=10)
+                want = [(413, "/v1/plan")]
+            elif kind == "oversized chunked":
+                answers, closed = raw_exchange(server.port, head + b"Transfer-Encoding: chunked\r\n\r\n"
+                                               + b"%x\r\n" % (MAX_BODY * 4) + b"x" * 1000, timeout_s=10)
+                want = [(413, "/v1/plan")]
+            else:
+                answers, closed = raw_exchange(server.port, b"GET /nope HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n", timeout_s=10)
+                want = [(404, "other")]
+            got = [a.status for a in answers]
+            ok = got == [s for s, _ in want]
+            for (status, route), ans in zip(want, answers):
+                record(kind, route, ans.status, ok, f"HTTP {got}, want {[s for s, _ in want]}")
+            if len(answers) < len(want):
+                with lock:
+                    problems.append(f"{kind}: lost: {len(answers)} of {len(want)} answers")
+
+    def killer():
+        while time.monotonic() < stop - 2:
+            time.sleep(3.0)
+            pids = server.worker_pids()
+            if pids:
+                kills[0] += 1
+                os.kill(rng.choice(pids), signal.SIGKILL)
+
+    threads = [threading.Thread(target=f) for f in [valid_plans] * 3 + [bad_inputs] * 2 + [misbehaving] * 3 + [killer]]
+    try:
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        # Every worker is back, and /metrics counts exactly what the clients saw.
+        wait_until(lambda: len(server.worker_pids()) == 2, 10 * SLOWDOWN)
+        families = parse_metrics(request(server.port, "GET", "/metrics").body.decode())
+        for (route, status), n in sorted(seen.items()):
+            got = metric(families, "armplan_http_requests_total", route=route, status=status)
+            if got != n:
+                problems.append(f"metrics: armplan_http_requests_total{{route={route}, status={status}}} = {got}, "
+                                f"the clients saw {n}")
+        restarts = metric(families, "armplan_worker_restarts_total", reason="crashed") or 0
+        if restarts < kills[0]:
+            problems.append(f"metrics: {restarts} worker restarts for {kills[0]} kills")
+        fives = sum(n for (route, status), n in seen.items() if status.startswith("5"))
+        if fives > kills[0]:
+            problems.append(f"{fives} 5xx answers for {kills[0]} worker kills")
+    finally:
+        server.stop()
+    print(f"{sum(outcomes.values())} answers in {seconds:.0f} s: {dict(outcomes)}; statuses "
+          f"{dict(collections.Counter(s for (_, s), n in seen.items() for _ in range(n)))}; {kills[0]} worker kills")
+    for p in problems[:30]:
+        print("FAIL:", p)
+    print(f"{len(problems)} problem(s)" if problems else "abuse test holds")
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
