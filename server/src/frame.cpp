@@ -66,4 +66,34 @@ FrameStatus read_frame(int fd, std::string& payload, std::chrono::steady_clock::
   return read_all(fd, payload.data(), size, deadline);
 }
 
+FrameStatus send_job(int fd, const std::string& meta, const std::string& body,
+                     std::chrono::steady_clock::time_point deadline) {
+  FrameStatus s = write_frame(fd, meta);
+  if (s == FrameStatus::ok) s = write_frame(fd, body);
+  std::string receipt;
+  if (s == FrameStatus::ok) s = read_frame(fd, receipt, deadline, 0);
+  return s;
+}
+
+FrameStatus read_answer(int fd, std::string& meta, std::string& body,
+                        std::chrono::steady_clock::time_point deadline) {
+  FrameStatus s = read_frame(fd, meta, deadline);
+  if (s == FrameStatus::ok) s = read_frame(fd, body, deadline);
+  return s;
+}
+
+FrameStatus take_job(int fd, std::string& meta, std::string& body) {
+  const auto forever = std::chrono::steady_clock::time_point::max();
+  FrameStatus s = read_frame(fd, meta, forever);
+  if (s == FrameStatus::ok) s = read_frame(fd, body, forever);
+  if (s == FrameStatus::ok) s = write_frame(fd, std::string());
+  return s;
+}
+
+FrameStatus send_answer(int fd, const std::string& meta, const std::string& body) {
+  FrameStatus s = write_frame(fd, meta);
+  if (s == FrameStatus::ok) s = write_frame(fd, body);
+  return s;
+}
+
 }  // namespace armplan::server

@@ -8,7 +8,6 @@
 #include <sys/prctl.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -34,11 +33,9 @@ int main(int argc, char** argv) {
   armplan::configure_process_heap();
   armplan::Planner planner;
   using armplan::server::FrameStatus;
-  const auto forever = std::chrono::steady_clock::time_point::max();
   std::string meta_text, body;
   for (;;) {
-    if (armplan::server::read_frame(kChannelFd, meta_text, forever) != FrameStatus::ok) return 0;
-    if (armplan::server::read_frame(kChannelFd, body, forever) != FrameStatus::ok) return 0;
+    if (armplan::server::take_job(kChannelFd, meta_text, body) != FrameStatus::ok) return 0;
     const nlohmann::json meta = nlohmann::json::parse(meta_text, nullptr, false);
     armplan::api::PlanJsonOptions options;
     if (meta.is_object() && meta.contains("time_limit_ms") && meta["time_limit_ms"].is_number())
@@ -60,7 +57,8 @@ int main(int argc, char** argv) {
       if (meta.contains("request_id")) response["request_id"] = meta["request_id"];
       if (outcome.response.http_status == 200 && meta.contains("queue_ms")) response["timing"]["queue_ms"] = meta["queue_ms"];
     }
-    if (armplan::server::write_frame(kChannelFd, answer_meta.dump()) != FrameStatus::ok) return 0;
-    if (armplan::server::write_frame(kChannelFd, armplan::api::dump_json(response)) != FrameStatus::ok) return 0;
+    if (armplan::server::send_answer(kChannelFd, answer_meta.dump(), armplan::api::dump_json(response)) !=
+        FrameStatus::ok)
+      return 0;
   }
 }

@@ -1,5 +1,6 @@
 #include "armplan/server/worker_pool.hpp"
 
+#include <poll.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/socket.h>
@@ -11,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "armplan/api/error.hpp"
+#include "armplan/api/worker_meta.hpp"
 #include "armplan/server/frame.hpp"
 #include "armplan/server/log.hpp"
 
@@ -117,7 +119,7 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (stopping_) return Admission::stopped;
   // Waiting jobs beyond the capacity are refused at once: the queue never grows without bound.
-  if (static_cast<int>(queue_.size()) >= config_.queue_capacity + config_.workers - running_.load())
+  if (static_cast<int>(queue_.size()) >= config_.queue_capacity + config_.workers - running_)
     return Admission::queue_full;
   queue_.push_back(job);
   queue_changed_.notify_one();
@@ -153,112 +155,191 @@ JobAnswer WorkerPool::wait(const std::shared_ptr<PlanJob>& job) {
 
 void WorkerPool::dispatch_loop(size_t index) {
   Slot& slot = *slots_[index];
+  Clock::time_point next_check = Clock::now() + config_.idle_check_interval;
   for (;;) {
     std::shared_ptr<PlanJob> job;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      queue_changed_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      while (!stopping_ && queue_.empty()) {
+        // Idle: every idle_check_interval (however often other jobs' notifications wake us), look at
+        // the worker, so that one that died idle is reaped, no longer counted alive and replaced
+        // before a job needs it.
+        queue_changed_.wait_until(lock, next_check);
+        if (Clock::now() < next_check || stopping_ || !queue_.empty()) continue;
+        lock.unlock();
+        check_idle_worker(slot);
+        next_check = Clock::now() + config_.idle_check_interval;
+        lock.lock();
+      }
       if (queue_.empty()) return;  // stopping, and nothing left
       job = queue_.front();
       queue_.pop_front();
       ++running_;
     }
+    bool cancelled;
     {
       std::lock_guard<std::mutex> lock(job->mutex);
-      if (job->state == PlanJob::State::cancelled) {
-        --running_;
-        continue;
+      cancelled = job->state == PlanJob::State::cancelled;
+      if (!cancelled) {
+        job->state = PlanJob::State::running;
+        job->changed.notify_all();
       }
-      job->state = PlanJob::State::running;
-      job->changed.notify_all();
     }
-    ++busy_;
-    JobAnswer answer;
-    bool stopping;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      stopping = stopping_;
-    }
-    if (stopping && Clock::now() >= job->deadline) {
-      answer = server_answer("shutting_down", "the server is shutting down", job->request_id);
-    } else {
-      answer = run_on_worker(slot, *job);
-    }
-    --busy_;
-    {
+    if (!cancelled) {
+      JobAnswer answer;
+      bool stopping;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        stopping = stopping_;
+      }
+      if (stopping && Clock::now() >= job->deadline) {
+        answer = server_answer("shutting_down", "the server is shutting down", job->request_id);
+      } else {
+        answer = run_on_worker(slot, *job);
+      }
       std::lock_guard<std::mutex> lock(job->mutex);
       job->answer = std::move(answer);
       job->state = PlanJob::State::done;
       job->changed.notify_all();
     }
-    --running_;
+    // Under the mutex, and notified on every path: wait_idle() tests running_ under it, so a
+    // change made outside it could fall between its test and its sleep and never wake it.
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      --running_;
+    }
     queue_changed_.notify_all();  // wait_idle() listens too
   }
 }
 
+void WorkerPool::check_idle_worker(Slot& slot) {
+  if (slot.pid < 0) {
+    // Its replacement could not be started: try again, at most once a second.
+    if (Clock::now() < slot.next_spawn_attempt) return;
+    std::string error;
+    if (!spawn(slot, error)) {
+      metrics_.count_worker_restart("spawn_failed");
+      log_worker_fault("no worker process could be started: " + error, "");
+      slot.next_spawn_attempt = Clock::now() + std::chrono::seconds(1);
+    }
+    return;
+  }
+  // An idle worker writes nothing: its end of the channel becomes readable (EOF) or hung up only
+  // when the process has ended.
+  pollfd p{slot.fd, POLLIN, 0};
+  if (::poll(&p, 1, 0) <= 0) return;  // alive (or poll failed: the next check looks again)
+  std::string how;
+  reap(slot, true, &how);
+  metrics_.count_worker_restart("crashed");
+  log_worker_fault("idle worker died (" + how + "); replaced", "");
+  respawn(slot);
+}
+
+void WorkerPool::respawn(Slot& slot) {
+  std::string error;
+  // If this fails, the next job or idle check retries, and counts spawn_failed.
+  if (!spawn(slot, error)) slot.next_spawn_attempt = Clock::now();
+}
+
 JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
-  const Clock::time_point now = Clock::now();
-  const double queue_ms = ms_between(job.arrival, now);
-  const double left_ms = ms_between(now, job.deadline);
-  if (left_ms <= 0) {
-    metrics_.observe_queue_timeout();
-    JobAnswer a = server_answer("time_limit_exceeded", "the time limit passed while the request waited for a worker",
-                                job.request_id, {{"queue_ms", queue_ms}});
+  // A worker that ends before its receipt (frame.hpp, send_job) never had the job: it died idle since the
+  // last check. The job goes to its replacement instead of being answered 500, a few times at most, so that
+  // workers that die as they start cannot hold a job until its deadline.
+  constexpr int kMaxDeliveries = 3;
+  for (int delivery = 1;; ++delivery) {
+    const Clock::time_point now = Clock::now();
+    const double queue_ms = ms_between(job.arrival, now);
+    const double left_ms = ms_between(now, job.deadline);
+    if (left_ms <= 0) {
+      metrics_.observe_queue_timeout();
+      JobAnswer a =
+          server_answer("time_limit_exceeded", "the time limit passed while the request waited for a worker",
+                        job.request_id, {{"queue_ms", queue_ms}});
+      a.queue_ms = queue_ms;
+      a.method = job.method;
+      return a;
+    }
+    std::string error;
+    if (slot.pid < 0 && !spawn(slot, error)) {
+      metrics_.count_worker_restart("spawn_failed");
+      return server_answer("internal_error", "no worker process could be started: " + error, job.request_id);
+    }
+    const nlohmann::json meta = {
+        {"request_id", job.request_id}, {"time_limit_ms", left_ms}, {"queue_ms", queue_ms}};
+    const Clock::time_point backstop = job.deadline + config_.kill_grace;
+    FrameStatus got = send_job(slot.fd, meta.dump(), job.body, backstop);
+    if (got == FrameStatus::closed) {
+      std::string how;
+      reap(slot, true, &how);
+      metrics_.count_worker_restart("crashed");
+      log_worker_fault("worker had died (" + how + ") before it took the request; replaced", job.request_id);
+      respawn(slot);
+      if (delivery < kMaxDeliveries) continue;
+      JobAnswer a =
+          server_answer("internal_error",
+                        "every worker process given this request had died before it took it (" + how + ")",
+                        job.request_id, {{"worker_exit", how}});
+      a.queue_ms = queue_ms;
+      a.method = job.method;
+      return a;
+    }
+    // Busy from the receipt on, when the worker has the job (tests wait for that before they kill one).
+    const bool taken = got == FrameStatus::ok;
+    if (taken) ++busy_;
+    std::string answer_meta, answer_body;
+    if (got == FrameStatus::ok) got = read_answer(slot.fd, answer_meta, answer_body, backstop);
+    JobAnswer a;
+    std::string malformed;
+    if (got == FrameStatus::ok) {
+      api::Expected<api::WorkerAnswerMeta> m = api::parse_worker_answer_meta(answer_meta);
+      if (m) {
+        a.reached_worker = true;
+        a.http_status = m->http_status;
+        a.body = std::move(answer_body);
+        a.code = std::move(m->code);
+        a.method = m->method.empty() ? job.method : std::move(m->method);
+        a.plan_status = std::move(m->status);
+        a.iterations = m->iterations;
+        a.linear_solver = std::move(m->linear_solver);
+        a.linear_solver_fallbacks = m->linear_solver_fallbacks;
+        a.solve_ms = m->solve_ms;
+        a.queue_ms = queue_ms;
+        if (taken) --busy_;
+        return a;
+      }
+      malformed = m.error().message;
+    } else if (got == FrameStatus::error) {
+      malformed = "the channel to it failed, or it sent something other than frames";
+    }
+    // The worker is lost to this job: replace it, and answer the job alone.
+    std::string how;
+    reap(slot, true, &how);
+    if (got == FrameStatus::timed_out) {
+      metrics_.count_worker_restart("hung");
+      log_worker_fault("worker did not answer by the deadline; killed and replaced", job.request_id);
+      a = server_answer("time_limit_exceeded",
+                        "the worker did not answer within the time limit and was stopped", job.request_id,
+                        {{"queue_ms", queue_ms}});
+    } else if (!malformed.empty()) {
+      // A broken worker, not a broken request (and never an exception: in a dispatcher thread
+      // that would end the server).
+      metrics_.count_worker_restart("bad_answer");
+      log_worker_fault("worker sent a malformed answer (" + malformed + "); replaced", job.request_id);
+      a = server_answer("internal_error",
+                        "the worker process planning this request sent a malformed answer; it was replaced",
+                        job.request_id, {{"worker_answer", malformed}});
+    } else {
+      metrics_.count_worker_restart("crashed");
+      log_worker_fault("worker died (" + how + "); replaced", job.request_id);
+      a = server_answer("internal_error", "the worker process planning this request died (" + how + ")",
+                        job.request_id, {{"worker_exit", how}});
+    }
+    respawn(slot);
+    if (taken) --busy_;
     a.queue_ms = queue_ms;
     a.method = job.method;
     return a;
   }
-  std::string error;
-  if (slot.pid < 0 && !spawn(slot, error)) {
-    metrics_.count_worker_restart("spawn_failed");
-    return server_answer("internal_error", "no worker process could be started: " + error, job.request_id);
-  }
-  const nlohmann::json meta = {{"request_id", job.request_id}, {"time_limit_ms", left_ms}, {"queue_ms", queue_ms}};
-  FrameStatus sent = write_frame(slot.fd, meta.dump());
-  if (sent == FrameStatus::ok) sent = write_frame(slot.fd, job.body);
-  std::string answer_meta, answer_body;
-  FrameStatus got = FrameStatus::closed;
-  if (sent == FrameStatus::ok) {
-    const Clock::time_point backstop = job.deadline + config_.kill_grace;
-    got = read_frame(slot.fd, answer_meta, backstop);
-    if (got == FrameStatus::ok) got = read_frame(slot.fd, answer_body, backstop);
-  }
-  if (got == FrameStatus::ok) {
-    const nlohmann::json m = nlohmann::json::parse(answer_meta, nullptr, false);
-    if (m.is_object() && m.contains("http_status")) {
-      JobAnswer a;
-      a.reached_worker = true;
-      a.http_status = m["http_status"].get<int>();
-      a.body = std::move(answer_body);
-      a.code = m.value("code", "");
-      a.method = m.value("method", job.method);
-      a.plan_status = m.value("status", "");
-      a.iterations = m.value("iterations", 0);
-      a.linear_solver = m.value("linear_solver", "");
-      a.linear_solver_fallbacks = m.value("linear_solver_fallbacks", 0);
-      a.solve_ms = m.value("solve_ms", 0.0);
-      a.queue_ms = queue_ms;
-      return a;
-    }
-    got = FrameStatus::error;
-  }
-  // The worker is lost to this job: replace it, and answer the job alone.
-  std::string how;
-  const bool hung = got == FrameStatus::timed_out;
-  reap(slot, true, &how);
-  metrics_.count_worker_restart(hung ? "hung" : "crashed");
-  log_worker_fault(hung ? "worker did not answer by the deadline; killed and replaced" : "worker died (" + how + "); replaced",
-                   job.request_id);
-  std::string respawn_error;
-  spawn(slot, respawn_error);  // if this fails the next job retries, and counts spawn_failed
-  JobAnswer a = hung ? server_answer("time_limit_exceeded",
-                                     "the worker did not answer within the time limit and was stopped", job.request_id,
-                                     {{"queue_ms", queue_ms}})
-                     : server_answer("internal_error", "the worker process planning this request died (" + how + ")",
-                                     job.request_id, {{"worker_exit", how}});
-  a.queue_ms = queue_ms;
-  a.method = job.method;
-  return a;
 }
 
 int WorkerPool::queue_depth() const {
@@ -268,7 +349,7 @@ int WorkerPool::queue_depth() const {
 
 bool WorkerPool::wait_idle(Clock::time_point deadline) {
   std::unique_lock<std::mutex> lock(mutex_);
-  return queue_changed_.wait_until(lock, deadline, [&] { return queue_.empty() && running_.load() == 0; });
+  return queue_changed_.wait_until(lock, deadline, [&] { return queue_.empty() && running_ == 0; });
 }
 
 void WorkerPool::stop() {

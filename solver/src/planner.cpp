@@ -138,6 +138,23 @@ constexpr double kComplementarityTolerance = 1e-4;
 // Solves of one screened plan (or MPC step) at most; the last poses every row.
 constexpr int kMaxScreenedSolves = 4;
 
+// Steps an NLP needs before MUMPS may order its KKT system with PORD. PORD, as MUMPS calls it,
+// ends the process (exit from orderMinPriority: "no valid number of stages in multisector")
+// whenever the graph it is handed is complete: it merges indistinguishable vertices -- all the
+// vertices of a complete graph -- into one, always builds a two-stage multisector (its own "fewer
+// than 100 nodes: no separators" fallback runs only at a message level MUMPS never sets), and
+// refuses a graph with fewer vertices than stages. The graph is MUMPS's compressed one, where each
+// 2x2 pivot of its matching (two adjacent vertices) is one node; it is complete, for instance, for
+// one joint and one step, for fixed velocities (Ipopt removes fixed variables) and one step, and
+// for one joint, fixed velocities and two steps. Our KKT graph is banded in time: a vertex
+// (variable, row or slack) of step k touches steps k - 1 to k + 1 only, so a merged pair spans at
+// most two steps, and from 5 steps on no node of the first step is adjacent to one of the last:
+// the graph is never complete, whatever MUMPS matches. Shorter problems are ordered with AMD, a
+// minimum-degree ordering like the one PORD means for small graphs. PORD was measured
+// (docs/performance.md) on the seed's direct plan (K = 26), on K = 201 and on the seed's MPC
+// horizon of 10.
+constexpr int kMinStepsForPord = 5;
+
 struct SolveOutcome {
   Ipopt::ApplicationReturnStatus ipopt = Ipopt::Internal_Error;
   PlanStatus status = PlanStatus::numerical_failure;
@@ -188,9 +205,10 @@ struct Planner::Impl {
     int max_iterations;
     LinearSolver linear_solver;
     StartKind start;
+    bool pord;
     bool operator==(const OptionsKey& o) const {
-      return tolerance == o.tolerance && max_iterations == o.max_iterations && linear_solver == o.linear_solver &&
-             start == o.start;
+      return tolerance == o.tolerance && max_iterations == o.max_iterations &&
+             linear_solver == o.linear_solver && start == o.start && pord == o.pord;
     }
   };
   std::optional<OptionsKey> options_set;
@@ -206,8 +224,9 @@ struct Planner::Impl {
     nlp = new detail::ShootingNlp();
   }
 
-  void set_options(const SolverSettings& s, LinearSolver linear_solver, StartKind start) {
-    const OptionsKey key{s.tolerance, s.max_iterations, linear_solver, start};
+  void set_options(const SolverSettings& s, LinearSolver linear_solver, StartKind start, int steps) {
+    const bool pord = steps >= kMinStepsForPord;
+    const OptionsKey key{s.tolerance, s.max_iterations, linear_solver, start, pord};
     if (options_set && *options_set == key) return;
     options_set = key;
     // Options persist in a reused application: every solve sets all that it relies on.
@@ -235,7 +254,8 @@ struct Planner::Impl {
     // Measured with callgrind (docs/performance.md): PORD ordering and no forced refinement
     // step take a third off the instructions per solve, with the same iterates and optimum. The
     // adaptive barrier update saved iterations on the seed but lost its way on long horizons.
-    o->SetIntegerValue("mumps_pivot_order", 4);
+    // PORD would end the process on the shortest problems (kMinStepsForPord): AMD there.
+    o->SetIntegerValue("mumps_pivot_order", pord ? 4 : 0);
     o->SetIntegerValue("min_refinement_steps", 0);
     o->SetStringValue("mu_strategy", "monotone");
     // A warm start: Ipopt takes the given point and multipliers, pushed this far inside their bounds.
@@ -273,7 +293,7 @@ struct Planner::Impl {
     SolveOutcome out;
     nlp->set_start(start);
     nlp->set_deadline(deadline);
-    set_options(settings, linear_solver, start_kind);
+    set_options(settings, linear_solver, start_kind, nlp->steps());
     reoptimize = reoptimize && built_with == linear_solver;
     std::unique_lock<std::mutex> lock(mumps_lock(), std::defer_lock);
     if (linear_solver == LinearSolver::mumps) lock.lock();

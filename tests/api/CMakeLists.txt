@@ -6,7 +6,8 @@ add_executable(api_tests
   plan_json_test.cpp
   request_test.cpp
   request_write_test.cpp
-  response_test.cpp)
+  response_test.cpp
+  worker_meta_test.cpp)
 target_link_libraries(api_tests PRIVATE armplan_api armplan_test_support GTest::gtest_main)
 armplan_use_hsl(api_tests)
 target_compile_definitions(api_tests PRIVATE

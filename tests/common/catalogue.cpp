@@ -87,6 +87,15 @@ Arm seven_joint_arm() {
   return arm;
 }
 
+Arm one_joint_arm() {
+  KinematicChain c;
+  c.joint_count = 1;
+  c.transforms = {tr(Axis::z, 0.5), rot(Axis::z, 0), tr(Axis::x, 0.5)};
+  Arm arm = limits(c, 3.0, 1.0);
+  spheres_on_link(arm, 3, 0.05);
+  return arm;
+}
+
 PlanRequest with_test_time_limit(PlanRequest request) {
   if (std::getenv("ARMPLAN_TEST_SANITIZED")) request.solver.time_limit_ms = 3.6e6;
   return request;

@@ -52,5 +52,7 @@ PlanRequest random_puma_request(std::mt19937_64& rng, Method method, RandomShape
 Arm planar_two_link_arm();
 // A 7-joint chain with alternating axes, to exercise the largest joint count.
 Arm seven_joint_arm();
+// One joint about z turning a 0.5 m link at height 0.5 m: the smallest arm there is.
+Arm one_joint_arm();
 
 }  // namespace armplan::testing

@@ -5,14 +5,20 @@ target_link_libraries(armplan-worker-failing-kkt PRIVATE armplan_server_core)
 armplan_use_hsl(armplan-worker-failing-kkt hsl_failing)
 armplan_warnings(armplan-worker-failing-kkt)
 
+# A worker that answers with malformed metadata: the server answers 500 and keeps serving.
+add_executable(armplan-worker-malformed malformed_worker.cpp)
+target_link_libraries(armplan-worker-malformed PRIVATE armplan_server_core)
+armplan_warnings(armplan-worker-malformed)
+
 add_executable(server_tests server_test.cpp binary_test.cpp)
 target_link_libraries(server_tests PRIVATE armplan_server_core armplan_test_support GTest::gtest_main)
 armplan_use_hsl(server_tests)
 target_compile_definitions(server_tests PRIVATE
   ARMPLAN_WORKER_PATH="$<TARGET_FILE:armplan-worker>"
   ARMPLAN_FAILING_KKT_WORKER_PATH="$<TARGET_FILE:armplan-worker-failing-kkt>"
+  ARMPLAN_MALFORMED_WORKER_PATH="$<TARGET_FILE:armplan-worker-malformed>"
   ARMPLAN_SERVER_PATH="$<TARGET_FILE:armplan-server>"
   ARMPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(server_tests armplan-worker armplan-server armplan-worker-failing-kkt)
+add_dependencies(server_tests armplan-worker armplan-server armplan-worker-failing-kkt armplan-worker-malformed)
 armplan_warnings(server_tests)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

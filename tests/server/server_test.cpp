@@ -34,6 +34,11 @@ std::string read_file(const std::string& path) {
 // Under the sanitizers every solve is ~30x slower: time budgets of tests that must plan scale up.
 double slowdown() { return std::getenv("ARMPLAN_TEST_SANITIZED") ? 30.0 : 1.0; }
 
+std::chrono::steady_clock::time_point seconds_from_now(double seconds) {
+  return std::chrono::steady_clock::now() +
+         std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(seconds));
+}
+
 json example(const std::string& name) {
   json j = json::parse(read_file(std::string(ARMPLAN_SOURCE_DIR) + "/examples/" + name));
   if (slowdown() > 1) j["solver"]["time_limit_ms"] = 60000;
@@ -145,6 +150,35 @@ void expect_plan_holds(const json& request, const httplib::Result& r) {
   const api::Expected<PlanRequest> req = api::plan_request_from_json(request);
   ASSERT_TRUE(req.has_value());
   for (const std::string& why : testing::plan_violations(*req, *result)) ADD_FAILURE() << why;
+}
+
+// The text of /metrics once every line in `wanted` is in it, or as it is after a few seconds: a
+// request may be counted a moment after its client has the answer.
+std::string metrics_with(Running& s, const std::vector<std::string>& wanted) {
+  std::string text;
+  for (int attempt = 0; attempt < 200; ++attempt) {
+    const httplib::Result m = s.client().Get("/metrics");
+    text = m ? m->body : std::string();
+    if (std::all_of(wanted.begin(), wanted.end(),
+                    [&](const std::string& w) { return text.find(w) != std::string::npos; }))
+      break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return text;
+}
+
+// Whether a process with this id is there at all: a zombie (ended, not yet reaped) is.
+bool process_exists(pid_t pid) {
+  return static_cast<bool>(std::ifstream("/proc/" + std::to_string(pid) + "/stat"));
+}
+
+// Whether the process has ended (a zombie, or reaped).
+bool process_ended(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat;
+  std::getline(in, stat);
+  const size_t paren = stat.rfind(')');
+  return paren == std::string::npos || paren + 2 >= stat.size() || stat[paren + 2] == 'Z';
 }
 
 TEST(Server, PlansTheSeedWithBothMethods) {
@@ -275,16 +309,7 @@ TEST(Server, OperationalEndpoints) {
       "armplan_plan_solve_seconds_count{method=\"direct\"} 1", "armplan_ipopt_iterations_sum{method=\"direct\"}",
       "armplan_queue_depth 0", "armplan_workers_busy 0", "armplan_workers_alive 2",
       "armplan_worker_restarts_total{reason=\"crashed\"} 0"};
-  // Requests are counted by httplib's logger, which runs just after the response is written: the
-  // count may trail the answer by a moment.
-  std::string text;
-  for (int attempt = 0; attempt < 100; ++attempt) {
-    const httplib::Result metrics = http.Get("/metrics");
-    ASSERT_TRUE(metrics);
-    text = metrics->body;
-    if (std::all_of(names.begin(), names.end(), [&](const std::string& n) { return text.find(n) != std::string::npos; })) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  const std::string text = metrics_with(s, names);
   for (const std::string& name : names) EXPECT_NE(text.find(name), std::string::npos) << name;
 }
 
@@ -395,6 +420,139 @@ TEST(Server, AHungWorkerIsKilledAtItsDeadline) {
   const httplib::Result metrics = s.client().Get("/metrics");
   EXPECT_NE(metrics->body.find("armplan_worker_restarts_total{reason=\"hung\"} 1"), std::string::npos);
   expect_plan_holds(example("seed-direct.json"), s.post(example("seed-direct.json")));
+}
+
+// MUMPS's PORD ordering called exit() in the worker on the shortest problems (fixed velocities and
+// one step; one joint and one step: solver/src/planner.cpp, kMinStepsForPord). Each such request
+// got a 500 and cost a worker; now each gets its plan, from the worker it went to.
+TEST(Server, ShortestProblemsPlanWithMumpsAndKeepTheirWorker) {
+  Running s(test_config(1, 4));
+  const pid_t worker = s.server.pool().worker_pids().at(0);
+  ASSERT_GT(worker, 0);
+  const json fixed_velocities = {{"method", "direct"},
+                                 {"start", {0, 0, 0}},
+                                 {"target", {1, 1, 0.2}},
+                                 {"arm", {{"velocity_min", {0, 0, 0}}, {"velocity_max", {0, 0, 0}}}},
+                                 {"direct", {{"terminal_time", 0.1}}},
+                                 {"solver", {{"linear_solver", "mumps"}}}};
+  const json one_joint = {{"method", "direct"},
+                          {"start", {0}},
+                          {"target", {0.3, 0.3, 0.5}},
+                          {"arm",
+                           {{"chain",
+                             {{{"type", "translation"}, {"axis", "z"}, {"value", 0.5}},
+                              {{"type", "rotation"}, {"axis", "z"}, {"joint", 0}},
+                              {{"type", "translation"}, {"axis", "x"}, {"value", 0.5}}}},
+                            {"collision_spheres", {{{"frame", 3}, {"center", {0, 0, 0}}, {"radius", 0.05}}}},
+                            {"joint_min", {-3}},
+                            {"joint_max", {3}}}},
+                          {"direct", {{"terminal_time", 0.1}}},
+                          {"solver", {{"linear_solver", "mumps"}}}};
+  for (const json& request : {fixed_velocities, one_joint}) {
+    const httplib::Result r = s.post(request);
+    expect_plan_holds(request, r);
+    EXPECT_EQ(body_of(r)["solver"].value("linear_solver", ""), "mumps");
+  }
+  EXPECT_EQ(s.server.pool().worker_pids().at(0), worker);
+  const std::string text =
+      metrics_with(s, {"armplan_http_requests_total{route=\"/v1/plan\",status=\"200\"} 2"});
+  EXPECT_NE(text.find("armplan_worker_restarts_total{reason=\"crashed\"} 0\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("armplan_workers_alive 1\n"), std::string::npos) << text;
+}
+
+// A worker that died while idle used to stay a zombie that /readyz counted alive, and the next
+// plan sent to it got a 500. Now it is reaped and replaced within a moment, and a plan sent right
+// after such a death is planned by the replacement.
+TEST(Server, AWorkerThatDiesIdleIsReplacedAndCostsNoRequest) {
+  Running s(test_config(1, 4));
+  const pid_t first = s.server.pool().worker_pids().at(0);
+  ASSERT_GT(first, 0);
+  ::kill(first, SIGKILL);
+  // Nothing is sent: the pool notices by itself.
+  const auto until = seconds_from_now(5 * slowdown());
+  while ((process_exists(first) || s.server.pool().worker_pids().at(0) <= 0) &&
+         std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_FALSE(process_exists(first)) << "the dead worker was not reaped";
+  const pid_t second = s.server.pool().worker_pids().at(0);
+  EXPECT_NE(second, first);
+  ASSERT_GT(second, 0);
+  EXPECT_FALSE(process_ended(second));
+  const httplib::Result ready = s.client().Get("/readyz");
+  ASSERT_TRUE(ready);
+  EXPECT_EQ(ready->status, 200);
+  EXPECT_EQ(body_of(ready).value("workers_alive", 0), 1);
+
+  // A plan right after the next death: whether or not an idle check has seen it yet (the pool
+  // test below makes sure none has), the plan is planned.
+  ::kill(second, SIGKILL);
+  const json request = example("seed-direct.json");
+  expect_plan_holds(request, s.post(request));
+  EXPECT_FALSE(process_exists(second));
+  const std::string text = metrics_with(s, {"armplan_worker_restarts_total{reason=\"crashed\"} 2\n"});
+  EXPECT_NE(text.find("armplan_worker_restarts_total{reason=\"crashed\"} 2\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("armplan_workers_alive 1\n"), std::string::npos) << text;
+  EXPECT_EQ(text.find("status=\"500\""), std::string::npos) << text;
+}
+
+// The same at the pool, with idle checks out of the way: a job whose worker turns out dead before
+// it took the job goes to the worker's replacement instead of being answered 500.
+TEST(WorkerPool, AJobForAWorkerThatDiedBeforeItTookItGoesToItsReplacement) {
+  PoolConfig config;
+  config.worker_executable = ARMPLAN_WORKER_PATH;
+  config.idle_check_interval = std::chrono::hours(1);
+  Metrics metrics;
+  WorkerPool pool(config, metrics);
+  std::string error;
+  ASSERT_TRUE(pool.start(error)) << error;
+  const pid_t dead = pool.worker_pids().at(0);
+  ::kill(dead, SIGKILL);
+  const auto until = seconds_from_now(5 * slowdown());
+  while (!process_ended(dead) && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_TRUE(process_ended(dead));
+  auto job = std::make_shared<PlanJob>();
+  job->body = example("seed-direct.json").dump();
+  job->request_id = "after-a-death";
+  job->method = "direct";
+  job->arrival = Clock::now();
+  job->deadline = job->arrival + std::chrono::seconds(60);
+  ASSERT_EQ(pool.submit(job), WorkerPool::Admission::accepted);
+  const JobAnswer answer = pool.wait(job);
+  EXPECT_EQ(answer.http_status, 200) << answer.body.substr(0, 300);
+  EXPECT_TRUE(answer.reached_worker);
+  EXPECT_NE(pool.worker_pids().at(0), dead);
+  EXPECT_FALSE(process_exists(dead));
+  EXPECT_EQ(pool.alive(), 1);
+}
+
+// Metadata from a worker with a member of the wrong type used to throw inside a dispatcher thread,
+// which ended the whole server (std::terminate). Now a malformed answer is that worker's failure:
+// its request gets a JSON 500, the worker is replaced, and the server goes on serving.
+TEST(Server, AMalformedWorkerAnswerIsA500AndTheServerGoesOn) {
+  ServerConfig c = test_config(1, 4);
+  c.worker_executable = ARMPLAN_MALFORMED_WORKER_PATH;
+  Running s(c);
+  const json request = example("seed-direct.json");
+  const std::vector<std::string> kinds = {"malformed-status-string", "malformed-code-number",
+                                          "malformed-not-json"};
+  for (const std::string& id : kinds) {
+    const pid_t worker = s.server.pool().worker_pids().at(0);
+    const httplib::Result r = s.post(request, {{"X-Request-Id", id}});
+    expect_error(r, 500, "internal_error");
+    EXPECT_EQ(body_of(r).value("request_id", ""), id);
+    EXPECT_NE(s.server.pool().worker_pids().at(0), worker) << id << ": the broken worker was not replaced";
+  }
+  const httplib::Result fine = s.post(request, {{"X-Request-Id", "well-formed"}});
+  ASSERT_TRUE(fine);
+  EXPECT_EQ(fine->status, 200);
+  EXPECT_TRUE(body_of(fine).value("fake_worker", false));
+  const httplib::Result health = s.client().Get("/healthz");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+  const std::string text = metrics_with(s, {"armplan_worker_restarts_total{reason=\"bad_answer\"} 3\n"});
+  EXPECT_NE(text.find("armplan_worker_restarts_total{reason=\"bad_answer\"} 3\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("armplan_workers_alive 1\n"), std::string::npos) << text;
 }
 
 TEST(Server, ShutdownDrainsWhatIsInFlight) {

@@ -1,6 +1,8 @@
 // Outcomes other than success, determinism, the time limit, and the starting strategy.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 
@@ -230,6 +232,49 @@ TEST(Planner, MultiStartFindsTheBetterOptimumWhereZeroControlsDoNot) {
   EXPECT_LT(multi.cost, 0.5 * zero.cost) << "zero " << zero.cost << " multi " << multi.cost;
   ASSERT_GE(multi.chosen_start, 0);
   EXPECT_NE(multi.starts[static_cast<size_t>(multi.chosen_start)].name, "zero_controls");
+}
+
+// MUMPS's PORD ordering ends the process (exit, "no valid number of stages in multisector") on the
+// KKT systems of the shortest problems: one joint and one step, fixed velocities (which Ipopt
+// removes) and one step (planner.cpp, kMinStepsForPord). They run here, in this test's process:
+// had PORD been called on them, the test binary would have died. Each gets with MUMPS the answer
+// it gets with armplan_ldl, a plan that holds; and from 5 steps on (PORD's side) too.
+TEST(Planner, ShortestProblemsPlanWithMumpsAsWithArmplanLdl) {
+  struct ArmCase {
+    const char* name;
+    Arm arm;
+    std::vector<double> start;
+    Eigen::Vector3d target;
+  };
+  const PlanRequest seed = testing::seed_request(Method::direct);
+  const std::vector<ArmCase> arms = {{"puma560", seed.problem.arm, seed.problem.start_rad, {1.0, 1.0, 0.2}},
+                                     {"one_joint", testing::one_joint_arm(), {0.0}, {0.3, 0.3, 0.5}}};
+  for (const ArmCase& a : arms)
+    for (bool fixed_velocities : {false, true})
+      for (Method method : {Method::direct, Method::mpc})
+        for (int steps = 1; steps <= 6; ++steps) {
+          PlanRequest request = testing::with_test_time_limit(seed);
+          request.method = method;
+          request.problem.arm = a.arm;
+          request.problem.start_rad = a.start;
+          request.problem.target_m = a.target;
+          if (fixed_velocities) {
+            request.problem.arm.velocity_min_rad_s.assign(a.start.size(), 0.0);
+            request.problem.arm.velocity_max_rad_s.assign(a.start.size(), 0.0);
+          }
+          request.direct.terminal_time_s = request.problem.dt_s * (steps - 0.5);  // K = steps
+          request.mpc.horizon = steps;
+          request.mpc.max_steps = 3;
+          SCOPED_TRACE(std::string(a.name) + (fixed_velocities ? " fixed velocities " : " ") +
+                       to_string(method) + " steps " + std::to_string(steps));
+          const PlanResult mumps = Planner().plan(testing::with_solver(request, LinearSolver::mumps));
+          const PlanResult ldl = Planner().plan(testing::with_solver(request, LinearSolver::armplan_ldl));
+          EXPECT_EQ(mumps.linear_solver, LinearSolver::mumps);
+          EXPECT_EQ(to_string(mumps.status), std::string(to_string(ldl.status))) << mumps.message;
+          ASSERT_TRUE(is_plan(mumps.status)) << mumps.message;
+          for (const std::string& why : testing::plan_violations(request, mumps)) ADD_FAILURE() << why;
+          EXPECT_LE(std::fabs(mumps.cost - ldl.cost), 1e-6 * std::max(1.0, std::fabs(ldl.cost)));
+        }
 }
 
 }  // namespace

@@ -1,6 +1,9 @@
 #pragma once
 // Length-prefixed frames over a stream socket between the server and its worker processes.
 // A frame is a 4-byte little-endian length, then that many bytes. Both ends are on one machine.
+//
+// A job is two frames to the worker (metadata, request body); the worker answers with a receipt
+// as soon as it has read them, then two frames (metadata, response body) once it has planned.
 
 #include <chrono>
 #include <cstdint>
@@ -16,5 +19,18 @@ FrameStatus write_frame(int fd, const std::string& payload);
 // Reads one whole frame, waiting at most until `deadline`; frames above `max_bytes` are an error.
 FrameStatus read_frame(int fd, std::string& payload, std::chrono::steady_clock::time_point deadline,
                        std::uint32_t max_bytes = 64u << 20);
+
+// The server's side of a job: sends it and waits (until `deadline`) for the worker's receipt, an
+// empty frame. `closed` means that the worker ended before the receipt, so it never had the job,
+// which may then go to another worker; after the receipt, the job is the one the worker failed on.
+// Anything but an empty frame where the receipt belongs is an error.
+FrameStatus send_job(int fd, const std::string& meta, const std::string& body,
+                     std::chrono::steady_clock::time_point deadline);
+FrameStatus read_answer(int fd, std::string& meta, std::string& body,
+                        std::chrono::steady_clock::time_point deadline);
+
+// The worker's side: waits for a job and sends its receipt; then answers it.
+FrameStatus take_job(int fd, std::string& meta, std::string& body);
+FrameStatus send_answer(int fd, const std::string& meta, const std::string& body);
 
 }  // namespace armplan::server

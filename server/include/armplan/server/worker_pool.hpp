@@ -3,8 +3,10 @@
 //
 // Each worker slot has a dispatcher thread that takes jobs from the queue, hands them to its
 // process over a socket and waits for the answer until the job's deadline plus a grace period.
-// A worker that crashes, exits or hangs costs at most the job it holds: that job gets a JSON
-// error, the process is replaced, and the restart is counted.
+// A worker that crashes, exits, hangs or answers garbage costs at most the job it holds: that job
+// gets a JSON error, the process is replaced, and the restart is counted. One that dies idle costs
+// no job: an idle dispatcher notices and replaces it, and a job that finds it dead before the
+// worker took it (no receipt, frame.hpp) goes to the replacement.
 
 #include <sys/types.h>
 
@@ -32,6 +34,9 @@ struct PoolConfig {
   // How long past a job's deadline a worker may take before it is killed: Ipopt stops itself at
   // the deadline from its callback; this is the backstop for a worker that does not.
   std::chrono::milliseconds kill_grace{2000};
+  // How often an idle dispatcher looks at its worker: a worker that died idle is replaced (and
+  // /readyz stops counting it) within this.
+  std::chrono::milliseconds idle_check_interval{100};
 };
 
 // What the HTTP layer sends back for one job.
@@ -99,21 +104,26 @@ class WorkerPool {
     pid_t pid = -1;
     int fd = -1;
     std::thread dispatcher;
+    Clock::time_point next_spawn_attempt;  // while pid < 0: when an idle check may spawn again
   };
   bool spawn(Slot& slot, std::string& error);
   void reap(Slot& slot, bool kill_first, std::string* how);
+  // Spawns a replacement; on failure leaves the slot empty for the next job or idle check.
+  void respawn(Slot& slot);
   void dispatch_loop(size_t index);
+  // Replaces the slot's worker if it has died while idle (or starts one if it has none).
+  void check_idle_worker(Slot& slot);
   JobAnswer run_on_worker(Slot& slot, PlanJob& job);
 
   PoolConfig config_;
   Metrics& metrics_;
   std::vector<std::unique_ptr<Slot>> slots_;
-  mutable std::mutex mutex_;  // guards queue_, stopping_, and the slots' pid/fd for worker_pids()
+  mutable std::mutex mutex_;  // guards queue_, stopping_, running_, and the slots' pid/fd for worker_pids()
   std::condition_variable queue_changed_;
   std::deque<std::shared_ptr<PlanJob>> queue_;
   bool stopping_ = false;
+  int running_ = 0;  // jobs taken from the queue and not yet answered
   std::atomic<int> busy_{0}, alive_{0};
-  std::atomic<int> running_{0};
 };
 
 }  // namespace armplan::server
