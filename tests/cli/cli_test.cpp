@@ -494,9 +494,12 @@ TEST_F(CliServer, AnAnswerThatDoesNotEndIsAnInvalidResponse) {
       EXPECT_EQ(json::parse(last_line(r.err), nullptr, false).value("error", json::object()).value("code", ""),
                 "invalid_response");
     }
-    // The 8 MiB the client holds at most, as the string grows to it, and the sockets' buffers.
-    EXPECT_LT(max_rss_kib - baseline_kib, 64L << 10) << "peak RSS " << max_rss_kib << " KiB, " << baseline_kib
-                                                     << " KiB answering a small error";
+    // The 8 MiB the client holds at most, as the string grows to it, and the sockets' buffers. The
+    // sanitizers shadow what is touched (TSan ~4x, measured 83 MiB here); unbounded, the 512 MiB
+    // streamed would be far beyond either bound.
+    const long allowed_kib = (std::getenv("ARMPLAN_TEST_SANITIZED") ? 256L : 64L) << 10;
+    EXPECT_LT(max_rss_kib - baseline_kib, allowed_kib) << "peak RSS " << max_rss_kib << " KiB, " << baseline_kib
+                                                       << " KiB answering a small error";
     EXPECT_LT(elapsed_s, 30.0);
     std::cout << "[ measured ] " << command << ": peak RSS " << max_rss_kib << " KiB (small error: " << baseline_kib
               << " KiB), " << elapsed_s << " s\n";
