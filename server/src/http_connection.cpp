@@ -346,6 +346,11 @@ ChunkedDecoder::State ChunkedDecoder::feed(std::string_view data) {
       }
       return State::need_more;
     }
+    // The same limit whether the line arrived whole or in pieces.
+    if (eol - pos_ > max_line_) {
+      error_ = in_trailers_ ? "a trailer line is too long" : "a chunk-size line is too long";
+      return State::malformed;
+    }
     const std::string_view line = data.substr(pos_, eol - pos_);
     if (in_trailers_) {
       pos_ = eol + 2;
