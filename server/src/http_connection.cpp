@@ -340,7 +340,8 @@ ChunkedDecoder::State ChunkedDecoder::feed(std::string_view data) {
   for (;;) {
     const std::size_t eol = data.find("\r\n", pos_);
     if (eol == std::string_view::npos) {
-      if (data.size() - pos_ > max_line_) {
+      // A line of max_line_ bytes may be followed by its '\r' before the '\n' arrives.
+      if (data.size() - pos_ > max_line_ + 1) {
         error_ = in_trailers_ ? "a trailer line is too long" : "a chunk-size line is too long";
         return State::malformed;
       }

@@ -112,13 +112,18 @@ TEST(ChunkedDecoder, RefusesBadFramingAndBodiesOverTheLimitBeforeTheyArrive) {
   EXPECT_EQ(ChunkedDecoder(1000, 100).feed("zz\r\nhi\r\n0\r\n\r\n"), ChunkedDecoder::State::malformed);
   EXPECT_EQ(ChunkedDecoder(1000, 100).feed("2\r\nhiX\r\n0\r\n\r\n"), ChunkedDecoder::State::malformed);
   EXPECT_EQ(ChunkedDecoder(1000, 100).feed("\r\n"), ChunkedDecoder::State::malformed);
-  EXPECT_EQ(ChunkedDecoder(1000, 10).feed(std::string(11, '1')), ChunkedDecoder::State::malformed);
+  EXPECT_EQ(ChunkedDecoder(1000, 10).feed(std::string(12, '1')), ChunkedDecoder::State::malformed);
   // A line over the limit is refused whether it arrives whole or in pieces (found by the fuzzer:
   // a long trailer line was accepted whole and refused split).
   const std::string long_trailer = "0\r\nT: " + std::string(50, 'v') + "\r\n\r\n";
   EXPECT_EQ(ChunkedDecoder(1000, 20).feed(long_trailer), ChunkedDecoder::State::malformed);
   EXPECT_EQ(ChunkedDecoder(1000, 20).feed("5;" + std::string(50, 'x') + "\r\nhello\r\n0\r\n\r\n"),
             ChunkedDecoder::State::malformed);
+  // A line of exactly the limit, cut between its CR and LF, is not refused early.
+  const std::string at_limit = "5;" + std::string(18, 'x') + "\r\nhello\r\n0\r\n\r\n";
+  ChunkedDecoder cut(1000, 20);
+  EXPECT_EQ(cut.feed(std::string_view(at_limit).substr(0, 21)), ChunkedDecoder::State::need_more);
+  EXPECT_EQ(cut.feed(at_limit), ChunkedDecoder::State::done);
   // 200 MB announced: refused on the size line, nothing of it buffered.
   EXPECT_EQ(ChunkedDecoder(1000, 100).feed("C800000\r\n"), ChunkedDecoder::State::too_large);
   EXPECT_EQ(ChunkedDecoder(1000, 100).feed("FFFFFFFFFFFFFFFF\r\n"), ChunkedDecoder::State::too_large);
