@@ -329,7 +329,7 @@ void PlanServer::install_routes() {
       send_error(res, api::ErrorCode::not_found, "no such endpoint: " + req.path, {});
       return;
     }
-    const char* allow = route == "/v1/plan" ? "POST" : "GET";
+    const char* allow = allowed_methods(route);
     res.set_header("Allow", allow);
     send_error(res, api::ErrorCode::method_not_allowed, req.method + " is not allowed on " + req.path + " (allowed: " + allow + ")", {});
   };

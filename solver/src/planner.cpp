@@ -359,18 +359,18 @@ struct Planner::Impl {
                                     detail::pair_slacks(problem, nlp->clearance_rows(), nlp->start_clearance(), start,
                                                         guess.data(), steps),
                                     uniform_in_time);
-      nlp->configure(problem, steps, terminal, settings.obstacle_margin_m, posed);
+      nlp->pose_rows(posed);
     }
     nlp->set_initial_guess(guess);
     const SolveOutcome out = solve(problem, start, settings, deadline, StartKind::cold, false);
-    return pose_broken_rows(problem, start, steps, terminal, settings, deadline, uniform_in_time, out);
+    return pose_broken_rows(problem, start, steps, settings, deadline, uniform_in_time, out);
   }
 
   // After a solve that left rows out: while its solution breaks one of them, poses the rows near
   // breaking and resumes from that solution (the last of kMaxScreenedSolves with every row). So a
   // plan holds every row, posed or not: the guarantee of posing them all.
   SolveOutcome pose_broken_rows(const Problem& problem, const std::vector<double>& start, int steps,
-                                const Eigen::Vector3d& terminal, const SolverSettings& settings,
+                                const SolverSettings& settings,
                                 Clock::time_point deadline, bool uniform_in_time, SolveOutcome out) {
     std::vector<char> posed = nlp->posed_pairs();
     for (int solves = 1; is_plan(out.status) && !posed.empty(); ++solves) {
@@ -380,7 +380,7 @@ struct Planner::Impl {
       if (solves + 1 >= kMaxScreenedSolves) posed.clear();
       const std::vector<double> guess = nlp->solution(), z_lower = nlp->z_lower(), z_upper = nlp->z_upper();
       const std::vector<double> lambda = nlp->lambda_of_every_row();
-      nlp->configure(problem, steps, terminal, settings.obstacle_margin_m, posed);
+      nlp->pose_rows(posed);
       nlp->set_initial_guess(guess);
       nlp->set_initial_duals(z_lower, z_upper, nlp->lambda_of_posed_rows(lambda));
       SolveOutcome next = solve(problem, start, settings, deadline, StartKind::resumed, false);
@@ -572,7 +572,7 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
       // The adopted solve's rows (a later start of step 0 may have configured others). Pairs are
       // posed in every step of the horizon or none, so the shifted solution fits the same rows.
       const bool same_rows = nlp->posed_pairs() == previous_posed;
-      if (!same_rows) nlp->configure(problem, horizon, terminal, request.solver.obstacle_margin_m, previous_posed);
+      if (!same_rows) nlp->pose_rows(previous_posed);
       nlp->set_initial_guess(shifted(previous_z, stage_vars));
       const bool duals = mpc.warm_start_duals && !previous_lambda.empty();
       if (duals) {
@@ -580,7 +580,7 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
                                nlp->lambda_of_posed_rows(shifted(previous_lambda, static_cast<size_t>(nlp->stage_rows()))));
       }
       out = solve(problem, state, request.solver, deadline, duals ? StartKind::shifted : StartKind::cold, same_rows);
-      out = pose_broken_rows(problem, state, horizon, terminal, request.solver, deadline, true, out);
+      out = pose_broken_rows(problem, state, horizon, request.solver, deadline, true, out);
       result.linear_solver_fallbacks += out.fallbacks;
       result.solves += out.solves;
       if (!is_plan(out.status) && out.status != PlanStatus::time_limit) {

@@ -11,9 +11,7 @@ bool ShootingNlp::configure(const Problem& problem, int steps, const Eigen::Vect
                             double margin_m, const std::vector<char>& posed) {
   const int n = problem.arm.joint_count();
   ClearanceRows rows = make_clearance_rows(problem, margin_m);
-  const int pairs = static_cast<int>(rows.pairs.size());
   const int per_step = rows.rows_per_step();
-  std::vector<std::vector<int>> selection(static_cast<size_t>(steps));
   row_pair_.assign(static_cast<size_t>(per_step), 0);
   row_grid_.assign(static_cast<size_t>(per_step), 0);
   for (int g = 0; g < rows.samples_per_step; ++g) {
@@ -24,22 +22,14 @@ bool ShootingNlp::configure(const Problem& problem, int steps, const Eigen::Vect
       row_grid_[r] = g;
     }
   }
-  for (int k = 0; k < steps; ++k) {
-    for (int r = 0; r < per_step; ++r) {
-      if (posed.empty() || posed[static_cast<size_t>(k * pairs + row_pair_[static_cast<size_t>(r)])])
-        selection[static_cast<size_t>(k)].push_back(r);
-    }
-  }
-  const bool same_shape = n == n_ && steps == steps_ && rows.continuous == rows_.continuous && selection == posed_;
+  const bool same_kind = n == n_ && steps == steps_ && rows.continuous == rows_.continuous;
+  const std::vector<std::vector<int>> previous = std::move(posed_);
   problem_ = &problem;
   n_ = n;
   steps_ = steps;
   rows_ = std::move(rows);
-  posed_ = std::move(selection);
-  posed_mask_ = posed;
-  row_begin_.assign(static_cast<size_t>(steps) + 1, 0);
-  for (int k = 0; k < steps; ++k)
-    row_begin_[static_cast<size_t>(k) + 1] = row_begin_[static_cast<size_t>(k)] + n + static_cast<int>(posed_[static_cast<size_t>(k)].size());
+  pose_rows(posed);
+  const bool same_shape = same_kind && previous == posed_;
   for (int m = 0; m < 3; ++m) running_weight_[m] = problem.dt_s * problem.weights.Q[static_cast<size_t>(m)];
   terminal_weight_ = terminal_diagonal;
   velocity_cost_.assign(static_cast<size_t>(n), problem.dt_s);
@@ -56,6 +46,22 @@ bool ShootingNlp::configure(const Problem& problem, int steps, const Eigen::Vect
   guess_lambda_.clear();
   set_start(problem.start_rad);
   return same_shape;
+}
+
+void ShootingNlp::pose_rows(const std::vector<char>& posed) {
+  const size_t pairs = rows_.pairs.size();
+  const int per_step = rows_.rows_per_step();
+  posed_.assign(static_cast<size_t>(steps_), {});
+  row_begin_.assign(static_cast<size_t>(steps_) + 1, 0);
+  for (int k = 0; k < steps_; ++k) {
+    std::vector<int>& rows_of_step = posed_[static_cast<size_t>(k)];
+    for (int r = 0; r < per_step; ++r) {
+      if (posed.empty() || posed[static_cast<size_t>(k) * pairs + static_cast<size_t>(row_pair_[static_cast<size_t>(r)])])
+        rows_of_step.push_back(r);
+    }
+    row_begin_[static_cast<size_t>(k) + 1] = row_begin_[static_cast<size_t>(k)] + n_ + static_cast<int>(rows_of_step.size());
+  }
+  posed_mask_ = posed;
 }
 
 template <class Visit>

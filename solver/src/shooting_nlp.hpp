@@ -29,6 +29,9 @@ class ShootingNlp : public Ipopt::TNLP {
   // when the shape (and so the sparsity) is unchanged from the previous configuration.
   bool configure(const Problem& problem, int steps, const Eigen::Vector3d& terminal_diagonal, double margin_m,
                  const std::vector<char>& posed = {});
+  // Poses another selection of the same clearance rows (as configure's `posed`), keeping the rest
+  // of the configuration: a new sparsity pattern, not new rows. Precondition: configure() was called.
+  void pose_rows(const std::vector<char>& posed);
   // X_0 of this solve. Precondition: configure() was called.
   void set_start(const std::vector<double>& start_rad);
   void set_initial_guess(const std::vector<double>& z) { guess_z_ = z; }
