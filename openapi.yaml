@@ -176,8 +176,12 @@ paths:
                 $ref: '#/components/schemas/PlanErrorBody'
         '429':
           description: |
-            overloaded: every worker is busy and the queue is full (details.queue, details.workers).
-            Refused at once, never queued; retry after Retry-After seconds.
+            overloaded: every worker is busy and the queue is full (details.queue, details.workers,
+            details.lane "light"), or the plan is heavy (its size, details.work, above the server's
+            --heavy-work, details.heavy_work) and the workers that take heavy plans are busy and their
+            queue is full (details.lane "heavy"). Heavy plans never run on the workers reserved for light
+            ones, so a light plan is not starved by heavy ones. Refused at once, never queued; retry
+            after Retry-After seconds (or make the plan smaller).
           headers:
             X-Request-Id:
               $ref: '#/components/headers/X-Request-Id'
@@ -217,7 +221,9 @@ paths:
             time_limit_exceeded: the time limit passed before a plan was found. In the queue (never
             solved): details.queue_ms only. In the solve: the planner's details (ipopt_status,
             time_limit_ms; for mpc failed_step and trajectory, the steps executed). A worker that does
-            not answer by the deadline (plus a grace period) is killed and replaced: details.queue_ms.
+            not answer by the deadline plus the server's grace (--time-limit-grace-ms, 50 ms by
+            default) is killed and replaced: details.queue_ms. So an answer comes within the time limit
+            plus the grace.
           headers:
             X-Request-Id:
               $ref: '#/components/headers/X-Request-Id'
@@ -1158,7 +1164,8 @@ components:
         time_limit_ms (time_limit_exceeded); for mpc also failed_step and trajectory, the part executed
         before the failing step. body_too_large: limit_bytes, actual_bytes (absent when the server refused
         a chunked body while reading it). Service only: time_limit_exceeded in the queue (or of a worker
-        that stopped answering): queue_ms; overloaded: queue, workers (the server's capacity);
+        that stopped answering): queue_ms; overloaded: queue, workers (the server's capacity for the
+        plan's lane), lane, and for a heavy plan work and heavy_work;
         internal_error of a worker that died: worker_exit.
       type: object
       properties:
@@ -1236,6 +1243,18 @@ components:
         workers:
           type: integer
           minimum: 1
+        lane:
+          description: The fair queue's lane of the refused plan (light, or heavy when its work exceeds heavy_work).
+          type: string
+          enum: [light, heavy]
+        work:
+          description: The plan's size, variables plus clearance rows summed over the NLPs it may solve.
+          type: number
+          minimum: 0
+        heavy_work:
+          description: The server's --heavy-work, above which a plan is heavy.
+          type: number
+          minimum: 0
         worker_exit:
           description: How the worker process ended, e.g. "killed by signal 9 (Killed)" or "exited with code 1".
           type: string

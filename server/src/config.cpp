@@ -91,6 +91,20 @@ const std::vector<Option>& options() {
        integer_int(1, 256, &ServerConfig::workers)},
       {"--queue", "ARMPLAN_QUEUE", "plans that may wait for a worker before 429 (default 64)",
        integer_int(0, 100000, &ServerConfig::queue)},
+      {"--heavy-work", "ARMPLAN_HEAVY_WORK",
+       "a plan whose work (variables + clearance rows over the NLPs it may solve) exceeds this is heavy (default 1e6)",
+       [](const std::string& v, ServerConfig& c) -> std::optional<std::string> {
+         const auto n = to_double(v);
+         if (!n || *n < 0.0 || *n > 1e15) return "must be a number in [0, 1e15]";
+         c.heavy_work = *n;
+         return std::nullopt;
+       }},
+      {"--reserved-workers", "ARMPLAN_RESERVED_WORKERS",
+       "workers that plan only light requests, fewer than --workers (default 1 with 2 or more workers, else 0)",
+       integer_int(0, 255, &ServerConfig::reserved_workers)},
+      {"--heavy-queue", "ARMPLAN_HEAVY_QUEUE",
+       "heavy plans that may wait for a worker before 429 (default: the workers that take heavy plans)",
+       integer_int(0, 100000, &ServerConfig::heavy_queue)},
       // The contract's limits bound these (api/limits.hpp): a server may be stricter, never looser.
       {"--max-body-bytes", "ARMPLAN_MAX_BODY_BYTES", "largest request body, bytes (default and at most 1048576)",
        integer(1024, static_cast<long>(api::limits::kMaxBodyBytes), &ServerConfig::max_body_bytes)},
@@ -99,6 +113,9 @@ const std::vector<Option>& options() {
        milliseconds(api::limits::kMinTimeLimitMs, api::limits::kMaxTimeLimitMs, &ServerConfig::default_time_limit_ms)},
       {"--max-time-limit-ms", "ARMPLAN_MAX_TIME_LIMIT_MS", "largest time limit a request may ask (default and at most 60000)",
        milliseconds(api::limits::kMinTimeLimitMs, api::limits::kMaxTimeLimitMs, &ServerConfig::max_time_limit_ms)},
+      {"--time-limit-grace-ms", "ARMPLAN_TIME_LIMIT_GRACE_MS",
+       "a worker still planning this long past a request's deadline is killed, the request answered 504 (default 50)",
+       milliseconds(1, 600000, &ServerConfig::time_limit_grace_ms)},
       {"--drain-timeout-ms", "ARMPLAN_DRAIN_TIMEOUT_MS",
        "on SIGTERM/SIGINT, time to finish queued and running plans (default 30000)",
        milliseconds(0, 3600000, &ServerConfig::drain_timeout_ms)},
@@ -138,6 +155,15 @@ std::string usage_text() {
   return s;
 }
 
+int reserved_workers_of(const ServerConfig& config) {
+  if (config.reserved_workers >= 0) return config.reserved_workers;
+  return config.workers >= 2 ? 1 : 0;
+}
+
+int heavy_queue_of(const ServerConfig& config) {
+  return config.heavy_queue >= 0 ? config.heavy_queue : config.workers - reserved_workers_of(config);
+}
+
 std::optional<std::string> parse_config(const std::vector<std::string>& args, ServerConfig& config, bool& help) {
   help = false;
   for (const Option& o : options()) {
@@ -169,6 +195,7 @@ std::optional<std::string> parse_config(const std::vector<std::string>& args, Se
     if (auto why = match->set(value, config)) return flag + " " + *why;
   }
   if (config.workers == 0) config.workers = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (reserved_workers_of(config) >= config.workers) return "--reserved-workers must be fewer than --workers";
   if (config.default_time_limit_ms > config.max_time_limit_ms)
     return "the default time limit exceeds the maximum time limit";
   return std::nullopt;

@@ -118,6 +118,9 @@ bool PlanServer::start(std::string& error) {
   pool_config.worker_executable = config_.worker_executable;
   pool_config.workers = config_.workers;
   pool_config.queue_capacity = config_.queue;
+  pool_config.reserved_workers = std::max(0, std::min(reserved_workers_of(config_), config_.workers - 1));
+  pool_config.heavy_queue_capacity = heavy_queue_of(config_);
+  pool_config.kill_grace = std::chrono::milliseconds(static_cast<long long>(config_.time_limit_grace_ms));
   pool_ = std::make_unique<WorkerPool>(pool_config, metrics_);
   // Workers first: they must not inherit the listening socket.
   if (!pool_->start(error)) return false;
@@ -263,6 +266,7 @@ void PlanServer::install_routes() {
     job->body = std::move(body_text);
     job->request_id = request_id;
     job->method = method_name;
+    job->heavy = plan_work(*parsed) > config_.heavy_work;
     job->arrival = arrival;
     job->deadline = arrival + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(limit_ms));
     const WorkerPool::Admission admission = pool_->submit(job);
@@ -272,7 +276,16 @@ void PlanServer::install_routes() {
         metrics_.count_overload();
         log_overload(request_id, pool_->queue_depth(), pool_->busy());
         send_error(res, api::ErrorCode::overloaded, "every worker is busy and the queue is full; retry later",
-                   request_id, {}, {{"queue", config_.queue}, {"workers", config_.workers}});
+                   request_id, {}, {{"queue", config_.queue}, {"workers", config_.workers}, {"lane", "light"}});
+      } else if (admission == WorkerPool::Admission::heavy_queue_full) {
+        metrics_.count_overload();
+        log_overload(request_id, pool_->queue_depth(), pool_->busy());
+        send_error(res, api::ErrorCode::overloaded,
+                   "the workers that take heavy plans are busy and their queue is full; retry later, or make the plan "
+                   "smaller (fewer steps, starts, obstacles or MPC steps)",
+                   request_id, {},
+                   {{"queue", heavy_queue_of(config_)}, {"workers", config_.workers - reserved_workers_of(config_)},
+                    {"lane", "heavy"}, {"work", plan_work(*parsed)}, {"heavy_work", config_.heavy_work}});
       } else {
         send_error(res, api::ErrorCode::shutting_down, "the server is shutting down; retry on another replica", request_id);
       }

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <nlohmann/json.hpp>
@@ -105,6 +106,7 @@ void WorkerPool::reap(Slot& slot, bool kill_first, std::string* how) {
 bool WorkerPool::start(std::string& error) {
   for (int i = 0; i < config_.workers; ++i) {
     auto slot = std::make_unique<Slot>();
+    slot->reserved = i >= config_.workers - config_.reserved_workers;
     if (!spawn(*slot, error)) {
       slots_.clear();
       return false;
@@ -119,11 +121,40 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (stopping_) return Admission::stopped;
   // Waiting jobs beyond the capacity are refused at once: the queue never grows without bound.
-  if (static_cast<int>(queue_.size()) >= config_.queue_capacity + config_.workers - running_)
-    return Admission::queue_full;
-  queue_.push_back(job);
-  queue_changed_.notify_one();
+  if (job->heavy) {
+    // Idle workers that take heavy jobs and that no light job waiting will take first.
+    int idle = 0;
+    for (const auto& slot : slots_) idle += !slot->reserved && !slot->planning;
+    idle = std::max(0, idle - static_cast<int>(light_queue_.size()));
+    if (static_cast<int>(heavy_queue_.size()) >= config_.heavy_queue_capacity + idle) return Admission::heavy_queue_full;
+    heavy_queue_.push_back(job);
+  } else {
+    if (static_cast<int>(light_queue_.size()) >= config_.queue_capacity + config_.workers - running_)
+      return Admission::queue_full;
+    light_queue_.push_back(job);
+  }
+  // Every dispatcher: a reserved one woken for a heavy job would leave it (and the wakeup) alone.
+  queue_changed_.notify_all();
   return Admission::accepted;
+}
+
+std::deque<std::shared_ptr<PlanJob>>* WorkerPool::next_queue_for(const Slot& slot) {
+  if (!light_queue_.empty()) return &light_queue_;
+  if (!slot.reserved && !heavy_queue_.empty()) return &heavy_queue_;
+  return nullptr;
+}
+
+JobAnswer WorkerPool::queue_timeout_answer(const PlanJob& job) const {
+  const double queue_ms = ms_between(job.arrival, Clock::now());
+  metrics_.observe_queue_timeout();
+  JobAnswer a = server_answer("time_limit_exceeded",
+                              "the time limit passed before a worker could start on the request (it was " +
+                                  std::string(job.heavy ? "heavy" : "light") + " and queued for " +
+                                  std::to_string(static_cast<long>(queue_ms)) + " ms)",
+                              job.request_id, {{"queue_ms", queue_ms}});
+  a.queue_ms = queue_ms;
+  a.method = job.method;
+  return a;
 }
 
 JobAnswer WorkerPool::wait(const std::shared_ptr<PlanJob>& job) {
@@ -139,18 +170,12 @@ JobAnswer WorkerPool::wait(const std::shared_ptr<PlanJob>& job) {
   }
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    for (auto it = queue_.begin(); it != queue_.end(); ++it)
-      if (*it == job) {
-        queue_.erase(it);
-        break;
-      }
+    for (auto* queue : {&light_queue_, &heavy_queue_}) {
+      const auto it = std::find(queue->begin(), queue->end(), job);
+      if (it != queue->end()) queue->erase(it);
+    }
   }
-  metrics_.observe_queue_timeout();
-  JobAnswer a = server_answer("time_limit_exceeded", "the time limit passed while the request waited for a worker",
-                              job->request_id, {{"queue_ms", ms_between(job->arrival, Clock::now())}});
-  a.queue_ms = ms_between(job->arrival, Clock::now());
-  a.method = job->method;
-  return a;
+  return queue_timeout_answer(*job);
 }
 
 void WorkerPool::dispatch_loop(size_t index) {
@@ -160,21 +185,23 @@ void WorkerPool::dispatch_loop(size_t index) {
     std::shared_ptr<PlanJob> job;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      while (!stopping_ && queue_.empty()) {
+      while (!stopping_ && !next_queue_for(slot)) {
         // Idle: every idle_check_interval (however often other jobs' notifications wake us), look at
         // the worker, so that one that died idle is reaped, no longer counted alive and replaced
         // before a job needs it.
         queue_changed_.wait_until(lock, next_check);
-        if (Clock::now() < next_check || stopping_ || !queue_.empty()) continue;
+        if (Clock::now() < next_check || stopping_ || next_queue_for(slot)) continue;
         lock.unlock();
         check_idle_worker(slot);
         next_check = Clock::now() + config_.idle_check_interval;
         lock.lock();
       }
-      if (queue_.empty()) return;  // stopping, and nothing left
-      job = queue_.front();
-      queue_.pop_front();
+      std::deque<std::shared_ptr<PlanJob>>* queue = next_queue_for(slot);
+      if (!queue) return;  // stopping, and nothing left for this slot
+      job = queue->front();
+      queue->pop_front();
       ++running_;
+      slot.planning = true;
     }
     bool cancelled;
     {
@@ -207,6 +234,7 @@ void WorkerPool::dispatch_loop(size_t index) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       --running_;
+      slot.planning = false;
     }
     queue_changed_.notify_all();  // wait_idle() listens too
   }
@@ -250,15 +278,7 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
     const Clock::time_point now = Clock::now();
     const double queue_ms = ms_between(job.arrival, now);
     const double left_ms = ms_between(now, job.deadline);
-    if (left_ms <= 0) {
-      metrics_.observe_queue_timeout();
-      JobAnswer a =
-          server_answer("time_limit_exceeded", "the time limit passed while the request waited for a worker",
-                        job.request_id, {{"queue_ms", queue_ms}});
-      a.queue_ms = queue_ms;
-      a.method = job.method;
-      return a;
-    }
+    if (left_ms <= 0) return queue_timeout_answer(job);
     std::string error;
     if (slot.pid < 0 && !spawn(slot, error)) {
       metrics_.count_worker_restart("spawn_failed");
@@ -344,12 +364,18 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
 
 int WorkerPool::queue_depth() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return static_cast<int>(queue_.size());
+  return static_cast<int>(light_queue_.size() + heavy_queue_.size());
+}
+
+int WorkerPool::heavy_queue_depth() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return static_cast<int>(heavy_queue_.size());
 }
 
 bool WorkerPool::wait_idle(Clock::time_point deadline) {
   std::unique_lock<std::mutex> lock(mutex_);
-  return queue_changed_.wait_until(lock, deadline, [&] { return queue_.empty() && running_ == 0; });
+  return queue_changed_.wait_until(lock, deadline,
+                                   [&] { return light_queue_.empty() && heavy_queue_.empty() && running_ == 0; });
 }
 
 void WorkerPool::stop() {
@@ -358,7 +384,9 @@ void WorkerPool::stop() {
     std::lock_guard<std::mutex> lock(mutex_);
     if (stopping_ && slots_.empty()) return;
     stopping_ = true;
-    left.swap(queue_);
+    left.swap(light_queue_);
+    left.insert(left.end(), heavy_queue_.begin(), heavy_queue_.end());
+    heavy_queue_.clear();
     queue_changed_.notify_all();
   }
   for (const auto& job : left) {

@@ -98,6 +98,32 @@ bool all_non_negative(const std::vector<double>& v) {
 
 }  // namespace
 
+namespace {
+
+// Steps of the largest NLP a plan solves: the direct horizon K, or MPC's H.
+int nlp_steps(const PlanRequest& request) {
+  return request.method == Method::direct ? direct_horizon_steps(request.direct.terminal_time_s, request.problem.dt_s)
+                                          : request.mpc.horizon;
+}
+
+// Clearance rows of an NLP of `steps` steps before screening: steps x samples per step x bodies x obstacles.
+double clearance_row_bound(const Problem& p, int steps) {
+  const double bodies = static_cast<double>(collision_bodies(p.arm, p.collision.model).size());
+  return static_cast<double>(steps) * std::max(1, substeps_for(p)) * bodies * static_cast<double>(p.obstacles.size());
+}
+
+}  // namespace
+
+double plan_work(const PlanRequest& request) {
+  const Problem& p = request.problem;
+  const int steps = nlp_steps(request);
+  const double per_nlp = 2.0 * static_cast<double>(p.arm.joint_count()) * steps + clearance_row_bound(p, steps);
+  const double starts =
+      request.solver.starting_strategy == StartingStrategy::multi_start ? request.solver.max_starts : 1;
+  const double nlps = request.method == Method::direct ? starts : starts + request.mpc.max_steps - 1;
+  return nlps * per_nlp;
+}
+
 std::optional<PlanResult> check_request(const PlanRequest& request) {
   const Problem& p = request.problem;
   auto invalid = [&](const std::string& why) { return refusal(request, PlanStatus::invalid_problem, why); };
@@ -137,11 +163,7 @@ std::optional<PlanResult> check_request(const PlanRequest& request) {
 
   {
     // Rows of the largest NLP, before pruning: bounded so that memory stays bounded.
-    const int steps = request.method == Method::direct ? direct_horizon_steps(request.direct.terminal_time_s, p.dt_s)
-                                                       : request.mpc.horizon;
-    const double bodies = static_cast<double>(collision_bodies(p.arm, p.collision.model).size());
-    const double rows = static_cast<double>(steps) * std::max(1, substeps_for(p)) * bodies *
-                        static_cast<double>(p.obstacles.size());
+    const double rows = clearance_row_bound(p, nlp_steps(request));
     if (rows > kMaxClearanceRows) {
       std::ostringstream why;
       why << "the collision constraints would need " << rows << " rows (steps x samples per step x bodies x obstacles), more than "

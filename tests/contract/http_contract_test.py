@@ -598,13 +598,27 @@ def check_queue_and_overload(doc, source, server):
         waiting_req.setdefault("solver", {})["time_limit_ms"] = 1500
         waiting = pool.submit(post_plan, server, waiting_req)
         check(wait_until(lambda: gauge(server, "armplan_queue_depth") == 1, 5 * SLOWDOWN), "a plan waits in the queue")
-        refused = [pool.submit(post_plan, server, endless_mpc(source, 1000)) for _ in range(3)]
+        light = example(source, "seed-direct.json")
+        light.setdefault("solver", {})["time_limit_ms"] = 1000
+        refused = [pool.submit(post_plan, server, light) for _ in range(3)]
         for i, f in enumerate(refused):
             r = f.result(timeout=60 * SLOWDOWN)
             body = conforms(doc, f"overloaded #{i}", "/v1/plan", "POST", r, status=429, code="overloaded")
             check(r.header("Retry-After") == "1", f"overloaded #{i}: Retry-After 1, got {r.header('Retry-After')!r}")
             if body:
-                check(body["error"]["details"] == {"queue": 1, "workers": 1}, f"429 details {body['error']['details']}")
+                check(body["error"]["details"] == {"queue": 1, "workers": 1, "lane": "light"},
+                      f"429 details {body['error']['details']}")
+        # Heavy plans have their own lane: one may wait (and times out there), the next is refused.
+        heavy_waiting = pool.submit(post_plan, server, endless_mpc(source, 1000))
+        check(wait_until(lambda: gauge(server, "armplan_queue_depth") == 2, 5 * SLOWDOWN), "a heavy plan waits too")
+        r = post_plan(server, endless_mpc(source, 1000))
+        body = conforms(doc, "overloaded, heavy", "/v1/plan", "POST", r, status=429, code="overloaded")
+        if body:
+            d = body["error"]["details"]
+            check(d.get("lane") == "heavy" and d.get("queue") == 1 and d.get("work", 0) > d.get("heavy_work", 1e300),
+                  f"429 details of a heavy plan {d}")
+        conforms(doc, "time_limit_exceeded in the heavy lane", "/v1/plan", "POST",
+                 heavy_waiting.result(timeout=60 * SLOWDOWN), status=504, code="time_limit_exceeded")
         r = waiting.result(timeout=60 * SLOWDOWN)
         body = conforms(doc, "time_limit_exceeded in the queue", "/v1/plan", "POST", r, status=504,
                         code="time_limit_exceeded")
@@ -642,11 +656,11 @@ def check_final_metrics(doc, server):
     listed = set(re.findall(r"armplan_\w+?(?=[{ ,(]|$)", doc["paths"]["/metrics"]["get"]["description"], re.M))
     check(set(families) == listed, f"metric families served {sorted(families)} are those openapi.yaml lists {sorted(listed)}")
     expect = {
-        ("armplan_overloaded_total", ()): 3,
-        ("armplan_queue_timeouts_total", ()): 1,
+        ("armplan_overloaded_total", ()): 4,
+        ("armplan_queue_timeouts_total", ()): 2,
         ("armplan_worker_restarts_total", (("reason", "crashed"),)): 1,
         ("armplan_worker_restarts_total", (("reason", "hung"),)): 0,
-        ("armplan_http_requests_total", (("route", "/v1/plan"), ("status", "429"))): 3,
+        ("armplan_http_requests_total", (("route", "/v1/plan"), ("status", "429"))): 4,
         ("armplan_http_requests_total", (("route", "/v1/plan"), ("status", "500"))): 1,
         ("armplan_plans_total", (("method", "direct"), ("outcome", "not_converged"))): 1,
         ("armplan_workers", ()): 1,

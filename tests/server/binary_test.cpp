@@ -95,7 +95,8 @@ TEST(ServerBinary, HelpAndBadFlags) {
 // A server may be stricter than the contract's limits, never looser: one source of truth
 // (api/limits.hpp), so a flag cannot admit what every request would then be refused for.
 TEST(ServerBinary, FlagsCannotExceedTheContractsLimits) {
-  for (const char* flags : {"--max-body-bytes 1048577", "--max-time-limit-ms 60001", "--default-time-limit-ms 600000"}) {
+  for (const char* flags : {"--max-body-bytes 1048577", "--max-time-limit-ms 60001", "--default-time-limit-ms 600000",
+                            "--workers 2 --reserved-workers 2", "--heavy-work -1", "--time-limit-grace-ms 0"}) {
     const int rc = std::system((std::string(ARMPLAN_SERVER_PATH) + " " + flags + " 2>/dev/null").c_str());
     EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 2) << flags;
   }

@@ -407,16 +407,20 @@ TEST(Server, AKilledWorkerCostsOnlyItsOwnRequest) {
   EXPECT_NE(metrics->body.find("armplan_worker_restarts_total{reason=\"crashed\"} 1"), std::string::npos);
 }
 
+// The answer comes within the grace (50 ms) of the deadline however the worker behaves: the
+// grace was 2 s, and a plan's own overrun (the reported clearance of a K = 1000 plan, 2.1 s)
+// went unbounded.
 TEST(Server, AHungWorkerIsKilledAtItsDeadline) {
   Running s(test_config(1, 4));
-  json request = example("seed-mpc.json");
-  request["solver"]["time_limit_ms"] = 500;
-  auto victim = std::async(std::launch::async, [&] { return s.post(endless_mpc(500)); });
+  const auto t0 = std::chrono::steady_clock::now();
+  auto victim = std::async(std::launch::async, [&] { return s.post(endless_mpc(500 * slowdown())); });
   ASSERT_TRUE(wait_until_busy(s, 1));
   const pid_t pid = s.server.pool().worker_pids().at(0);
   ::kill(pid, SIGSTOP);  // the worker stops answering, as if it hung
   const httplib::Result r = victim.get();
+  const double elapsed_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   expect_error(r, 504, "time_limit_exceeded");
+  EXPECT_LE(elapsed_ms, 500 * slowdown() + 50 + (slowdown() > 1 ? 500 : 40));
   const httplib::Result metrics = s.client().Get("/metrics");
   EXPECT_NE(metrics->body.find("armplan_worker_restarts_total{reason=\"hung\"} 1"), std::string::npos);
   expect_plan_holds(example("seed-direct.json"), s.post(example("seed-direct.json")));
@@ -424,6 +428,62 @@ TEST(Server, AHungWorkerIsKilledAtItsDeadline) {
 
 // MUMPS's PORD ordering called exit() in the worker on the shortest problems (fixed velocities and
 // one step; one joint and one step: solver/src/planner.cpp, kMinStepsForPord). Each such request
+
+// Issue #13's starvation: two heavy plans held both workers for their whole time limit and a light
+// plan behind them got 504. Heavy plans never take the reserved worker, so the light one is planned
+// within its own limit; the second heavy plan waits in its lane.
+TEST(FairQueue, ALightPlanBehindHeavyOnesIsAnsweredWithinItsOwnTimeLimit) {
+  Running s(test_config(2, 8));
+  const json heavy = endless_mpc(slowdown() > 1 ? 20000 : 3000);
+  std::vector<std::future<httplib::Result>> heavies;
+  for (int i = 0; i < 2; ++i) heavies.push_back(std::async(std::launch::async, [&] { return s.post(heavy); }));
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!(s.server.pool().busy() == 1 && s.server.pool().heavy_queue_depth() == 1) &&
+         std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_EQ(s.server.pool().busy(), 1) << "one heavy plan runs, on the worker that is not reserved";
+  ASSERT_EQ(s.server.pool().heavy_queue_depth(), 1);
+  json light = example("seed-direct.json");
+  light["solver"]["time_limit_ms"] = slowdown() > 1 ? 15000 : 1000;
+  const httplib::Result r = s.post(light);
+  expect_plan_holds(light, r);
+  EXPECT_LT(body_of(r)["timing"].value("queue_ms", 1e9), 100.0 * slowdown());
+  for (auto& f : heavies) {
+    const httplib::Result h = f.get();
+    ASSERT_TRUE(h);
+    EXPECT_EQ(h->status, 504) << h->body.substr(0, 200);  // the rollout ends at its limit; the other never started
+  }
+}
+
+// Heavy plans beyond the ones their workers can take and their queue holds are refused at once
+// (429, lane heavy), not left to wait for a worker they cannot get in time.
+TEST(FairQueue, HeavyPlansBeyondTheirQueueAreRefusedAtOnce) {
+  Running s(test_config(2, 8));  // one worker for heavy plans, one reserved; one heavy may wait
+  const json heavy = endless_mpc(slowdown() > 1 ? 10000 : 1500);
+  std::vector<std::future<httplib::Result>> answers;
+  for (int i = 0; i < 4; ++i) answers.push_back(std::async(std::launch::async, [&] { return s.post(heavy); }));
+  int refused = 0, timed_out = 0;
+  for (auto& f : answers) {
+    const httplib::Result r = f.get();
+    ASSERT_TRUE(r) << "a request was lost";
+    const json body = body_of(r);
+    if (r->status == 429) {
+      ++refused;
+      EXPECT_EQ(body["error"]["details"].value("lane", ""), "heavy");
+      EXPECT_GT(body["error"]["details"].value("work", 0.0), body["error"]["details"].value("heavy_work", 1e300));
+      EXPECT_EQ(r->get_header_value("Retry-After"), "1");
+    } else {
+      EXPECT_EQ(r->status, 504) << r->body.substr(0, 200);
+      ++timed_out;
+    }
+  }
+  EXPECT_EQ(refused, 2);
+  EXPECT_EQ(timed_out, 2);
+  // The reserved worker stayed free for light plans all along.
+  const json light = example("seed-direct.json");
+  expect_plan_holds(light, s.post(light));
+}
+
 // got a 500 and cost a worker; now each gets its plan, from the worker it went to.
 TEST(Server, ShortestProblemsPlanWithMumpsAndKeepTheirWorker) {
   Running s(test_config(1, 4));

@@ -406,5 +406,39 @@ TEST(Padding, SamplesThatKeepItKeepTheMotionClear) {
   EXPECT_GT(checked, 1000);
 }
 
+// The reported clearance of a motion skips pairs and steps that cannot hold its minimum: tried on
+// random motions (large joint changes, beyond any velocity limit, and small ones) among many
+// obstacles of every kind, against an independent dense sampling.
+TEST(MotionClearance, SkippingFarPairsNeverMissesTheMinimum) {
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Arm arm = arms_with_spheres()[static_cast<size_t>(trial) % arms_with_spheres().size()];
+    Problem p;
+    p.arm = arm;
+    p.dt_s = 0.1;
+    p.collision = {trial % 4 == 0 ? CollisionModel::end_effector : CollisionModel::arm, true, 0};
+    for (int i = 0; i < 12; ++i) {
+      Obstacle o = obstacle_kinds()[static_cast<size_t>(i) % 3];
+      o.center_m = Eigen::Vector3d(u(rng), u(rng), 0.5 + u(rng));
+      if (o.kind == Obstacle::Kind::plane) o.center_m.z() = -1.5;  // a floor the arm stays above
+      p.obstacles.push_back(o);
+    }
+    std::vector<std::vector<double>> joints;
+    JointVector q = random_q(arm, rng);
+    const double jump = trial % 2 ? 1.5 : 0.05;
+    for (int k = 0; k < 6; ++k) {
+      joints.push_back(as_vector(q));
+      for (int j = 0; j < q.size(); ++j) q[j] += jump * u(rng);
+    }
+    const std::optional<Clearance> c = motion_clearance(p, joints);
+    const std::optional<double> reference = testing::reference_clearance(p, joints, 2000);
+    ASSERT_TRUE(c && reference);
+    EXPECT_LE(c->value_m, *reference + 1e-9) << "trial " << trial;
+    // Dense samples of a 1.5 rad jump lie ~1 mm apart: the reference itself is that coarse.
+    EXPECT_GE(c->value_m, *reference - (jump > 1.0 ? 6e-3 : 1e-4)) << "trial " << trial;
+  }
+}
+
 }  // namespace
 }  // namespace armplan

@@ -277,5 +277,38 @@ TEST(Planner, ShortestProblemsPlanWithMumpsAsWithArmplanLdl) {
         }
 }
 
+// The size the server's fair queue schedules by: variables plus clearance rows over every NLP a plan
+// may solve. What a user would check: it counts starts and MPC steps, grows with obstacles and the
+// horizon, and puts the seed's plans far below a K = 1000 plan among many obstacles.
+TEST(PlanWork, CountsStartsStepsAndRows) {
+  const PlanRequest direct = testing::seed_request(Method::direct);
+  PlanRequest one_start = direct;
+  one_start.solver.max_starts = 1;
+  EXPECT_DOUBLE_EQ(plan_work(direct), direct.solver.max_starts * plan_work(one_start));
+  PlanRequest zero = direct;
+  zero.solver.starting_strategy = StartingStrategy::zero_controls;
+  EXPECT_DOUBLE_EQ(plan_work(zero), plan_work(one_start));
+  PlanRequest more_obstacles = one_start;
+  more_obstacles.problem.obstacles.push_back(more_obstacles.problem.obstacles.front());
+  EXPECT_GT(plan_work(more_obstacles), plan_work(one_start));
+  PlanRequest seed_formulation = testing::with_seed_formulation(one_start);
+  EXPECT_LT(plan_work(seed_formulation), plan_work(one_start));
+
+  const PlanRequest mpc = testing::seed_request(Method::mpc);
+  PlanRequest longer = mpc;
+  longer.mpc.max_steps *= 2;
+  EXPECT_GT(plan_work(longer), 1.9 * plan_work(mpc));
+
+  PlanRequest big = direct;
+  big.problem.dt_s = 0.01;
+  big.direct.terminal_time_s = 9.99;  // K = 1000
+  for (int i = 0; i < 20; ++i) big.problem.obstacles.push_back(direct.problem.obstacles.front());
+  ASSERT_FALSE(check_request(big) && check_request(big)->status == PlanStatus::invalid_problem);
+  EXPECT_GT(plan_work(big), 100.0 * plan_work(direct));
+  EXPECT_GT(plan_work(big), 1e6);  // heavy for the server's default
+  EXPECT_LT(plan_work(direct), 1e6);
+  EXPECT_LT(plan_work(mpc), 1e6);
+}
+
 }  // namespace
 }  // namespace armplan

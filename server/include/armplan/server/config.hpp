@@ -12,9 +12,17 @@ struct ServerConfig {
   int port = 8080;              // 0: an ephemeral port, logged once bound
   int workers = 0;              // 0: the number of cores
   int queue = 64;               // plans waiting for a worker before 429
+  // The fair queue (worker_pool.hpp): plans whose armplan::plan_work exceeds heavy_work are heavy;
+  // they never run on the reserved workers and at most heavy_queue of them wait.
+  double heavy_work = 1e6;
+  int reserved_workers = -1;    // -1: 1 when workers >= 2, else 0
+  int heavy_queue = -1;         // -1: workers - reserved_workers
   long max_body_bytes = 1 << 20;
   double default_time_limit_ms = 10000;  // for requests that give no solver.time_limit_ms
   double max_time_limit_ms = 60000;      // requests asking more are refused (400)
+  // A worker still planning this long past a request's deadline is killed and the request answered
+  // 504: time limits hold within this (plus the answer's way back).
+  double time_limit_grace_ms = 50;
   double drain_timeout_ms = 30000;       // on SIGTERM: time to finish queued and running plans
   double head_timeout_ms = 10000;        // a request's head, from its first byte (else 408)
   double body_timeout_ms = 30000;        // a request's body, from the end of its head (else 408)
@@ -28,5 +36,9 @@ struct ServerConfig {
 std::optional<std::string> parse_config(const std::vector<std::string>& args, ServerConfig& config, bool& help);
 
 std::string usage_text();
+
+// The fair queue's sizes with their defaults resolved (-1: automatic).
+int reserved_workers_of(const ServerConfig& config);
+int heavy_queue_of(const ServerConfig& config);
 
 }  // namespace armplan::server

@@ -1,5 +1,12 @@
 #pragma once
-// A pool of planning worker processes behind a bounded queue.
+// A pool of planning worker processes behind a bounded, fair queue.
+//
+// Fairness: a plan is light or heavy by its size (armplan::plan_work against --heavy-work, decided
+// by the HTTP layer). Light plans go first, and `reserved_workers` of the workers plan only light
+// ones, so a light plan behind any number of heavy ones finds a worker within the time a light plan
+// takes; at most `heavy_queue_capacity` heavy plans wait, the rest are refused at once (429) rather
+// than left to time out. Under a sustained stream of light plans heavy ones wait (and are answered
+// 504 at their deadline): the service sheds the expensive work first.
 //
 // Each worker slot has a dispatcher thread that takes jobs from the queue, hands them to its
 // process over a socket and waits for the answer until the job's deadline plus a grace period.
@@ -31,9 +38,12 @@ struct PoolConfig {
   std::string worker_executable;  // path of armplan-worker
   int workers = 1;
   int queue_capacity = 64;  // jobs waiting beyond the ones being planned
-  // How long past a job's deadline a worker may take before it is killed: Ipopt stops itself at
-  // the deadline from its callback; this is the backstop for a worker that does not.
-  std::chrono::milliseconds kill_grace{2000};
+  int reserved_workers = 0;      // the last slots plan light jobs only; < workers
+  int heavy_queue_capacity = 1;  // heavy jobs that may wait beyond the ones being planned
+  // How long past a job's deadline a worker may take before it is killed and the job answered 504:
+  // the planner stops itself at the deadline (Ipopt's callback, every evaluation); this bounds how
+  // late an answer can be whatever the planner does (the contract: time limits hold within 50 ms).
+  std::chrono::milliseconds kill_grace{50};
   // How often an idle dispatcher looks at its worker: a worker that died idle is replaced (and
   // /readyz stops counting it) within this.
   std::chrono::milliseconds idle_check_interval{100};
@@ -58,6 +68,7 @@ struct PlanJob {
   std::string body;
   std::string request_id;
   std::string method;  // known from validation, for metrics
+  bool heavy = false;  // its lane in the fair queue
   Clock::time_point arrival;
   Clock::time_point deadline;
 
@@ -79,7 +90,7 @@ class WorkerPool {
   // Spawns every worker and starts the dispatchers. False (with a reason) if no worker could start.
   bool start(std::string& error);
 
-  enum class Admission { accepted, queue_full, stopped };
+  enum class Admission { accepted, queue_full, heavy_queue_full, stopped };
   Admission submit(const std::shared_ptr<PlanJob>& job);
 
   // Blocks until the job is answered. A job still queued at its deadline is taken out of the
@@ -91,7 +102,8 @@ class WorkerPool {
   // Stops the dispatchers and the worker processes (jobs still queued are answered 503).
   void stop();
 
-  int queue_depth() const;
+  int queue_depth() const;        // both lanes
+  int heavy_queue_depth() const;
   int busy() const { return busy_.load(); }
   int alive() const { return alive_.load(); }
   int configured() const { return config_.workers; }
@@ -105,7 +117,12 @@ class WorkerPool {
     int fd = -1;
     std::thread dispatcher;
     Clock::time_point next_spawn_attempt;  // while pid < 0: when an idle check may spawn again
+    bool reserved = false;                 // plans light jobs only
+    bool planning = false;                 // guarded by mutex_: holds a job
   };
+  // The queue this slot takes its next job from, or null; under mutex_.
+  std::deque<std::shared_ptr<PlanJob>>* next_queue_for(const Slot& slot);
+  JobAnswer queue_timeout_answer(const PlanJob& job) const;
   bool spawn(Slot& slot, std::string& error);
   void reap(Slot& slot, bool kill_first, std::string* how);
   // Spawns a replacement; on failure leaves the slot empty for the next job or idle check.
@@ -118,9 +135,9 @@ class WorkerPool {
   PoolConfig config_;
   Metrics& metrics_;
   std::vector<std::unique_ptr<Slot>> slots_;
-  mutable std::mutex mutex_;  // guards queue_, stopping_, running_, and the slots' pid/fd for worker_pids()
+  mutable std::mutex mutex_;  // guards the queues, stopping_, running_, the slots' pid/fd (worker_pids) and planning
   std::condition_variable queue_changed_;
-  std::deque<std::shared_ptr<PlanJob>> queue_;
+  std::deque<std::shared_ptr<PlanJob>> light_queue_, heavy_queue_;
   bool stopping_ = false;
   int running_ = 0;  // jobs taken from the queue and not yet answered
   std::atomic<int> busy_{0}, alive_{0};

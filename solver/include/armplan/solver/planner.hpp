@@ -27,6 +27,14 @@ struct PlanRequest {
 // where one joint or obstacle is to blame, violation.index.
 std::optional<PlanResult> check_request(const PlanRequest& request);
 
+// What a plan may cost, as a size, for admission and scheduling (armplan-server's fair queue):
+// summed over every NLP the plan may solve (each start of a direct plan; each start of an MPC
+// plan's first step and each later step up to max_steps), its variables plus its clearance rows
+// before screening. An Ipopt iteration's time is linear in it (evaluations and the KKT solve are
+// linear in rows); iterations are not predicted. The seed's examples: ~2.5e4 (direct), ~6e5 (MPC).
+// Precondition: check_request(request) found nothing invalid.
+double plan_work(const PlanRequest& request);
+
 // Empty when armplan_ldl can be used in this process (libhsl.so loaded, once, thread-safely),
 // otherwise why not; plans asking for it then use MUMPS.
 const std::string& armplan_ldl_unavailable_reason();
