@@ -299,7 +299,7 @@ paths:
         or the error code), armplan_plan_queue_seconds{method}, armplan_plan_solve_seconds{method} and
         armplan_ipopt_iterations{method} (histograms), armplan_queue_timeouts_total,
         armplan_overloaded_total, armplan_worker_restarts_total{reason} (counters; reason crashed, hung,
-        bad_answer, spawn_failed), armplan_plans_by_linear_solver_total{linear_solver} (counter; the linear solver a plan
+        bad_answer, spawn_failed, recycled: a worker still above --worker-memory-mib after a plan), armplan_plans_by_linear_solver_total{linear_solver} (counter; the linear solver a plan
         factorised with, linear_solver="armplan_ldl"|"mumps"), armplan_linear_solver_fallbacks_total (counter;
         Ipopt solves repeated with MUMPS after the step computation broke down), armplan_queue_depth, armplan_workers_busy, armplan_workers_alive, armplan_workers
         and armplan_draining (gauges).

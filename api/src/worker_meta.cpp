@@ -27,6 +27,7 @@ Expected<WorkerAnswerMeta> parse_worker_answer_meta(std::string_view text) {
     text_of("linear_solver", meta.linear_solver);
     count_of("iterations", meta.iterations);
     count_of("linear_solver_fallbacks", meta.linear_solver_fallbacks);
+    if (const json* v = find_member(m, "recycle")) meta.recycle = read_bool(*v, "/recycle");
     if (const json* v = find_member(m, "solve_ms"))
       meta.solve_ms = read_number(*v, "/solve_ms", closed(0.0, 1e308));
     return meta;

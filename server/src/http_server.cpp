@@ -120,6 +120,7 @@ bool PlanServer::start(std::string& error) {
   pool_config.queue_capacity = config_.queue;
   pool_config.reserved_workers = std::max(0, std::min(reserved_workers_of(config_), config_.workers - 1));
   pool_config.heavy_queue_capacity = heavy_queue_of(config_);
+  pool_config.worker_memory_limit_bytes = static_cast<long>(config_.worker_memory_mib) << 20;
   pool_config.kill_grace = std::chrono::milliseconds(static_cast<long long>(config_.time_limit_grace_ms));
   pool_ = std::make_unique<WorkerPool>(pool_config, metrics_);
   // Workers first: they must not inherit the listening socket.

@@ -68,6 +68,7 @@ int main(int argc, char** argv) {
                            {"heavy_queue", heavy_queue_of(config)},
                            {"heavy_work", config.heavy_work},
                            {"time_limit_grace_ms", config.time_limit_grace_ms},
+                           {"worker_memory_mib", config.worker_memory_mib},
                            {"max_body_bytes", config.max_body_bytes},
                            {"default_time_limit_ms", config.default_time_limit_ms},
                            {"max_time_limit_ms", config.max_time_limit_ms},

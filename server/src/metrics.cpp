@@ -124,7 +124,7 @@ std::string Metrics::render(const Gauges& g) const {
   out += "# TYPE armplan_overloaded_total counter\narmplan_overloaded_total " + std::to_string(overloads_) + "\n";
   out += "# HELP armplan_worker_restarts_total Worker processes replaced, by reason.\n";
   out += "# TYPE armplan_worker_restarts_total counter\n";
-  for (const char* reason : {"crashed", "hung", "bad_answer", "spawn_failed"}) {
+  for (const char* reason : {"crashed", "hung", "bad_answer", "spawn_failed", "recycled"}) {
     const auto it = restarts_.find(reason);
     out += std::string("armplan_worker_restarts_total{reason=\"") + reason + "\"} " +
            std::to_string(it == restarts_.end() ? 0ULL : it->second) + "\n";

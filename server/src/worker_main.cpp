@@ -8,7 +8,10 @@
 #include <sys/prctl.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
+#include <malloc.h>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -16,9 +19,31 @@
 #include "armplan/server/frame.hpp"
 #include "armplan/solver/heap.hpp"
 
+// tcmalloc's C entry point, when the worker is linked with it (weak: absent in sanitizer builds).
+extern "C" void MallocExtension_ReleaseFreeMemory(void) __attribute__((weak));
+
 namespace {
 
 constexpr int kChannelFd = 3;
+
+// Resident memory of this process, bytes (0 if unknown).
+long resident_bytes() {
+  long pages_total = 0, pages_resident = 0;
+  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(f, "%ld %ld", &pages_total, &pages_resident) != 2) pages_resident = 0;
+    std::fclose(f);
+  }
+  return pages_resident * ::sysconf(_SC_PAGESIZE);
+}
+
+// Hands freed memory back to the system: tcmalloc keeps it in its page heap otherwise, glibc at
+// the top of its arenas.
+void release_free_memory() {
+  if (MallocExtension_ReleaseFreeMemory) MallocExtension_ReleaseFreeMemory();
+#if defined(__GLIBC__)
+  ::malloc_trim(0);
+#endif
+}
 
 }  // namespace
 
@@ -27,11 +52,13 @@ int main(int argc, char** argv) {
   // and the server drains its requests before it closes our channel.
   ::prctl(PR_SET_PDEATHSIG, SIGKILL);
   if (argc > 1 && std::atol(argv[1]) != static_cast<long>(::getppid())) return 1;  // the server is already gone
+  // argv[2]: resident memory (bytes) above which the worker gives memory back after a plan; 0: never.
+  const long memory_limit_bytes = argc > 2 ? std::atol(argv[2]) : 0;
   ::signal(SIGINT, SIG_IGN);
   ::signal(SIGTERM, SIG_IGN);
   ::signal(SIGPIPE, SIG_IGN);
   armplan::configure_process_heap();
-  armplan::Planner planner;
+  auto planner = std::make_unique<armplan::Planner>();
   using armplan::server::FrameStatus;
   std::string meta_text, body;
   for (;;) {
@@ -40,7 +67,7 @@ int main(int argc, char** argv) {
     armplan::api::PlanJsonOptions options;
     if (meta.is_object() && meta.contains("time_limit_ms") && meta["time_limit_ms"].is_number())
       options.time_limit_ms = meta["time_limit_ms"].get<double>();
-    armplan::api::PlanJsonOutcome outcome = armplan::api::plan_json(body, planner, options);
+    armplan::api::PlanJsonOutcome outcome = armplan::api::plan_json(body, *planner, options);
     nlohmann::json answer_meta = {{"http_status", outcome.response.http_status}};
     if (outcome.response.error) answer_meta["code"] = armplan::api::to_string(*outcome.response.error);
     if (outcome.method) answer_meta["method"] = armplan::to_string(*outcome.method);
@@ -57,8 +84,20 @@ int main(int argc, char** argv) {
       if (meta.contains("request_id")) response["request_id"] = meta["request_id"];
       if (outcome.response.http_status == 200 && meta.contains("queue_ms")) response["timing"]["queue_ms"] = meta["queue_ms"];
     }
+    // Memory: a large plan leaves its planner's structures (sized for it) and the allocator's free
+    // pages behind. Above the limit, both go back to the system before the answer is sent (the
+    // server counts this worker busy until then); a worker still above it says so and ends, and
+    // the server replaces it.
+    bool recycle = false;
+    if (memory_limit_bytes > 0 && resident_bytes() > memory_limit_bytes) {
+      planner = std::make_unique<armplan::Planner>();
+      release_free_memory();
+      recycle = resident_bytes() > memory_limit_bytes;
+      if (recycle) answer_meta["recycle"] = true;
+    }
     if (armplan::server::send_answer(kChannelFd, answer_meta.dump(), armplan::api::dump_json(response)) !=
         FrameStatus::ok)
       return 0;
+    if (recycle) return 0;
   }
 }

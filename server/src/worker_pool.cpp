@@ -63,7 +63,9 @@ bool WorkerPool::spawn(Slot& slot, std::string& error) {
   posix_spawn_file_actions_adddup2(&actions, fds[1], 3);
   posix_spawn_file_actions_addclosefrom_np(&actions, 4);
   const std::string parent = std::to_string(::getpid());
-  char* argv[] = {const_cast<char*>(config_.worker_executable.c_str()), const_cast<char*>(parent.c_str()), nullptr};
+  const std::string memory_limit = std::to_string(config_.worker_memory_limit_bytes);
+  char* argv[] = {const_cast<char*>(config_.worker_executable.c_str()), const_cast<char*>(parent.c_str()),
+                  const_cast<char*>(memory_limit.c_str()), nullptr};
   pid_t pid = -1;
   const int rc = ::posix_spawn(&pid, config_.worker_executable.c_str(), &actions, nullptr, argv, environ);
   posix_spawn_file_actions_destroy(&actions);
@@ -324,6 +326,12 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
         a.linear_solver_fallbacks = m->linear_solver_fallbacks;
         a.solve_ms = m->solve_ms;
         a.queue_ms = queue_ms;
+        if (m->recycle) {
+          // It ends after this answer: replaced now, before the next job finds it gone.
+          reap(slot, false, nullptr);
+          metrics_.count_worker_restart("recycled");
+          respawn(slot);
+        }
         if (taken) --busy_;
         return a;
       }

@@ -4,6 +4,7 @@
 #include <netinet/tcp.h>
 #include <signal.h>
 #include <sys/socket.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -428,6 +429,66 @@ TEST(Server, AHungWorkerIsKilledAtItsDeadline) {
 
 // MUMPS's PORD ordering called exit() in the worker on the shortest problems (fixed velocities and
 // one step; one joint and one step: solver/src/planner.cpp, kMinStepsForPord). Each such request
+
+// Resident memory of a process, bytes (from /proc; 0 if it is gone).
+long resident_bytes_of(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/statm");
+  long total = 0, resident = 0;
+  in >> total >> resident;
+  return resident * ::sysconf(_SC_PAGESIZE);
+}
+
+// A direct plan that is large in memory: K = 1000, every collision sphere, 20 obstacles.
+json large_direct() {
+  json j = example("seed-direct.json");
+  j["dt"] = 0.01;
+  j["direct"]["terminal_time"] = 9.99;
+  for (int i = 0; i < 20; ++i)
+    j["obstacles"].push_back({{"center", {-0.6 - 0.03 * (i % 10), -0.15 + 0.06 * (i / 10), 0.2}}, {"radius", 0.01}});
+  return j;
+}
+
+// Issue #13's memory ratchet: a K = 1000 plan left its worker at 210 MB, kept. Now a worker above
+// --worker-memory-mib after a plan gives its planner's structures and free memory back, and keeps
+// serving (no restart).
+TEST(WorkerMemory, AWorkerGivesMemoryBackAfterALargePlan) {
+  ServerConfig c = test_config(1, 4);
+  c.worker_memory_mib = 32;
+  Running s(c);
+  const pid_t pid = s.server.pool().worker_pids().at(0);
+  const long idle = resident_bytes_of(pid);
+  const json request = large_direct();
+  expect_plan_holds(request, s.post(request));
+  EXPECT_EQ(s.server.pool().worker_pids().at(0), pid) << "released, not replaced";
+  if (slowdown() == 1) {  // the sanitizers' allocators keep their own accounts
+    const long after = resident_bytes_of(pid);
+    EXPECT_LT(after, 32L << 20) << "idle " << idle / 1024 << " KiB, after the plan " << after / 1024 << " KiB";
+  }
+  // The fresh planner plans as well as the first.
+  expect_plan_holds(example("seed-direct.json"), s.post(example("seed-direct.json")));
+  const std::string m = metrics_with(s, {"armplan_worker_restarts_total{reason=\"recycled\"} 0"});
+  EXPECT_NE(m.find("armplan_worker_restarts_total{reason=\"recycled\"} 0"), std::string::npos);
+  EXPECT_NE(m.find("armplan_worker_restarts_total{reason=\"crashed\"} 0"), std::string::npos);
+}
+
+// A worker still above its limit after giving memory back ends after its answer and is replaced at
+// once: counted as recycled, not as a crash, and no plan is lost.
+TEST(WorkerMemory, AWorkerStillAboveItsLimitIsReplaced) {
+  ServerConfig c = test_config(1, 4);
+  c.worker_memory_mib = 1;  // below any worker's resident memory: every plan recycles its worker
+  Running s(c);
+  std::vector<pid_t> pids{s.server.pool().worker_pids().at(0)};
+  for (int i = 0; i < 2; ++i) {
+    expect_plan_holds(example("seed-direct.json"), s.post(example("seed-direct.json")));
+    pids.push_back(s.server.pool().worker_pids().at(0));
+    EXPECT_NE(pids.back(), pids[pids.size() - 2]);
+    EXPECT_GT(pids.back(), 0);
+  }
+  const std::string m = metrics_with(s, {"armplan_worker_restarts_total{reason=\"recycled\"} 2"});
+  EXPECT_NE(m.find("armplan_worker_restarts_total{reason=\"recycled\"} 2"), std::string::npos) << m;
+  EXPECT_NE(m.find("armplan_worker_restarts_total{reason=\"crashed\"} 0"), std::string::npos);
+  EXPECT_NE(m.find("armplan_workers_alive 1"), std::string::npos);
+}
 
 // Issue #13's starvation: two heavy plans held both workers for their whole time limit and a light
 // plan behind them got 504. Heavy plans never take the reserved worker, so the light one is planned

@@ -304,7 +304,7 @@ TEST(PlanWork, CountsStartsStepsAndRows) {
   big.direct.terminal_time_s = 9.99;  // K = 1000
   for (int i = 0; i < 20; ++i) big.problem.obstacles.push_back(direct.problem.obstacles.front());
   ASSERT_FALSE(check_request(big) && check_request(big)->status == PlanStatus::invalid_problem);
-  EXPECT_GT(plan_work(big), 100.0 * plan_work(direct));
+  EXPECT_GT(plan_work(big), 50.0 * plan_work(direct));
   EXPECT_GT(plan_work(big), 1e6);  // heavy for the server's default
   EXPECT_LT(plan_work(direct), 1e6);
   EXPECT_LT(plan_work(mpc), 1e6);

@@ -18,6 +18,9 @@ struct WorkerAnswerMeta {
   int iterations = 0;
   int linear_solver_fallbacks = 0;
   double solve_ms = 0.0;
+  // The worker ends after this answer (its memory stayed above its limit after it released what it
+  // could): the server replaces it at once, counted as a recycle, not as a fault.
+  bool recycle = false;
 };
 
 // The metadata of `text`: an object with an integral http_status in [100, 599] and, each optional,

@@ -23,6 +23,9 @@ struct ServerConfig {
   // A worker still planning this long past a request's deadline is killed and the request answered
   // 504: time limits hold within this (plus the answer's way back).
   double time_limit_grace_ms = 50;
+  // After a plan, a worker above this resident memory gives its planner's structures and free
+  // memory back; one still above it is replaced. 0: never.
+  int worker_memory_mib = 32;
   double drain_timeout_ms = 30000;       // on SIGTERM: time to finish queued and running plans
   double head_timeout_ms = 10000;        // a request's head, from its first byte (else 408)
   double body_timeout_ms = 30000;        // a request's body, from the end of its head (else 408)

@@ -47,6 +47,10 @@ struct PoolConfig {
   // How often an idle dispatcher looks at its worker: a worker that died idle is replaced (and
   // /readyz stops counting it) within this.
   std::chrono::milliseconds idle_check_interval{100};
+  // After a plan, a worker whose resident memory exceeds this frees its planner and returns free
+  // memory to the system; one still above it ends and is replaced (restart reason "recycled").
+  // 0: never.
+  long worker_memory_limit_bytes = 32L << 20;
 };
 
 // What the HTTP layer sends back for one job.
