@@ -91,6 +91,15 @@ paths:
           headers:
             X-Request-Id:
               $ref: '#/components/headers/X-Request-Id'
+            Server-Timing:
+              description: |
+                Where the round trip went (W3C Server Timing, durations in ms): validate (body to
+                admission: parsing, checks, the plan's size), queue (= timing.queue_ms), exchange (the
+                frames to the worker process and back, with its work), worker (the worker's part: parse,
+                plan, serialise), plan (= timing.total_ms), handoff (from the answer's arrival to the
+                connection's thread). Also on the plan's error answers once a worker answered.
+              schema:
+                type: string
           content:
             application/json:
               schema:

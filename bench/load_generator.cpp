@@ -32,7 +32,22 @@ using Clock = std::chrono::steady_clock;
 struct Sample {
   int status = 0;  // 0: no answer
   double client_ms = 0, solve_ms = 0, queue_ms = 0, total_ms = 0;
+  std::map<std::string, double> server_timing;  // the answer's Server-Timing header, ms by name
 };
+
+// "a;dur=1.5, b;dur=2" -> {a: 1.5, b: 2}.
+std::map<std::string, double> parse_server_timing(const std::string& header) {
+  std::map<std::string, double> out;
+  std::istringstream items(header);
+  std::string item;
+  while (std::getline(items, item, ',')) {
+    const size_t start = item.find_first_not_of(' ');
+    const size_t semicolon = item.find(";dur=");
+    if (start == std::string::npos || semicolon == std::string::npos) continue;
+    out[item.substr(start, semicolon - start)] = std::atof(item.c_str() + semicolon + 5);
+  }
+  return out;
+}
 
 using armplan::testing::percentile;
 
@@ -100,6 +115,7 @@ int main(int argc, char** argv) {
     s.client_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     if (!r) return s;
     s.status = r->status;
+    s.server_timing = parse_server_timing(r->get_header_value("Server-Timing"));
     if (r->status == 200) {
       const nlohmann::json j = nlohmann::json::parse(r->body, nullptr, false);
       if (!j.is_discarded() && j.contains("timing")) {
@@ -138,6 +154,10 @@ int main(int argc, char** argv) {
 
   std::map<int, int> by_status;
   std::vector<double> client, solve, queue, overhead, edge;
+  // The edge taken apart by the server's Server-Timing: validation; the frames to the worker and back
+  // (exchange - worker); the worker's JSON (worker - plan); the hop back to the HTTP thread; and the
+  // rest, outside the handler (HTTP reading and writing on both sides, the dispatcher's hop).
+  std::map<std::string, std::vector<double>> parts;
   for (const Sample& s : samples) {
     ++by_status[s.status];
     if (s.status != 200) continue;
@@ -147,6 +167,17 @@ int main(int argc, char** argv) {
     overhead.push_back(s.client_ms - s.queue_ms - s.solve_ms);
     // The service's own cost: HTTP, validation, the pipe to a worker and back, serialisation.
     edge.push_back(s.client_ms - s.queue_ms - s.total_ms);
+    const auto t = [&](const char* name) {
+      const auto it = s.server_timing.find(name);
+      return it == s.server_timing.end() ? 0.0 : it->second;
+    };
+    if (!s.server_timing.empty()) {
+      parts["validate"].push_back(t("validate"));
+      parts["frames"].push_back(t("exchange") - t("worker"));
+      parts["worker_json"].push_back(t("worker") - t("plan"));
+      parts["handoff"].push_back(t("handoff"));
+      parts["outside_handler"].push_back(s.client_ms - t("validate") - t("queue") - t("exchange") - t("handoff"));
+    }
   }
   const double p50_solve = percentile(solve, 50);
   nlohmann::json out = {{"concurrency", a.concurrency},
@@ -162,6 +193,9 @@ int main(int argc, char** argv) {
                         {"edge_ms_p50", percentile(edge, 50)},
                         {"edge_ms_p90", percentile(edge, 90)},
                         {"overhead_pct_of_solve_p50", p50_solve > 0 ? 100.0 * percentile(overhead, 50) / p50_solve : 0.0}};
+  nlohmann::json edge_parts = nlohmann::json::object();
+  for (const auto& [name, values] : parts) edge_parts[name] = percentile(values, 50);
+  out["edge_parts_ms_p50"] = edge_parts;
   nlohmann::json statuses = nlohmann::json::object();
   for (const auto& [status, n] : by_status) statuses[std::to_string(status)] = n;
   out["statuses"] = statuses;
@@ -180,6 +214,7 @@ int main(int argc, char** argv) {
                 out["throughput_rps"].get<double>(), percentile(client, 50), percentile(client, 90),
                 percentile(client, 99), p50_solve, percentile(queue, 50), percentile(overhead, 50),
                 out["overhead_pct_of_solve_p50"].get<double>(), percentile(edge, 50), percentile(edge, 90));
+    std::printf("edge p50 by part (ms): %s\n", edge_parts.dump().c_str());
   }
   return by_status[0] == 0 ? 0 : 1;
 }

@@ -97,12 +97,11 @@ double read_number(const json& value, const std::string& pointer, const Range& r
   const double x = value.get<double>();
   // nlohmann refuses literals that overflow a double, so this only guards odd callers.
   if (!std::isfinite(x)) fail(pointer, "finite", "must be a finite number");
-  const json detail = {{"limit", range.min}, {"value", x}};
   if (range.min_exclusive ? !(x > range.min) : !(x >= range.min)) {
     fail(pointer, range.min_exclusive ? "exclusiveMinimum" : "minimum",
          std::string("must be ") + (range.min_exclusive ? "> " : ">= ") + number_text(range.min) + ", got " +
              number_text(x),
-         detail);
+         {{"limit", range.min}, {"value", x}});
   }
   if (range.max_exclusive ? !(x < range.max) : !(x <= range.max)) {
     fail(pointer, range.max_exclusive ? "exclusiveMaximum" : "maximum",

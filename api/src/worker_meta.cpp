@@ -28,6 +28,10 @@ Expected<WorkerAnswerMeta> parse_worker_answer_meta(std::string_view text) {
     count_of("iterations", meta.iterations);
     count_of("linear_solver_fallbacks", meta.linear_solver_fallbacks);
     if (const json* v = find_member(m, "recycle")) meta.recycle = read_bool(*v, "/recycle");
+    if (const json* v = find_member(m, "total_ms"))
+      meta.total_ms = read_number(*v, "/total_ms", closed(0.0, 1e308));
+    if (const json* v = find_member(m, "worker_ms"))
+      meta.worker_ms = read_number(*v, "/worker_ms", closed(0.0, 1e308));
     if (const json* v = find_member(m, "solve_ms"))
       meta.solve_ms = read_number(*v, "/solve_ms", closed(0.0, 1e308));
     return meta;

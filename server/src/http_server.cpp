@@ -13,6 +13,7 @@
 #include <sys/socket.h>
 
 #include <nlohmann/json.hpp>
+#include <cstdio>
 #include <random>
 
 namespace armplan::server {
@@ -33,6 +34,7 @@ constexpr int kListenBacklog = 1024;
 constexpr auto kAcceptQuietPeriod = std::chrono::milliseconds(250);
 
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+double ms_between(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
 // A caller's X-Request-Id is echoed when it is short and printable; otherwise one is made up.
 std::string request_id_for(const std::string& given) {
@@ -79,6 +81,28 @@ const char* allowed_methods(const std::string& route) { return route == "/v1/pla
 bool method_allowed(const std::string& route, const std::string& method) {
   const std::string allowed = allowed_methods(route);
   return method == allowed || (allowed == "GET" && method == "HEAD");
+}
+
+// The Server-Timing header (W3C Server Timing) of a plan's answer: where its round trip went, in ms.
+// validate: body to admission (parse, checks, size); queue: waiting for a worker; exchange: the
+// frames to the worker and back with its work; worker: the worker's part of that (parse, plan,
+// serialise); plan: the planner's timing.total_ms; handoff: from the answer's arrival to this thread.
+std::string server_timing(double validate_ms, const JobAnswer& a, Clock::time_point now) {
+  std::string out;
+  auto add = [&](const char* name, double ms) {
+    char item[64];
+    std::snprintf(item, sizeof item, "%s%s;dur=%.3f", out.empty() ? "" : ", ", name, ms);
+    out += item;
+  };
+  add("validate", validate_ms);
+  add("queue", a.queue_ms);
+  if (a.reached_worker) {
+    add("exchange", a.exchange_ms);
+    add("worker", a.worker_ms);
+    add("plan", a.total_ms);
+  }
+  if (a.ready_at != Clock::time_point{}) add("handoff", ms_between(a.ready_at, now));
+  return out;
 }
 
 EarlyAnswer error_answer(api::ErrorCode code, const std::string& message, const std::string& request_id,
@@ -270,6 +294,7 @@ void PlanServer::install_routes() {
     job->heavy = plan_work(*parsed) > config_.heavy_work;
     job->arrival = arrival;
     job->deadline = arrival + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(limit_ms));
+    const Clock::time_point validated_at = Clock::now();
     const WorkerPool::Admission admission = pool_->submit(job);
     if (admission != WorkerPool::Admission::accepted) {
       res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
@@ -294,6 +319,7 @@ void PlanServer::install_routes() {
       return;
     }
     const JobAnswer answer = pool_->wait(job);
+    res.set_header("Server-Timing", server_timing(ms_between(arrival, validated_at), answer, Clock::now()));
     if (answer.http_status == 503) res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
     send_json(res, answer.http_status, answer.body);
     queue_ms = answer.queue_ms;

@@ -8,6 +8,7 @@
 #include <sys/prctl.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <malloc.h>
@@ -63,6 +64,7 @@ int main(int argc, char** argv) {
   std::string meta_text, body;
   for (;;) {
     if (armplan::server::take_job(kChannelFd, meta_text, body) != FrameStatus::ok) return 0;
+    const auto received = std::chrono::steady_clock::now();
     const nlohmann::json meta = nlohmann::json::parse(meta_text, nullptr, false);
     armplan::api::PlanJsonOptions options;
     if (meta.is_object() && meta.contains("time_limit_ms") && meta["time_limit_ms"].is_number())
@@ -95,8 +97,10 @@ int main(int argc, char** argv) {
       recycle = resident_bytes() > memory_limit_bytes;
       if (recycle) answer_meta["recycle"] = true;
     }
-    if (armplan::server::send_answer(kChannelFd, answer_meta.dump(), armplan::api::dump_json(response)) !=
-        FrameStatus::ok)
+    const std::string answer_body = armplan::api::dump_json(response);
+    answer_meta["worker_ms"] =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - received).count();
+    if (armplan::server::send_answer(kChannelFd, answer_meta.dump(), answer_body) != FrameStatus::ok)
       return 0;
     if (recycle) return 0;
   }

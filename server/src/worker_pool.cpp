@@ -226,6 +226,7 @@ void WorkerPool::dispatch_loop(size_t index) {
       } else {
         answer = run_on_worker(slot, *job);
       }
+      answer.ready_at = Clock::now();
       std::lock_guard<std::mutex> lock(job->mutex);
       job->answer = std::move(answer);
       job->state = PlanJob::State::done;
@@ -289,6 +290,7 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
     const nlohmann::json meta = {
         {"request_id", job.request_id}, {"time_limit_ms", left_ms}, {"queue_ms", queue_ms}};
     const Clock::time_point backstop = job.deadline + config_.kill_grace;
+    const Clock::time_point sent_at = Clock::now();
     FrameStatus got = send_job(slot.fd, meta.dump(), job.body, backstop);
     if (got == FrameStatus::closed) {
       std::string how;
@@ -325,6 +327,9 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
         a.linear_solver = std::move(m->linear_solver);
         a.linear_solver_fallbacks = m->linear_solver_fallbacks;
         a.solve_ms = m->solve_ms;
+        a.total_ms = m->total_ms;
+        a.worker_ms = m->worker_ms;
+        a.exchange_ms = ms_between(sent_at, Clock::now());
         a.queue_ms = queue_ms;
         if (m->recycle) {
           // It ends after this answer: replaced now, before the next job finds it gone.

@@ -2,7 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
+
+#include "sentence.hpp"
 
 namespace armplan {
 namespace {
@@ -28,19 +29,15 @@ ElementaryTransform joint_rotation(Axis axis, int joint, double sign) {
 }
 
 std::string check_limits(const std::vector<double>& lo, const std::vector<double>& hi, size_t n, const char* what) {
-  std::ostringstream why;
   if (lo.size() != n || hi.size() != n) {
-    why << what << " limits must have " << n << " entries";
-    return why.str();
+    return detail::sentence(what, " limits must have ", n, " entries");
   }
   for (size_t j = 0; j < n; ++j) {
     if (!std::isfinite(lo[j]) || !std::isfinite(hi[j])) {
-      why << what << " limit of joint " << j << " is not finite";
-      return why.str();
+      return detail::sentence(what, " limit of joint ", j, " is not finite");
     }
     if (lo[j] > hi[j]) {
-      why << what << " limits of joint " << j << ": min " << lo[j] << " > max " << hi[j];
-      return why.str();
+      return detail::sentence(what, " limits of joint ", j, ": min ", lo[j], " > max ", hi[j]);
     }
   }
   return {};
@@ -128,22 +125,17 @@ std::string validate_arm(const Arm& arm) {
   const int frames = static_cast<int>(arm.chain.transforms.size());
   for (size_t i = 0; i < arm.collision_spheres.size(); ++i) {
     const CollisionSphere& c = arm.collision_spheres[i];
-    std::ostringstream why;
     if (c.frame < 0 || c.frame > frames) {
-      why << "collision sphere " << i << " is on frame " << c.frame << "; the chain has frames 0.." << frames;
-      return why.str();
+      return detail::sentence("collision sphere ", i, " is on frame ", c.frame, "; the chain has frames 0..", frames);
     }
     if (!c.center_m.allFinite() || !std::isfinite(c.radius_m) || c.radius_m < 0.0) {
-      why << "collision sphere " << i << " needs a finite centre and a radius >= 0";
-      return why.str();
+      return detail::sentence("collision sphere ", i, " needs a finite centre and a radius >= 0");
     }
   }
   for (size_t j = 0; j < n; ++j) {
     // Standing still must be allowed, or no plan could ever stop at the target.
     if (arm.velocity_min_rad_s[j] > 0.0 || arm.velocity_max_rad_s[j] < 0.0) {
-      std::ostringstream why;
-      why << "velocity limits of joint " << j << " must contain 0";
-      return why.str();
+      return detail::sentence("velocity limits of joint ", j, " must contain 0");
     }
   }
   return {};

@@ -27,6 +27,7 @@ std::vector<CollisionBody> collision_bodies(const Arm& arm, CollisionModel model
     bodies.push_back({static_cast<int>(arm.chain.transforms.size()), Eigen::Vector3d::Zero(), 0.0, -1});
     return bodies;
   }
+  bodies.reserve(arm.collision_spheres.size());
   for (size_t i = 0; i < arm.collision_spheres.size(); ++i) {
     const CollisionSphere& s = arm.collision_spheres[i];
     bodies.push_back({s.frame, s.center_m, s.radius_m, static_cast<int>(i)});
@@ -162,30 +163,45 @@ double body_turn_rate_bound(const Arm& arm, const CollisionBody& body) {
 
 namespace {
 
+// A body's speed and turn-rate bounds, which depend on the arm only: computed once per body where
+// many obstacles or spacings are tried.
+struct BodyBounds {
+  double speed, turn_rate;
+};
+
+BodyBounds bounds_of(const Arm& arm, const CollisionBody& body) {
+  return {body_speed_bound(arm, body), body_turn_rate_bound(arm, body)};
+}
+
 // K of the second-order bound (collision.hpp), or infinity where the first-order bound must do.
-double curvature_bound(const Arm& arm, const CollisionBody& body, const Obstacle& obstacle, double tau_s) {
-  const double v = body_speed_bound(arm, body);
-  const double acceleration = body_turn_rate_bound(arm, body) * v;
+double curvature_bound(const BodyBounds& b, const CollisionBody& body, const Obstacle& obstacle, double tau_s) {
+  const double v = b.speed;
+  const double acceleration = b.turn_rate * v;
   if (obstacle.kind == Obstacle::Kind::plane) return acceleration;
   const double nearest = (obstacle.kind == Obstacle::Kind::sphere ? obstacle.radius_m : 0.0) + body.radius_m - v * tau_s / 2.0;
   if (!(nearest > 0.0)) return std::numeric_limits<double>::infinity();
   return acceleration + v * v / nearest;
 }
 
+double padding_with(const BodyBounds& b, const CollisionBody& body, const Obstacle& obstacle, double tau_s) {
+  const double first_order = b.speed * tau_s / 2.0;
+  const double second_order = curvature_bound(b, body, obstacle, tau_s) * tau_s * tau_s / 8.0;
+  return std::min(first_order, second_order);
+}
+
 }  // namespace
 
 double sample_padding(const Arm& arm, const CollisionBody& body, const Obstacle& obstacle, double tau_s) {
-  const double first_order = body_speed_bound(arm, body) * tau_s / 2.0;
-  const double second_order = curvature_bound(arm, body, obstacle, tau_s) * tau_s * tau_s / 8.0;
-  return std::min(first_order, second_order);
+  return padding_with(bounds_of(arm, body), body, obstacle, tau_s);
 }
 
 double first_sample_clearance(const Arm& arm, const CollisionBody& body, const Obstacle& obstacle, double tau_s,
                               double margin_m, double d0_m) {
-  const double regular = margin_m + sample_padding(arm, body, obstacle, tau_s);
-  const double first_order = body_speed_bound(arm, body) * tau_s + 2.0 * margin_m - d0_m;
+  const BodyBounds b = bounds_of(arm, body);
+  const double regular = margin_m + padding_with(b, body, obstacle, tau_s);
+  const double first_order = b.speed * tau_s + 2.0 * margin_m - d0_m;
   double second_order = std::numeric_limits<double>::infinity();
-  const double k = curvature_bound(arm, body, obstacle, tau_s);
+  const double k = curvature_bound(b, body, obstacle, tau_s);
   if (std::isfinite(k) && k > 0.0) {
     const double t0 = std::sqrt(2.0 * std::max(0.0, d0_m - margin_m) / k);
     const double gap = std::max(0.0, tau_s - t0);
@@ -200,17 +216,17 @@ int substeps_for(const Problem& problem) {
   const CollisionSettings& c = problem.collision;
   if (!c.continuous) return 0;
   if (c.substeps > 0) return c.substeps;
-  const std::vector<CollisionBody> bodies = collision_bodies(problem.arm, c.model);
-  for (int m = 1; m < kMaxSubsteps; ++m) {
-    const double tau = problem.dt_s / m;
-    bool enough = true;
-    for (const CollisionBody& b : bodies) {
-      for (const Obstacle& o : problem.obstacles) enough = enough && sample_padding(problem.arm, b, o, tau) <= kAutoSubstepPaddingM;
-      if (!enough) break;
-    }
-    if (enough) return m;
+  // The fewest samples that are enough for every pair: a pair's padding shrinks as its samples
+  // get closer (both bounds grow with the spacing), so each pair only needs trying from the count
+  // the pairs before it needed (pairs + samples evaluations, not pairs x samples: a fifth of
+  // parsing a request went here).
+  int m = 1;
+  for (const CollisionBody& body : collision_bodies(problem.arm, c.model)) {
+    const BodyBounds b = bounds_of(problem.arm, body);
+    for (const Obstacle& o : problem.obstacles)
+      while (m < kMaxSubsteps && padding_with(b, body, o, problem.dt_s / m) > kAutoSubstepPaddingM) ++m;
   }
-  return kMaxSubsteps;
+  return m;
 }
 
 namespace {

@@ -2,7 +2,8 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
-#include <sstream>
+
+#include "sentence.hpp"
 
 namespace armplan {
 namespace {
@@ -67,31 +68,25 @@ ChainPose walk_chain(const KinematicChain& chain, const JointVector& q, bool rec
 }  // namespace
 
 std::string validate_chain(const KinematicChain& chain) {
-  std::ostringstream why;
   if (chain.joint_count < 1 || chain.joint_count > kMaxJoints) {
-    why << "joint count " << chain.joint_count << " is outside 1.." << kMaxJoints;
-    return why.str();
+    return detail::sentence("joint count ", chain.joint_count, " is outside 1..", kMaxJoints);
   }
   std::array<int, kMaxJoints> uses{};
   int driven = 0;
   for (size_t i = 0; i < chain.transforms.size(); ++i) {
     const ElementaryTransform& t = chain.transforms[i];
     if (!std::isfinite(t.value_m) || !std::isfinite(t.offset_rad)) {
-      why << "transform " << i << " has a non-finite value";
-      return why.str();
+      return detail::sentence("transform ", i, " has a non-finite value");
     }
     if (t.joint < -1 || t.joint >= chain.joint_count) {
-      why << "transform " << i << " names joint " << t.joint << " of a " << chain.joint_count << "-joint chain";
-      return why.str();
+      return detail::sentence("transform ", i, " names joint ", t.joint, " of a ", chain.joint_count, "-joint chain");
     }
     if (t.joint >= 0) {
       if (t.kind != ElementaryTransform::Kind::rotation) {
-        why << "transform " << i << " is a translation driven by a joint; joints must be revolute";
-        return why.str();
+        return detail::sentence("transform ", i, " is a translation driven by a joint; joints must be revolute");
       }
       if (t.sign != 1.0 && t.sign != -1.0) {
-        why << "transform " << i << " has sign " << t.sign << "; it must be +1 or -1";
-        return why.str();
+        return detail::sentence("transform ", i, " has sign ", t.sign, "; it must be +1 or -1");
       }
       ++uses[static_cast<size_t>(t.joint)];
       ++driven;
@@ -100,8 +95,7 @@ std::string validate_chain(const KinematicChain& chain) {
   if (driven > 4 * kMaxJoints) return "more than 4 rotations per joint on average";
   for (int j = 0; j < chain.joint_count; ++j) {
     if (uses[static_cast<size_t>(j)] == 0) {
-      why << "joint " << j << " drives no rotation";
-      return why.str();
+      return detail::sentence("joint ", j, " drives no rotation");
     }
   }
   return {};

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <future>
 #include <sstream>
 #include <thread>
@@ -193,6 +194,21 @@ TEST(Server, PlansTheSeedWithBothMethods) {
     EXPECT_EQ(body.value("request_id", ""), "seed-test-1");
     EXPECT_GE(body["timing"].value("queue_ms", -1.0), 0.0);
     EXPECT_GT(body["timing"].value("solve_ms", 0.0), 0.0);
+    // Server-Timing takes the round trip apart; its parts nest and agree with the body's timing.
+    std::map<std::string, double> t;
+    std::istringstream items(r->get_header_value("Server-Timing"));
+    for (std::string item; std::getline(items, item, ',');) {
+      const size_t at = item.find(";dur=");
+      ASSERT_NE(at, std::string::npos) << item;
+      t[item.substr(item.find_first_not_of(' '), at - item.find_first_not_of(' '))] = std::stod(item.substr(at + 5));
+    }
+    for (const char* part : {"validate", "queue", "exchange", "worker", "plan", "handoff"}) EXPECT_TRUE(t.count(part)) << part;
+    EXPECT_NEAR(t["plan"], body["timing"]["total_ms"].get<double>(), 1e-3);
+    EXPECT_NEAR(t["queue"], body["timing"]["queue_ms"].get<double>(), 1e-3);
+    EXPECT_GE(t["worker"], t["plan"]);
+    EXPECT_GE(t["exchange"], t["worker"]);
+    EXPECT_GE(t["validate"], 0.0);
+    EXPECT_GE(t["handoff"], 0.0);
   }
 }
 

@@ -18,6 +18,8 @@ struct WorkerAnswerMeta {
   int iterations = 0;
   int linear_solver_fallbacks = 0;
   double solve_ms = 0.0;
+  double worker_ms = 0.0;
+  double total_ms = 0.0;   // the plan's timing.total_ms  // from the job's arrival in the worker to its answer being ready
   // The worker ends after this answer (its memory stayed above its limit after it released what it
   // could): the server replaces it at once, counted as a recycle, not as a fault.
   bool recycle = false;

@@ -66,6 +66,10 @@ struct JobAnswer {
   double queue_ms = 0.0;
   double solve_ms = 0.0;
   bool reached_worker = false;
+  // Where the time went (the Server-Timing header): the worker's own time (parse, plan, serialise),
+  // the exchange with it (that plus the frames both ways), and when the answer was ready.
+  double worker_ms = 0.0, total_ms = 0.0, exchange_ms = 0.0;
+  Clock::time_point ready_at{};
 };
 
 struct PlanJob {
