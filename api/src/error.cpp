@@ -56,4 +56,10 @@ std::string dump_json(const nlohmann::json& value, int indent) {
   return value.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
+std::string service_error_text(const ApiError& error, const std::string& request_id) {
+  nlohmann::json body = error_body(error);
+  if (!request_id.empty()) body["request_id"] = request_id;
+  return dump_json(body);
+}
+
 }  // namespace armplan::api

@@ -438,9 +438,11 @@ ApiError unexpected(const char* what) {
 
 }  // namespace
 
-Expected<PlanRequest> plan_request_from_json(const nlohmann::json& body) noexcept {
+// Runs a reading of the request; what it throws becomes the error answer (never an exception).
+template <typename T, typename Read>
+Expected<T> guarded(Read&& read) noexcept {
   try {
-    return checked(read_request(body));
+    return read();
   } catch (ReadError& e) {
     return std::move(e.error);
   } catch (const std::exception& e) {
@@ -450,16 +452,24 @@ Expected<PlanRequest> plan_request_from_json(const nlohmann::json& body) noexcep
   }
 }
 
+Expected<PlanRequest> plan_request_from_json(const nlohmann::json& body) noexcept {
+  return guarded<PlanRequest>([&] { return checked(read_request(body)); });
+}
+
+Expected<ServiceRequest> parse_service_request(std::string_view body) noexcept {
+  return guarded<ServiceRequest>([&]() -> Expected<ServiceRequest> {
+    const json document = parse_document(body);
+    Expected<PlanRequest> plan = checked(read_request(document));
+    if (!plan) return std::move(plan).error();
+    ServiceRequest out{std::move(plan).value(), std::nullopt};
+    if (const json* solver = find_member(document, "solver"); solver && find_member(*solver, "time_limit_ms"))
+      out.time_limit_ms = out.plan.solver.time_limit_ms;
+    return out;
+  });
+}
+
 Expected<PlanRequest> parse_plan_request(std::string_view body) noexcept {
-  try {
-    return checked(read_request(parse_document(body)));
-  } catch (ReadError& e) {
-    return std::move(e.error);
-  } catch (const std::exception& e) {
-    return unexpected(e.what());
-  } catch (...) {
-    return unexpected("unknown exception");
-  }
+  return guarded<PlanRequest>([&] { return checked(read_request(parse_document(body))); });
 }
 
 }  // namespace armplan::api

@@ -1,5 +1,6 @@
 #include "armplan/api/worker_meta.hpp"
 
+#include "armplan/api/plan_json.hpp"
 #include "json_read.hpp"
 
 namespace armplan::api {
@@ -45,6 +46,70 @@ Expected<WorkerAnswerMeta> parse_worker_answer_meta(std::string_view text) {
     return make_error(ErrorCode::internal_error,
                       std::string("the worker's answer metadata could not be read: ") + e.what());
   }
+}
+
+std::string worker_answer_meta_text(const WorkerAnswerMeta& meta) {
+  json m = {{"http_status", meta.http_status}};
+  if (!meta.code.empty()) m["code"] = meta.code;
+  if (!meta.method.empty()) m["method"] = meta.method;
+  if (!meta.status.empty()) {
+    m["status"] = meta.status;
+    m["iterations"] = meta.iterations;
+    m["solve_ms"] = meta.solve_ms;
+    m["total_ms"] = meta.total_ms;
+    m["linear_solver"] = meta.linear_solver;
+    m["linear_solver_fallbacks"] = meta.linear_solver_fallbacks;
+  }
+  m["worker_ms"] = meta.worker_ms;
+  if (meta.recycle) m["recycle"] = true;
+  return m.dump();
+}
+
+std::string worker_job_meta_text(const WorkerJobMeta& meta) {
+  return json{{"request_id", meta.request_id}, {"time_limit_ms", meta.time_limit_ms}, {"queue_ms", meta.queue_ms}}.dump();
+}
+
+WorkerJobMeta parse_worker_job_meta(std::string_view text) noexcept {
+  WorkerJobMeta meta;
+  try {
+    const json m = json::parse(text, nullptr, false);
+    if (!m.is_object()) return meta;
+    if (const json* v = find_member(m, "request_id"); v && v->is_string()) meta.request_id = v->get<std::string>();
+    if (const json* v = find_member(m, "time_limit_ms"); v && v->is_number()) meta.time_limit_ms = v->get<double>();
+    if (const json* v = find_member(m, "queue_ms"); v && v->is_number()) meta.queue_ms = v->get<double>();
+  } catch (...) {
+  }
+  return meta;
+}
+
+WorkerAnswer answer_worker_job(std::string_view meta_text, std::string_view body, Planner& planner) noexcept {
+  const WorkerJobMeta job = parse_worker_job_meta(meta_text);
+  PlanJsonOptions options;
+  if (job.time_limit_ms > 0.0) options.time_limit_ms = job.time_limit_ms;
+  PlanJsonOutcome outcome = plan_json(body, planner, options);
+  WorkerAnswer answer;
+  WorkerAnswerMeta& m = answer.meta;
+  m.http_status = outcome.response.http_status;
+  if (outcome.response.error) m.code = std::string(to_string(*outcome.response.error));
+  if (outcome.method) m.method = armplan::to_string(*outcome.method);
+  if (outcome.result) {
+    m.status = armplan::to_string(outcome.result->status);
+    m.iterations = outcome.result->iterations;
+    m.solve_ms = outcome.result->solve_ms;
+    m.total_ms = outcome.result->total_ms;
+    m.linear_solver = armplan::to_string(outcome.result->linear_solver);
+    m.linear_solver_fallbacks = outcome.result->linear_solver_fallbacks;
+  }
+  try {
+    json& response = outcome.response.body;
+    if (!job.request_id.empty()) response["request_id"] = job.request_id;
+    if (outcome.response.http_status == 200) response["timing"]["queue_ms"] = job.queue_ms;
+    answer.body = dump_json(response);
+  } catch (...) {
+    answer.meta = WorkerAnswerMeta{};
+    answer.body = service_error_text(make_error(ErrorCode::internal_error, "the answer could not be written"), job.request_id);
+  }
+  return answer;
 }
 
 }  // namespace armplan::api

@@ -58,9 +58,8 @@ void send_json(httplib::Response& res, int status, const std::string& body) {
 
 void send_error(httplib::Response& res, api::ErrorCode code, const std::string& message, const std::string& request_id,
                 const std::string& field = {}, nlohmann::json details = nlohmann::json::object()) {
-  nlohmann::json body = api::error_body(api::make_error(code, message, field, std::move(details)));
-  if (!request_id.empty()) body["request_id"] = request_id;
-  send_json(res, api::http_status(code), api::dump_json(body));
+  send_json(res, api::http_status(code),
+            api::service_error_text(api::make_error(code, message, field, std::move(details)), request_id));
 }
 
 bool is_json_content_type(const std::string& value) {
@@ -107,14 +106,10 @@ std::string server_timing(double validate_ms, const JobAnswer& a, Clock::time_po
 
 EarlyAnswer error_answer(api::ErrorCode code, const std::string& message, const std::string& request_id,
                          nlohmann::json details = nlohmann::json::object()) {
-  nlohmann::json body = api::error_body(api::make_error(code, message, {}, std::move(details)));
   EarlyAnswer answer;
   answer.status = api::http_status(code);
-  if (!request_id.empty()) {
-    body["request_id"] = request_id;
-    answer.headers.emplace_back("X-Request-Id", request_id);
-  }
-  answer.body = api::dump_json(body);
+  if (!request_id.empty()) answer.headers.emplace_back("X-Request-Id", request_id);
+  answer.body = api::service_error_text(api::make_error(code, message, {}, std::move(details)), request_id);
   return answer;
 }
 
@@ -265,20 +260,15 @@ void PlanServer::install_routes() {
     }
     // Validate here, before a worker is involved: a bad request costs no queue slot. The api's own
     // parser, so that the document rules (nesting depth, duplicate members) hold as in the worker.
-    api::Expected<PlanRequest> parsed = api::parse_plan_request(body_text);
+    api::Expected<api::ServiceRequest> parsed = api::parse_service_request(body_text);
     if (!parsed) {
-      nlohmann::json body = api::error_body(parsed.error());
-      body["request_id"] = request_id;
-      send_json(res, api::http_status(parsed.error().code), api::dump_json(body));
+      send_json(res, api::http_status(parsed.error().code), api::service_error_text(parsed.error(), request_id));
       plan_status = std::string(api::to_string(parsed.error().code));
       log_line();
       return;
     }
-    method_name = to_string(parsed->method);
-    const nlohmann::json doc = nlohmann::json::parse(body_text, nullptr, false);  // valid: parsed above
-    const nlohmann::json* asked = nullptr;
-    if (doc.contains("solver") && doc["solver"].contains("time_limit_ms")) asked = &doc["solver"]["time_limit_ms"];
-    const double limit_ms = asked ? parsed->solver.time_limit_ms : config_.default_time_limit_ms;
+    method_name = to_string(parsed->plan.method);
+    const double limit_ms = parsed->time_limit_ms.value_or(config_.default_time_limit_ms);
     if (limit_ms > config_.max_time_limit_ms) {
       send_error(res, api::ErrorCode::invalid_request,
                  "/solver/time_limit_ms: at most " + std::to_string(static_cast<long>(config_.max_time_limit_ms)) +
@@ -291,7 +281,7 @@ void PlanServer::install_routes() {
     job->body = std::move(body_text);
     job->request_id = request_id;
     job->method = method_name;
-    job->heavy = plan_work(*parsed) > config_.heavy_work;
+    job->heavy = plan_work(parsed->plan) > config_.heavy_work;
     job->arrival = arrival;
     job->deadline = arrival + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(limit_ms));
     const Clock::time_point validated_at = Clock::now();
@@ -311,7 +301,7 @@ void PlanServer::install_routes() {
                    "smaller (fewer steps, starts, obstacles or MPC steps)",
                    request_id, {},
                    {{"queue", heavy_queue_of(config_)}, {"workers", config_.workers - reserved_workers_of(config_)},
-                    {"lane", "heavy"}, {"work", plan_work(*parsed)}, {"heavy_work", config_.heavy_work}});
+                    {"lane", "heavy"}, {"work", plan_work(parsed->plan)}, {"heavy_work", config_.heavy_work}});
       } else {
         send_error(res, api::ErrorCode::shutting_down, "the server is shutting down; retry on another replica", request_id);
       }

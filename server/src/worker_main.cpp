@@ -13,10 +13,9 @@
 #include <cstdlib>
 #include <malloc.h>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <string>
 
-#include "armplan/api/api.hpp"
+#include "armplan/api/worker_meta.hpp"
 #include "armplan/server/frame.hpp"
 #include "armplan/solver/heap.hpp"
 
@@ -65,43 +64,21 @@ int main(int argc, char** argv) {
   for (;;) {
     if (armplan::server::take_job(kChannelFd, meta_text, body) != FrameStatus::ok) return 0;
     const auto received = std::chrono::steady_clock::now();
-    const nlohmann::json meta = nlohmann::json::parse(meta_text, nullptr, false);
-    armplan::api::PlanJsonOptions options;
-    if (meta.is_object() && meta.contains("time_limit_ms") && meta["time_limit_ms"].is_number())
-      options.time_limit_ms = meta["time_limit_ms"].get<double>();
-    armplan::api::PlanJsonOutcome outcome = armplan::api::plan_json(body, *planner, options);
-    nlohmann::json answer_meta = {{"http_status", outcome.response.http_status}};
-    if (outcome.response.error) answer_meta["code"] = armplan::api::to_string(*outcome.response.error);
-    if (outcome.method) answer_meta["method"] = armplan::to_string(*outcome.method);
-    if (outcome.result) {
-      answer_meta["status"] = armplan::to_string(outcome.result->status);
-      answer_meta["iterations"] = outcome.result->iterations;
-      answer_meta["solve_ms"] = outcome.result->solve_ms;
-      answer_meta["total_ms"] = outcome.result->total_ms;
-      answer_meta["linear_solver"] = armplan::to_string(outcome.result->linear_solver);
-      answer_meta["linear_solver_fallbacks"] = outcome.result->linear_solver_fallbacks;
-    }
-    nlohmann::json& response = outcome.response.body;
-    if (meta.is_object()) {
-      if (meta.contains("request_id")) response["request_id"] = meta["request_id"];
-      if (outcome.response.http_status == 200 && meta.contains("queue_ms")) response["timing"]["queue_ms"] = meta["queue_ms"];
-    }
+    armplan::api::WorkerAnswer answer = armplan::api::answer_worker_job(meta_text, body, *planner);
+    answer.meta.worker_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - received).count();
     // Memory: a large plan leaves its planner's structures (sized for it) and the allocator's free
     // pages behind. Above the limit, both go back to the system before the answer is sent (the
     // server counts this worker busy until then); a worker still above it says so and ends, and
     // the server replaces it.
-    bool recycle = false;
     if (memory_limit_bytes > 0 && resident_bytes() > memory_limit_bytes) {
       planner = std::make_unique<armplan::Planner>();
       release_free_memory();
-      recycle = resident_bytes() > memory_limit_bytes;
-      if (recycle) answer_meta["recycle"] = true;
+      answer.meta.recycle = resident_bytes() > memory_limit_bytes;
     }
-    const std::string answer_body = armplan::api::dump_json(response);
-    answer_meta["worker_ms"] =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - received).count();
-    if (armplan::server::send_answer(kChannelFd, answer_meta.dump(), answer_body) != FrameStatus::ok)
+    if (armplan::server::send_answer(kChannelFd, armplan::api::worker_answer_meta_text(answer.meta), answer.body) !=
+        FrameStatus::ok)
       return 0;
-    if (recycle) return 0;
+    if (answer.meta.recycle) return 0;
   }
 }

@@ -26,21 +26,13 @@ double ms_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-// The error body {"error": {...}, "request_id": ...} for failures the server itself decides.
-std::string server_error_body(const std::string& code, const std::string& message, const std::string& request_id,
-                              const nlohmann::json& details) {
-  nlohmann::json body = {{"error", {{"code", code}, {"message", message}, {"details", details}}}};
-  if (!request_id.empty()) body["request_id"] = request_id;
-  return api::dump_json(body);
-}
-
-JobAnswer server_answer(const std::string& code, const std::string& message, const std::string& request_id,
+// An answer the server itself decides (the job never reached a worker, or its worker failed).
+JobAnswer server_answer(api::ErrorCode code, const std::string& message, const std::string& request_id,
                         nlohmann::json details = nlohmann::json::object()) {
   JobAnswer a;
-  const std::optional<api::ErrorCode> c = api::error_code_from_string(code);
-  a.http_status = c ? api::http_status(*c) : 500;
-  a.code = code;
-  a.body = server_error_body(code, message, request_id, details);
+  a.http_status = api::http_status(code);
+  a.code = std::string(api::to_string(code));
+  a.body = api::service_error_text(api::make_error(code, message, {}, std::move(details)), request_id);
   return a;
 }
 
@@ -149,7 +141,7 @@ std::deque<std::shared_ptr<PlanJob>>* WorkerPool::next_queue_for(const Slot& slo
 JobAnswer WorkerPool::queue_timeout_answer(const PlanJob& job) const {
   const double queue_ms = ms_between(job.arrival, Clock::now());
   metrics_.observe_queue_timeout();
-  JobAnswer a = server_answer("time_limit_exceeded",
+  JobAnswer a = server_answer(api::ErrorCode::time_limit_exceeded,
                               "the time limit passed before a worker could start on the request (it was " +
                                   std::string(job.heavy ? "heavy" : "light") + " and queued for " +
                                   std::to_string(static_cast<long>(queue_ms)) + " ms)",
@@ -222,7 +214,7 @@ void WorkerPool::dispatch_loop(size_t index) {
         stopping = stopping_;
       }
       if (stopping && Clock::now() >= job->deadline) {
-        answer = server_answer("shutting_down", "the server is shutting down", job->request_id);
+        answer = server_answer(api::ErrorCode::shutting_down, "the server is shutting down", job->request_id);
       } else {
         answer = run_on_worker(slot, *job);
       }
@@ -285,13 +277,12 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
     std::string error;
     if (slot.pid < 0 && !spawn(slot, error)) {
       metrics_.count_worker_restart("spawn_failed");
-      return server_answer("internal_error", "no worker process could be started: " + error, job.request_id);
+      return server_answer(api::ErrorCode::internal_error, "no worker process could be started: " + error, job.request_id);
     }
-    const nlohmann::json meta = {
-        {"request_id", job.request_id}, {"time_limit_ms", left_ms}, {"queue_ms", queue_ms}};
+    const std::string meta = api::worker_job_meta_text({job.request_id, left_ms, queue_ms});
     const Clock::time_point backstop = job.deadline + config_.kill_grace;
     const Clock::time_point sent_at = Clock::now();
-    FrameStatus got = send_job(slot.fd, meta.dump(), job.body, backstop);
+    FrameStatus got = send_job(slot.fd, meta, job.body, backstop);
     if (got == FrameStatus::closed) {
       std::string how;
       reap(slot, true, &how);
@@ -300,7 +291,7 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
       respawn(slot);
       if (delivery < kMaxDeliveries) continue;
       JobAnswer a =
-          server_answer("internal_error",
+          server_answer(api::ErrorCode::internal_error,
                         "every worker process given this request had died before it took it (" + how + ")",
                         job.request_id, {{"worker_exit", how}});
       a.queue_ms = queue_ms;
@@ -350,7 +341,7 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
     if (got == FrameStatus::timed_out) {
       metrics_.count_worker_restart("hung");
       log_worker_fault("worker did not answer by the deadline; killed and replaced", job.request_id);
-      a = server_answer("time_limit_exceeded",
+      a = server_answer(api::ErrorCode::time_limit_exceeded,
                         "the worker did not answer within the time limit and was stopped", job.request_id,
                         {{"queue_ms", queue_ms}});
     } else if (!malformed.empty()) {
@@ -358,13 +349,13 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
       // that would end the server).
       metrics_.count_worker_restart("bad_answer");
       log_worker_fault("worker sent a malformed answer (" + malformed + "); replaced", job.request_id);
-      a = server_answer("internal_error",
+      a = server_answer(api::ErrorCode::internal_error,
                         "the worker process planning this request sent a malformed answer; it was replaced",
                         job.request_id, {{"worker_answer", malformed}});
     } else {
       metrics_.count_worker_restart("crashed");
       log_worker_fault("worker died (" + how + "); replaced", job.request_id);
-      a = server_answer("internal_error", "the worker process planning this request died (" + how + ")",
+      a = server_answer(api::ErrorCode::internal_error, "the worker process planning this request died (" + how + ")",
                         job.request_id, {{"worker_exit", how}});
     }
     respawn(slot);
@@ -405,7 +396,7 @@ void WorkerPool::stop() {
   for (const auto& job : left) {
     std::lock_guard<std::mutex> lock(job->mutex);
     if (job->state != PlanJob::State::queued) continue;
-    job->answer = server_answer("shutting_down", "the server is shutting down", job->request_id);
+    job->answer = server_answer(api::ErrorCode::shutting_down, "the server is shutting down", job->request_id);
     job->state = PlanJob::State::done;
     job->changed.notify_all();
   }

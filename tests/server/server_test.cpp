@@ -110,6 +110,15 @@ class Running {
   bool started = false;
 };
 
+// Sends the request n times at once; the answers in the order sent.
+std::vector<httplib::Result> post_at_once(const Running& s, const json& request, int n) {
+  std::vector<std::future<httplib::Result>> pending;
+  for (int i = 0; i < n; ++i) pending.push_back(std::async(std::launch::async, [&] { return s.post(request); }));
+  std::vector<httplib::Result> answers;
+  for (auto& f : pending) answers.push_back(f.get());
+  return answers;
+}
+
 // Waits until n workers are planning: a fixed sleep is not enough under the sanitizers, where the
 // listener may not have handed a request to a worker yet (then a later request could overtake it).
 bool wait_until_busy(Running& s, int n) {
@@ -364,11 +373,8 @@ TEST(Server, OverloadIsRefusedAtOnceAndNothingIsLost) {
   Running s(test_config(1, 1));
   constexpr int kRequests = 8;
   const json request = endless_mpc(1500 * slowdown());
-  std::vector<std::future<httplib::Result>> answers;
-  for (int i = 0; i < kRequests; ++i) answers.push_back(std::async(std::launch::async, [&] { return s.post(request); }));
   int ok_or_timeout = 0, refused = 0;
-  for (auto& f : answers) {
-    const httplib::Result r = f.get();
+  for (const httplib::Result& r : post_at_once(s, request, kRequests)) {
     ASSERT_TRUE(r) << "a request was lost";
     const json body = body_of(r);
     if (r->status == 429) {
@@ -537,11 +543,8 @@ TEST(FairQueue, ALightPlanBehindHeavyOnesIsAnsweredWithinItsOwnTimeLimit) {
 TEST(FairQueue, HeavyPlansBeyondTheirQueueAreRefusedAtOnce) {
   Running s(test_config(2, 8));  // one worker for heavy plans, one reserved; one heavy may wait
   const json heavy = endless_mpc(slowdown() > 1 ? 10000 : 1500);
-  std::vector<std::future<httplib::Result>> answers;
-  for (int i = 0; i < 4; ++i) answers.push_back(std::async(std::launch::async, [&] { return s.post(heavy); }));
   int refused = 0, timed_out = 0;
-  for (auto& f : answers) {
-    const httplib::Result r = f.get();
+  for (const httplib::Result& r : post_at_once(s, heavy, 4)) {
     ASSERT_TRUE(r) << "a request was lost";
     const json body = body_of(r);
     if (r->status == 429) {

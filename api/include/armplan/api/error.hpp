@@ -94,6 +94,9 @@ ApiError make_error(ErrorCode code, std::string message, std::string field = {},
 
 // {"error": {"code", "message", "field" (when not empty), "details"}}.
 nlohmann::json error_body(const ApiError& error);
+// error_body with the service's request_id member (when not empty), serialised: every error answer
+// of the service, whoever decides it (the HTTP layer, the pool, a worker).
+std::string service_error_text(const ApiError& error, const std::string& request_id);
 // The inverse, for clients and tests: nullopt unless `body` has exactly the documented shape.
 std::optional<ApiError> parse_error_body(const nlohmann::json& body);
 

@@ -4,6 +4,7 @@
 // problem found is reported, in the order of the schema (openapi.yaml).
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string_view>
 
 #include "armplan/api/error.hpp"
@@ -14,6 +15,14 @@ namespace armplan::api {
 // Never throws. Errors: invalid_json (field "", details.byte), invalid_request (field, details.rule),
 // start_out_of_limits, start_in_collision, target_in_collision, body_too_large.
 Expected<PlanRequest> parse_plan_request(std::string_view body) noexcept;
+
+// A service's reading of a request: the plan request, and the time limit the body itself set (the
+// service applies its own default, and its own maximum, otherwise). One parse of the body.
+struct ServiceRequest {
+  PlanRequest plan;
+  std::optional<double> time_limit_ms;  // solver.time_limit_ms when the body gives it
+};
+Expected<ServiceRequest> parse_service_request(std::string_view body) noexcept;
 
 // The same on an already parsed document (no invalid_json / body_too_large then).
 Expected<PlanRequest> plan_request_from_json(const nlohmann::json& body) noexcept;
