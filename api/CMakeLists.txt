@@ -9,6 +9,7 @@ add_library(armplan_api
   src/request.cpp
   src/request_write.cpp
   src/response.cpp
+  src/service_bodies.cpp
   src/worker_meta.cpp)
 target_include_directories(armplan_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(armplan_api PUBLIC armplan_solver nlohmann_json::nlohmann_json)

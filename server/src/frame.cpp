@@ -24,36 +24,43 @@ FrameStatus write_all(int fd, const char* data, size_t size) {
 
 FrameStatus read_all(int fd, char* data, size_t size, std::chrono::steady_clock::time_point deadline) {
   while (size > 0) {
+    // What has arrived is taken at once (a message comes in one write, so usually all of it has);
+    // poll only when nothing is there yet.
+    const ssize_t n = ::recv(fd, data, size, MSG_DONTWAIT);
+    if (n > 0) {
+      data += n;
+      size -= static_cast<size_t>(n);
+      continue;
+    }
+    if (n == 0) return FrameStatus::closed;
+    if (errno == EINTR) continue;
+    if (errno != EAGAIN && errno != EWOULDBLOCK) return errno == ECONNRESET ? FrameStatus::closed : FrameStatus::error;
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) return FrameStatus::timed_out;
     pollfd p{fd, POLLIN, 0};
     const int ready = ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count(), 1 << 30)));
-    if (ready < 0) {
-      if (errno == EINTR) continue;
-      return FrameStatus::error;
-    }
-    if (ready == 0) continue;  // the loop re-checks the deadline
-    const ssize_t n = ::recv(fd, data, size, 0);
-    if (n == 0) return FrameStatus::closed;
-    if (n < 0) {
-      if (errno == EINTR || errno == EAGAIN) continue;
-      return errno == ECONNRESET ? FrameStatus::closed : FrameStatus::error;
-    }
-    data += n;
-    size -= static_cast<size_t>(n);
+    if (ready < 0 && errno != EINTR) return FrameStatus::error;
   }
   return FrameStatus::ok;
 }
 
+// Frames as one write: the peer wakes once with the whole message there, instead of once per
+// piece (a 4-byte size, then its payload, then the next).
+FrameStatus write_frames(int fd, const std::string& first, const std::string* second) {
+  std::string message;
+  message.reserve(8 + first.size() + (second ? second->size() : 0));
+  for (const std::string* payload : {&first, second}) {
+    if (!payload) continue;
+    const std::uint32_t size = static_cast<std::uint32_t>(payload->size());
+    for (int shift = 0; shift < 32; shift += 8) message.push_back(static_cast<char>((size >> shift) & 0xff));
+    message += *payload;
+  }
+  return write_all(fd, message.data(), message.size());
+}
+
 }  // namespace
 
-FrameStatus write_frame(int fd, const std::string& payload) {
-  const std::uint32_t size = static_cast<std::uint32_t>(payload.size());
-  const unsigned char header[4] = {static_cast<unsigned char>(size), static_cast<unsigned char>(size >> 8),
-                                   static_cast<unsigned char>(size >> 16), static_cast<unsigned char>(size >> 24)};
-  if (FrameStatus s = write_all(fd, reinterpret_cast<const char*>(header), 4); s != FrameStatus::ok) return s;
-  return write_all(fd, payload.data(), payload.size());
-}
+FrameStatus write_frame(int fd, const std::string& payload) { return write_frames(fd, payload, nullptr); }
 
 FrameStatus read_frame(int fd, std::string& payload, std::chrono::steady_clock::time_point deadline,
                        std::uint32_t max_bytes) {
@@ -68,8 +75,7 @@ FrameStatus read_frame(int fd, std::string& payload, std::chrono::steady_clock::
 
 FrameStatus send_job(int fd, const std::string& meta, const std::string& body,
                      std::chrono::steady_clock::time_point deadline) {
-  FrameStatus s = write_frame(fd, meta);
-  if (s == FrameStatus::ok) s = write_frame(fd, body);
+  FrameStatus s = write_frames(fd, meta, &body);
   std::string receipt;
   if (s == FrameStatus::ok) s = read_frame(fd, receipt, deadline, 0);
   return s;
@@ -91,9 +97,7 @@ FrameStatus take_job(int fd, std::string& meta, std::string& body) {
 }
 
 FrameStatus send_answer(int fd, const std::string& meta, const std::string& body) {
-  FrameStatus s = write_frame(fd, meta);
-  if (s == FrameStatus::ok) s = write_frame(fd, body);
-  return s;
+  return write_frames(fd, meta, &body);
 }
 
 }  // namespace armplan::server

@@ -4,6 +4,7 @@
 // rewrite parameter names inside Eigen's headers.
 #include "armplan/api/api.hpp"
 #include "armplan/api/presets.hpp"
+#include "armplan/api/service_bodies.hpp"
 #include "armplan/server/log.hpp"
 #include "http_connection.hpp"
 
@@ -331,15 +332,11 @@ void PlanServer::install_routes() {
     res.status = 200;
     res.set_content(embedded_openapi_yaml(), "application/yaml");
   });
-  s.Get("/healthz", [](const httplib::Request&, httplib::Response& res) { send_json(res, 200, R"({"status":"ok"})"); });
+  s.Get("/healthz", [](const httplib::Request&, httplib::Response& res) { send_json(res, 200, api::health_text()); });
   s.Get("/readyz", [this](const httplib::Request&, httplib::Response& res) {
     const int alive = pool_->alive();
     const bool ready = !draining_.load() && alive > 0;
-    nlohmann::json body = {{"status", ready ? "ready" : "not_ready"},
-                           {"workers_alive", alive},
-                           {"workers", pool_->configured()},
-                           {"draining", draining_.load()}};
-    send_json(res, ready ? 200 : 503, body.dump());
+    send_json(res, ready ? 200 : 503, api::readiness_text({ready, alive, pool_->configured(), draining_.load()}));
   });
   s.Get("/metrics", [this](const httplib::Request&, httplib::Response& res) {
     Gauges g;

@@ -35,7 +35,11 @@ class ServerProcess:
         self.lines = []  # every stderr line, as text
         self.listening = None  # the "listening" log object
         self._ready = threading.Event()
-        cmd = [binary, "--host", "127.0.0.1", "--port", "0", "--log-format", "json", *args]
+        # Under the sanitizers a worker's iteration can outlast the 50 ms grace past a deadline (it is
+        # then killed, and its 504 loses the planner's details), and its resident memory stays above
+        # any release threshold (shadow memory): the defaults are for release builds.
+        sanitized = ["--time-limit-grace-ms", "5000", "--worker-memory-mib", "0"] if SANITIZED else []
+        cmd = [binary, "--host", "127.0.0.1", "--port", "0", "--log-format", "json", *sanitized, *args]
         self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                      preexec_fn=_die_with_parent, env=env)
         self._reader = threading.Thread(target=self._read, daemon=True)

@@ -86,6 +86,9 @@ ServerConfig test_config(int workers, int queue) {
   c.worker_executable = ARMPLAN_WORKER_PATH;
   c.log_level = "off";
   c.drain_timeout_ms = 60000;
+  // The sanitizers' shadow memory keeps every worker above any release threshold (each plan would
+  // recycle its worker): release builds only.
+  if (slowdown() > 1) c.worker_memory_mib = 0;
   return c;
 }
 
@@ -474,6 +477,7 @@ json large_direct() {
 // --worker-memory-mib after a plan gives its planner's structures and free memory back, and keeps
 // serving (no restart).
 TEST(WorkerMemory, AWorkerGivesMemoryBackAfterALargePlan) {
+  if (slowdown() > 1) GTEST_SKIP() << "resident memory under the sanitizers is their shadow memory";
   ServerConfig c = test_config(1, 4);
   c.worker_memory_mib = 32;
   Running s(c);
@@ -482,10 +486,8 @@ TEST(WorkerMemory, AWorkerGivesMemoryBackAfterALargePlan) {
   const json request = large_direct();
   expect_plan_holds(request, s.post(request));
   EXPECT_EQ(s.server.pool().worker_pids().at(0), pid) << "released, not replaced";
-  if (slowdown() == 1) {  // the sanitizers' allocators keep their own accounts
-    const long after = resident_bytes_of(pid);
-    EXPECT_LT(after, 32L << 20) << "idle " << idle / 1024 << " KiB, after the plan " << after / 1024 << " KiB";
-  }
+  const long after = resident_bytes_of(pid);
+  EXPECT_LT(after, 32L << 20) << "idle " << idle / 1024 << " KiB, after the plan " << after / 1024 << " KiB";
   // The fresh planner plans as well as the first.
   expect_plan_holds(example("seed-direct.json"), s.post(example("seed-direct.json")));
   const std::string m = metrics_with(s, {"armplan_worker_restarts_total{reason=\"recycled\"} 0"});
