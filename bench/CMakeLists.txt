@@ -28,7 +28,7 @@ armplan_warnings(armplan_workers_study)
 # The same problems with MUMPS, beside the default (armplan_ldl) figures, in the same run.
 target_sources(armplan_bench PRIVATE mumps_bench.cpp)
 foreach(planning armplan_bench armplan_starts_study armplan_mpc_study armplan_workers_study)
-  armplan_use_hsl(${planning})
+  armplan_planning_executable(${planning})
 endforeach()
 
 # N replicas behind nginx (docker/nginx.conf), the cluster and load of the scale-out test
@@ -44,5 +44,5 @@ else()
   target_link_libraries(armplan_scaleout PRIVATE armplan_client armplan_test_support Threads::Threads)
 endif()
 add_dependencies(armplan_scaleout armplan-server armplan-worker)
-armplan_use_hsl(armplan_scaleout)
+armplan_planning_executable(armplan_scaleout)
 armplan_warnings(armplan_scaleout)

@@ -20,13 +20,15 @@ armplan_warnings(armplan_server_core)
 
 add_executable(armplan-worker src/worker_main.cpp)
 target_link_libraries(armplan-worker PRIVATE armplan_server_core)
-armplan_use_hsl(armplan-worker)
+armplan_planning_executable(armplan-worker)
 armplan_warnings(armplan-worker)
 
 add_executable(armplan-server src/main.cpp)
 target_link_libraries(armplan-server PRIVATE armplan_server_core)
 add_dependencies(armplan-server armplan-worker)
-armplan_use_hsl(armplan-server)  # plans nothing itself, but reports whether its workers can use armplan_ldl
+# Plans nothing itself (no Ipopt clocks), but reports whether its workers can use armplan_ldl.
+armplan_use_hsl(armplan-server)
+armplan_use_tcmalloc(armplan-server)
 armplan_warnings(armplan-server)
 
 # bin/armplan-server finds bin/armplan-worker beside itself; both find lib/libhsl.so.

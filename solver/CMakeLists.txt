@@ -1,4 +1,3 @@
-# STATIC: solver/src/ipopt_clocks.cpp must end up in each planning executable, which exports it.
 add_library(armplan_solver STATIC
   src/kinematics.cpp
   src/arm.cpp
@@ -9,9 +8,15 @@ add_library(armplan_solver STATIC
   src/initial_guess.cpp
   src/shooting_nlp.cpp
   src/planner.cpp
-  src/ipopt_clocks.cpp
   src/heap.cpp)
 target_include_directories(armplan_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(armplan_solver PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT)
 target_compile_features(armplan_solver PUBLIC cxx_std_17)
 armplan_warnings(armplan_solver)
+
+# Ipopt's process clocks replaced (src/ipopt_clocks.cpp): a process-wide change, so not part of the
+# library. A program opts in by linking this object (armplan_planning_executable does), and then
+# exports the definitions that libipopt resolves.
+add_library(armplan_fast_ipopt_clocks OBJECT src/ipopt_clocks.cpp)
+target_link_libraries(armplan_fast_ipopt_clocks PRIVATE PkgConfig::IPOPT)
+armplan_warnings(armplan_fast_ipopt_clocks)

@@ -3,6 +3,6 @@
 add_executable(armplan main.cpp)
 target_link_libraries(armplan PRIVATE armplan_api armplan_client)
 target_compile_definitions(armplan PRIVATE ARMPLAN_VERSION="${armplan_VERSION}")
-armplan_use_hsl(armplan)
+armplan_planning_executable(armplan)
 armplan_warnings(armplan)
 install(TARGETS armplan RUNTIME DESTINATION bin COMPONENT runtime)

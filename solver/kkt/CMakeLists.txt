@@ -29,20 +29,27 @@ target_link_libraries(hsl_failing PRIVATE armplan_kkt)
 target_link_options(hsl_failing PRIVATE "LINKER:--exclude-libs,ALL" "LINKER:--no-undefined" "LINKER:-Bsymbolic")
 armplan_warnings(hsl_failing)
 
-# For every executable that plans (armplan_ldl is the default linear solver; tcmalloc, see the
-# top-level CMakeLists.txt): Ipopt's loader
-# (inside libipopt) finds libhsl.so through the executable's DT_RPATH -- not DT_RUNPATH, which a
-# dlopen() from a library does not search -- so link with --disable-new-dtags and an rpath to the
-# build tree's library directory. Installed (and in the container image), libhsl.so goes to a
-# directory on the system library path instead. Without the library a plan uses MUMPS and says so.
+# libhsl.so for an executable (armplan_ldl is the default linear solver): Ipopt's loader (inside
+# libipopt) finds it through the executable's DT_RPATH -- not DT_RUNPATH, which a dlopen() from a
+# library does not search -- so link with --disable-new-dtags and an rpath to the build tree's
+# library directory. Installed (and in the container image), libhsl.so goes to a directory on the
+# system library path instead. Without the library a plan uses MUMPS and says so.
 function(armplan_use_hsl target)
   set(library hsl)
   if(ARGC GREATER 1)
     set(library ${ARGV1})  # hsl_failing, for the fallback tests
   endif()
   add_dependencies(${target} ${library})
-  armplan_use_tcmalloc(${target})
   target_link_options(${target} PRIVATE "LINKER:--disable-new-dtags" "LINKER:-rpath,$<TARGET_FILE_DIR:${library}>")
+endfunction()
+
+# What an executable that plans opts into, each a process-wide choice the libraries leave to it:
+# libhsl.so (above), tcmalloc (top-level CMakeLists.txt) and Ipopt's cheap clocks
+# (solver/src/ipopt_clocks.cpp). An optional second argument names the libhsl.so variant.
+function(armplan_planning_executable target)
+  armplan_use_hsl(${ARGV})
+  armplan_use_tcmalloc(${target})
+  target_link_libraries(${target} PRIVATE armplan_fast_ipopt_clocks)
 endfunction()
 
 include(GNUInstallDirs)

@@ -1,4 +1,6 @@
-// Ipopt 3.11's process clocks, replaced for every program that links the solver library.
+// Ipopt 3.11's process clocks, replaced in every program that opts in (CMake:
+// armplan_planning_executable links this object; the solver library leaves it out, as it changes
+// Ipopt's statistics and max_cpu_time for everything else in the process).
 //
 // Why: Ipopt times every phase of every iteration (TimedTask Start/End around evaluations, the
 // search direction, the line search ...) with CpuTime() and SysTime(), each a getrusage(RUSAGE_SELF)
@@ -18,8 +20,6 @@
 // only when set below its default of 10^6 s, which the planner never does (it would now limit the
 // wall time since the application's first solve: Ipopt keeps that start across re-optimisations).
 // SysTime answers 0. WallclockTime is Ipopt's own and already cheap. Plans are bit-identical.
-#include "ipopt_clocks.hpp"
-
 #include <IpUtils.hpp>
 #include <chrono>
 
@@ -32,9 +32,3 @@ Number CpuTime() {
 Number SysTime() { return 0.0; }
 
 }  // namespace Ipopt
-
-namespace armplan::detail {
-
-IpoptClock ipopt_cpu_clock() { return &Ipopt::CpuTime; }
-
-}  // namespace armplan::detail

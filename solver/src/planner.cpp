@@ -10,7 +10,6 @@
 #include <string>
 
 #include "initial_guess.hpp"
-#include "ipopt_clocks.hpp"
 #include "shooting_nlp.hpp"
 #include "trajectory.hpp"
 
@@ -214,9 +213,6 @@ struct Planner::Impl {
   std::optional<OptionsKey> options_set;
 
   Impl() {
-    // Ipopt's getrusage clocks are replaced by ours (ipopt_clocks.cpp); this reference is what
-    // links them into every program that plans.
-    static_cast<void>(detail::ipopt_cpu_clock());
     // No console journal: Ipopt must never print to a server's or the CLI's stdout.
     app = new Ipopt::IpoptApplication(false);
     // An empty name: never read ./ipopt.opt from whatever directory we were started in.

@@ -9,7 +9,7 @@ add_executable(api_tests
   response_test.cpp
   worker_meta_test.cpp)
 target_link_libraries(api_tests PRIVATE armplan_api armplan_test_support GTest::gtest_main)
-armplan_use_hsl(api_tests)
+armplan_planning_executable(api_tests)
 target_compile_definitions(api_tests PRIVATE
   ARMPLAN_API_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   ARMPLAN_SOURCE_DIR="${armplan_SOURCE_DIR}")

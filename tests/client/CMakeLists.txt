@@ -4,7 +4,7 @@ add_executable(client_tests client_test.cpp server_e2e_test.cpp)
 target_include_directories(client_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(client_tests PRIVATE armplan_client armplan_test_support PkgConfig::CPPHTTPLIB Threads::Threads
                                            GTest::gtest_main)
-armplan_use_hsl(client_tests)
+armplan_planning_executable(client_tests)
 armplan_warnings(client_tests)
 gtest_discover_tests(client_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 # The end-to-end tests use armplan-server when this build has it and skip otherwise; no dependency

@@ -2,7 +2,7 @@ add_executable(kkt_tests ldl_test.cpp ipopt_ldl_test.cpp)
 target_link_libraries(kkt_tests PRIVATE armplan_kkt armplan_solver armplan_test_support Eigen3::Eigen Threads::Threads
                                         GTest::gtest_main ${CMAKE_DL_LIBS})
 target_compile_definitions(kkt_tests PRIVATE ARMPLAN_HSL_PATH="$<TARGET_FILE:hsl>")
-armplan_use_hsl(kkt_tests)
+armplan_planning_executable(kkt_tests)
 armplan_warnings(kkt_tests)
 gtest_discover_tests(kkt_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
@@ -15,7 +15,7 @@ gtest_discover_tests(kkt_unavailable_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEO
 # Against the test build of libhsl.so that fails every factorisation: the fallback to MUMPS.
 add_executable(kkt_fallback_tests fallback_test.cpp)
 target_link_libraries(kkt_fallback_tests PRIVATE armplan_solver armplan_test_support GTest::gtest_main ${CMAKE_DL_LIBS})
-armplan_use_hsl(kkt_fallback_tests hsl_failing)
+armplan_planning_executable(kkt_fallback_tests hsl_failing)
 armplan_warnings(kkt_fallback_tests)
 gtest_discover_tests(kkt_fallback_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 

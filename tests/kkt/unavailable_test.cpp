@@ -1,13 +1,29 @@
-// An executable linked without the rpath to libhsl.so: armplan_ldl (the default) cannot be loaded,
-// so plans use MUMPS and say so -- never Ipopt's Invalid_Option, an exit, or a failed plan.
+// An executable linked without armplan_planning_executable, as a library user's would be: without
+// the rpath to libhsl.so armplan_ldl (the default) cannot be loaded, so plans use MUMPS and say so --
+// never Ipopt's Invalid_Option, an exit, or a failed plan; and the solver library changes nothing
+// process-wide by itself (Ipopt keeps its own clocks).
 #include <dlfcn.h>
 #include <gtest/gtest.h>
+
+#include <string>
 
 #include "common/catalogue.hpp"
 #include "common/plan_checks.hpp"
 
 namespace armplan {
 namespace {
+
+TEST(SolverLibrary, LeavesIpoptsClocksToPrograms) {
+  Planner planner;  // a program that plans, without opting in
+  for (const char* name : {"_ZN5Ipopt7CpuTimeEv", "_ZN5Ipopt7SysTimeEv"}) {
+    void* f = dlsym(RTLD_DEFAULT, name);
+    ASSERT_NE(f, nullptr) << name;
+    Dl_info info{};
+    ASSERT_NE(dladdr(f, &info), 0);
+    EXPECT_NE(std::string(info.dli_fname ? info.dli_fname : "").find("libipopt"), std::string::npos)
+        << name << " resolves to " << (info.dli_fname ? info.dli_fname : "?");
+  }
+}
 
 TEST(IpoptLdlUnavailable, PlansWithMumpsAndSaysSo) {
   if (void* h = dlopen("libhsl.so", RTLD_NOW)) {

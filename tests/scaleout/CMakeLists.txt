@@ -25,7 +25,7 @@ target_compile_definitions(scaleout_tests PRIVATE
 add_dependencies(scaleout_tests armplan-server armplan-worker)
 # It plans in-process the plans the replicas must return: with the same linear solver library as
 # armplan-worker (libhsl.so found through the rpath), or they would differ in the last bits.
-armplan_use_hsl(scaleout_tests)
+armplan_planning_executable(scaleout_tests)
 armplan_warnings(scaleout_tests)
 # RUN_SERIAL: the test loads both cores itself and compares throughputs within its own run.
 gtest_discover_tests(scaleout_tests DISCOVERY_TIMEOUT 60

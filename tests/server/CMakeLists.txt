@@ -2,7 +2,7 @@
 # view of the fallback to MUMPS (answers and /metrics).
 add_executable(armplan-worker-failing-kkt ${PROJECT_SOURCE_DIR}/server/src/worker_main.cpp)
 target_link_libraries(armplan-worker-failing-kkt PRIVATE armplan_server_core)
-armplan_use_hsl(armplan-worker-failing-kkt hsl_failing)
+armplan_planning_executable(armplan-worker-failing-kkt hsl_failing)
 armplan_warnings(armplan-worker-failing-kkt)
 
 # A worker that answers with malformed metadata: the server answers 500 and keeps serving.
@@ -14,7 +14,7 @@ add_executable(server_tests server_test.cpp binary_test.cpp http_connection_test
 # http_connection_test.cpp tests the connection layer's parsers, internal to the server library.
 target_include_directories(server_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
 target_link_libraries(server_tests PRIVATE armplan_server_core armplan_test_support GTest::gtest_main)
-armplan_use_hsl(server_tests)
+armplan_planning_executable(server_tests)
 target_compile_definitions(server_tests PRIVATE
   ARMPLAN_WORKER_PATH="$<TARGET_FILE:armplan-worker>"
   ARMPLAN_FAILING_KKT_WORKER_PATH="$<TARGET_FILE:armplan-worker-failing-kkt>"

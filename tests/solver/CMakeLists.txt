@@ -9,6 +9,6 @@ add_executable(solver_tests
 # collision_test.cpp checks the NLP's derivatives, an internal of the solver library.
 target_include_directories(solver_tests PRIVATE ${PROJECT_SOURCE_DIR}/solver/src)
 target_link_libraries(solver_tests PRIVATE armplan_solver armplan_test_support PkgConfig::IPOPT GTest::gtest_main)
-armplan_use_hsl(solver_tests)
+armplan_planning_executable(solver_tests)
 armplan_warnings(solver_tests)
 gtest_discover_tests(solver_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

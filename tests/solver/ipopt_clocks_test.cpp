@@ -28,7 +28,7 @@ std::string object_of(Clock f) {
 }
 
 TEST(IpoptClocks, ResolveToArmplansDefinitions) {
-  Planner planner;  // the planner is what links the definitions into a program
+  Planner planner;  // this program opts in (armplan_planning_executable); see also tests/kkt/unavailable_test.cpp
   for (const char* name : {"_ZN5Ipopt7CpuTimeEv", "_ZN5Ipopt7SysTimeEv"}) {
     const Clock f = resolve(name);
     ASSERT_NE(f, nullptr) << name;
