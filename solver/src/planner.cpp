@@ -389,6 +389,57 @@ struct Planner::Impl {
     return out;
   }
 
+  // One NLP -- a direct plan, or an MPC rollout's first step -- solved from each guess; the
+  // cheapest plan wins, and on_better(candidate) runs each time one takes the lead (while the NLP
+  // still holds its solution). The time limit ends the starts: a plan found before it stands, and
+  // only without one is the time limit the outcome. Otherwise, without a plan, infeasibility is
+  // reported over other failures (it says the most about the request), else the first failure.
+  struct StartsOutcome {
+    SolveOutcome chosen;  // the winner's solve, or the failure to report
+    bool have_plan = false;
+    int chosen_start = -1;
+    std::vector<StartReport> reports;
+    int iterations = 0, fallbacks = 0, solves = 0;
+    double solve_ms = 0.0;
+  };
+  template <class OnBetter>
+  StartsOutcome best_of_starts(const Problem& problem, const std::vector<double>& start, int steps,
+                               const Eigen::Vector3d& terminal, const std::vector<detail::InitialGuess>& guesses,
+                               const SolverSettings& settings, Clock::time_point deadline, bool uniform_in_time,
+                               OnBetter&& on_better) {
+    StartsOutcome r;
+    bool have_failure = false;
+    double best_cost = 0.0;
+    const int n = problem.arm.joint_count();
+    for (size_t g = 0; g < guesses.size(); ++g) {
+      const SolveOutcome o = solve_screened(problem, start, steps, terminal, guesses[g].z, settings, deadline, uniform_in_time);
+      r.iterations += o.iterations;
+      r.solve_ms += o.solve_ms;
+      r.fallbacks += o.fallbacks;
+      r.solves += o.solves;
+      StartReport report{guesses[g].name, o.status, ipopt_status_name(o.ipopt), o.iterations, 0.0, o.solve_ms};
+      if (is_plan(o.status)) {
+        PlanResult candidate;
+        detail::fill_trajectory(candidate, problem, controls_of(nlp->solution(), n, steps), terminal);
+        report.cost = candidate.cost;
+        if (!r.have_plan || candidate.cost < best_cost) {
+          best_cost = candidate.cost;
+          r.have_plan = true;
+          r.chosen = o;
+          r.chosen_start = static_cast<int>(g);
+          on_better(std::move(candidate));
+        }
+      } else if (!r.have_plan && (o.status == PlanStatus::time_limit || !have_failure ||
+                                  (o.status == PlanStatus::infeasible && r.chosen.status != PlanStatus::infeasible))) {
+        r.chosen = o;
+        have_failure = true;
+      }
+      r.reports.push_back(std::move(report));
+      if (o.status == PlanStatus::time_limit) break;
+    }
+    return r;
+  }
+
   PlanResult plan_direct(const PlanRequest& request, Clock::time_point t_begin, Clock::time_point deadline);
   PlanResult plan_mpc(const PlanRequest& request, Clock::time_point t_begin, Clock::time_point deadline);
 };
@@ -418,79 +469,28 @@ void describe_failure(PlanResult& r, const char* ipopt_status) {
 PlanResult Planner::Impl::plan_direct(const PlanRequest& request, Clock::time_point t_begin,
                                       Clock::time_point deadline) {
   const Problem& problem = request.problem;
-  const int n = problem.arm.joint_count();
   const int steps = direct_horizon_steps(request.direct.terminal_time_s, problem.dt_s);
   const Eigen::Vector3d terminal = Eigen::Map<const Eigen::Vector3d>(problem.weights.Q_terminal.data());
   PlanResult best;
-  best.method = Method::direct;
-  best.dt_s = problem.dt_s;
-  bool have_plan = false;
-  SolveOutcome first_failure;
-  std::string first_failure_ipopt;
-  bool have_failure = false;
-  int total_iterations = 0;
-  double total_solve_ms = 0.0;
-  int total_fallbacks = 0;
-  int total_solves = 0;
-  std::vector<StartReport> reports;
-
   const std::vector<detail::InitialGuess> guesses = detail::initial_guesses(
       problem, problem.start_rad, steps, request.solver.starting_strategy, request.solver.max_starts);
-  for (size_t g = 0; g < guesses.size(); ++g) {
-    const SolveOutcome out =
-        solve_screened(problem, problem.start_rad, steps, terminal, guesses[g].z, request.solver, deadline, false);
-    total_iterations += out.iterations;
-    total_solve_ms += out.solve_ms;
-    total_fallbacks += out.fallbacks;
-    total_solves += out.solves;
-    StartReport report{guesses[g].name, out.status, ipopt_status_name(out.ipopt), out.iterations, 0.0, out.solve_ms};
-    if (out.status == PlanStatus::time_limit) {
-      reports.push_back(report);
-      PlanResult r;
-      r.method = Method::direct;
-      r.status = PlanStatus::time_limit;
-      r.ipopt_status = report.ipopt_status;
-      r.dt_s = problem.dt_s;
-      r.iterations = total_iterations;
-      r.solve_ms = total_solve_ms;
-      r.linear_solver_fallbacks = total_fallbacks;
-      r.solves = total_solves;
-      r.starts = reports;
-      describe_failure(r, r.ipopt_status.c_str());
-      r.total_ms = ms_since(t_begin);
-      return r;
-    }
-    if (is_plan(out.status)) {
-      PlanResult candidate;
-      detail::fill_trajectory(candidate, problem, controls_of(nlp->solution(), n, steps), terminal);
-      report.cost = candidate.cost;
-      if (!have_plan || candidate.cost < best.cost) {
-        candidate.method = Method::direct;
-        candidate.status = out.status;
-        candidate.ipopt_status = report.ipopt_status;
-        candidate.chosen_start = static_cast<int>(g);
-        best = std::move(candidate);
-        have_plan = true;
-      }
-    } else if (!have_failure || (out.status == PlanStatus::infeasible && first_failure.status != PlanStatus::infeasible)) {
-      // Report infeasibility over other failures: it says the most about the request.
-      first_failure = out;
-      first_failure_ipopt = report.ipopt_status;
-      have_failure = true;
-    }
-    reports.push_back(report);
-  }
-  if (!have_plan) {
-    best.status = first_failure.status;
-    best.ipopt_status = first_failure_ipopt;
-    best.violation = first_failure.violation;
+  StartsOutcome starts = best_of_starts(problem, problem.start_rad, steps, terminal, guesses, request.solver, deadline,
+                                        false, [&](PlanResult candidate) { best = std::move(candidate); });
+  best.method = Method::direct;
+  best.dt_s = problem.dt_s;
+  best.status = starts.chosen.status;
+  best.ipopt_status = ipopt_status_name(starts.chosen.ipopt);
+  if (starts.have_plan) {
+    best.chosen_start = starts.chosen_start;
+  } else {
+    best.violation = starts.chosen.violation;
     describe_failure(best, best.ipopt_status.c_str());
   }
-  best.iterations = total_iterations;
-  best.solve_ms = total_solve_ms;
-  best.linear_solver_fallbacks = total_fallbacks;
-  best.solves = total_solves;
-  best.starts = std::move(reports);
+  best.iterations = starts.iterations;
+  best.solve_ms = starts.solve_ms;
+  best.linear_solver_fallbacks = starts.fallbacks;
+  best.solves = starts.solves;
+  best.starts = std::move(starts.reports);
   best.total_ms = ms_since(t_begin);
   return best;
 }
@@ -534,36 +534,15 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
       // The first step has no previous solution: it gets the starting strategy, best cost wins.
       const std::vector<detail::InitialGuess> guesses = detail::initial_guesses(
           problem, state, horizon, request.solver.starting_strategy, request.solver.max_starts);
-      double best_cost = 0.0;
-      std::vector<double> best_z;
-      int step_iterations = 0;
-      double step_ms = 0.0;
-      for (size_t g = 0; g < guesses.size(); ++g) {
-        SolveOutcome o = solve_screened(problem, state, horizon, terminal, guesses[g].z, request.solver, deadline, true);
-        step_iterations += o.iterations;
-        step_ms += o.solve_ms;
-        result.linear_solver_fallbacks += o.fallbacks;
-        result.solves += o.solves;
-        double cost = 0.0;
-        if (is_plan(o.status)) {
-          PlanResult candidate;
-          detail::fill_trajectory(candidate, problem, controls_of(nlp->solution(), n, horizon), terminal);
-          cost = candidate.cost;
-        }
-        result.starts.push_back({guesses[g].name, o.status, ipopt_status_name(o.ipopt), o.iterations, cost, o.solve_ms});
-        if (is_plan(o.status) && (best_z.empty() || cost < best_cost)) {
-          best_cost = cost;
-          best_z = nlp->solution();
-          adopt();
-          result.chosen_start = static_cast<int>(g);
-          out = o;
-        } else if (best_z.empty() && (g == 0 || o.status == PlanStatus::time_limit)) {
-          out = o;
-        }
-        if (o.status == PlanStatus::time_limit) break;
-      }
-      out.iterations = step_iterations;
-      out.solve_ms = step_ms;
+      StartsOutcome starts = best_of_starts(problem, state, horizon, terminal, guesses, request.solver, deadline, true,
+                                            [&](const PlanResult&) { adopt(); });
+      result.linear_solver_fallbacks += starts.fallbacks;
+      result.solves += starts.solves;
+      result.starts = std::move(starts.reports);
+      result.chosen_start = starts.chosen_start;
+      out = starts.chosen;
+      out.iterations = starts.iterations;
+      out.solve_ms = starts.solve_ms;
     } else {
       // The adopted solve's rows (a later start of step 0 may have configured others). Pairs are
       // posed in every step of the horizon or none, so the shifted solution fits the same rows.
