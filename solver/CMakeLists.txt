@@ -8,6 +8,9 @@ add_library(armplan_solver STATIC
   src/initial_guess.cpp
   src/shooting_nlp.cpp
   src/planner.cpp
+  src/ipopt_options.cpp
+  src/ipopt_outcome.cpp
+  src/linear_solver.cpp
   src/heap.cpp)
 target_include_directories(armplan_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(armplan_solver PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT)
