@@ -84,30 +84,36 @@ WorkerJobMeta parse_worker_job_meta(std::string_view text) noexcept {
 
 WorkerAnswer answer_worker_job(std::string_view meta_text, std::string_view body, Planner& planner) noexcept {
   const WorkerJobMeta job = parse_worker_job_meta(meta_text);
-  PlanJsonOptions options;
-  if (job.time_limit_ms > 0.0) options.time_limit_ms = job.time_limit_ms;
-  PlanJsonOutcome outcome = plan_json(body, planner, options);
   WorkerAnswer answer;
-  WorkerAnswerMeta& m = answer.meta;
-  m.http_status = outcome.response.http_status;
-  if (outcome.response.error) m.code = std::string(to_string(*outcome.response.error));
-  if (outcome.method) m.method = armplan::to_string(*outcome.method);
-  if (outcome.result) {
-    m.status = armplan::to_string(outcome.result->status);
-    m.iterations = outcome.result->iterations;
-    m.solve_ms = outcome.result->solve_ms;
-    m.total_ms = outcome.result->total_ms;
-    m.linear_solver = armplan::to_string(outcome.result->linear_solver);
-    m.linear_solver_fallbacks = outcome.result->linear_solver_fallbacks;
-  }
   try {
+    PlanJsonOptions options;
+    if (job.time_limit_ms > 0.0) options.time_limit_ms = job.time_limit_ms;
+    PlanJsonOutcome outcome = plan_json(body, planner, options);
+    WorkerAnswerMeta& m = answer.meta;
+    m.http_status = outcome.response.http_status;
+    if (outcome.response.error) m.code = std::string(to_string(*outcome.response.error));
+    if (outcome.method) m.method = armplan::to_string(*outcome.method);
+    if (outcome.result) {
+      m.status = armplan::to_string(outcome.result->status);
+      m.iterations = outcome.result->iterations;
+      m.solve_ms = outcome.result->solve_ms;
+      m.total_ms = outcome.result->total_ms;
+      m.linear_solver = armplan::to_string(outcome.result->linear_solver);
+      m.linear_solver_fallbacks = outcome.result->linear_solver_fallbacks;
+    }
     json& response = outcome.response.body;
     if (!job.request_id.empty()) response["request_id"] = job.request_id;
     if (outcome.response.http_status == 200) response["timing"]["queue_ms"] = job.queue_ms;
     answer.body = dump_json(response);
   } catch (...) {
+    // Out of memory, most likely: an answer that needs no JSON library.
     answer.meta = WorkerAnswerMeta{};
-    answer.body = service_error_text(make_error(ErrorCode::internal_error, "the answer could not be written"), job.request_id);
+    answer.meta.http_status = 500;
+    answer.meta.code = "internal_error";
+    static const char kBody[] = R"({"error":{"code":"internal_error","details":{},"message":"the answer could not be written"})";
+    // A request id is printable ASCII without quotes or backslashes (the server makes it so). Should
+    // even this throw, noexcept ends the worker, and the server answers 500 and replaces it.
+    answer.body = std::string(kBody) + (job.request_id.empty() ? "" : ",\"request_id\":\"" + job.request_id + "\"") + "}";
   }
   return answer;
 }

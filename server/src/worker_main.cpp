@@ -65,8 +65,6 @@ int main(int argc, char** argv) {
     if (armplan::server::take_job(kChannelFd, meta_text, body) != FrameStatus::ok) return 0;
     const auto received = std::chrono::steady_clock::now();
     armplan::api::WorkerAnswer answer = armplan::api::answer_worker_job(meta_text, body, *planner);
-    answer.meta.worker_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - received).count();
     // Memory: a large plan leaves its planner's structures (sized for it) and the allocator's free
     // pages behind. Above the limit, both go back to the system before the answer is sent (the
     // server counts this worker busy until then); a worker still above it says so and ends, and
@@ -76,6 +74,8 @@ int main(int argc, char** argv) {
       release_free_memory();
       answer.meta.recycle = resident_bytes() > memory_limit_bytes;
     }
+    answer.meta.worker_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - received).count();
     if (armplan::server::send_answer(kChannelFd, armplan::api::worker_answer_meta_text(answer.meta), answer.body) !=
         FrameStatus::ok)
       return 0;

@@ -116,10 +116,12 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
   if (stopping_) return Admission::stopped;
   // Waiting jobs beyond the capacity are refused at once: the queue never grows without bound.
   if (job->heavy) {
-    // Idle workers that take heavy jobs and that no light job waiting will take first.
-    int idle = 0;
-    for (const auto& slot : slots_) idle += !slot->reserved && !slot->planning;
-    idle = std::max(0, idle - static_cast<int>(light_queue_.size()));
+    // Idle workers that take heavy jobs and that no light job waiting will take first (the idle
+    // reserved workers take light jobs before they do).
+    int idle = 0, idle_reserved = 0;
+    for (const auto& slot : slots_) (slot->reserved ? idle_reserved : idle) += !slot->planning;
+    const int light_left = std::max(0, static_cast<int>(light_queue_.size()) - idle_reserved);
+    idle = std::max(0, idle - light_left);
     if (static_cast<int>(heavy_queue_.size()) >= config_.heavy_queue_capacity + idle) return Admission::heavy_queue_full;
     heavy_queue_.push_back(job);
   } else {
@@ -133,9 +135,16 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
 }
 
 std::deque<std::shared_ptr<PlanJob>>* WorkerPool::next_queue_for(const Slot& slot) {
+  if (slot.reserved) return light_queue_.empty() ? nullptr : &light_queue_;
+  // A worker that takes heavy jobs leaves the light ones to idle reserved workers when they can take
+  // them all: a heavy job admitted to an idle worker must not then wait behind a light one.
+  if (!heavy_queue_.empty()) {
+    int idle_reserved = 0;
+    for (const auto& s : slots_) idle_reserved += s->reserved && !s->planning;
+    if (static_cast<int>(light_queue_.size()) <= idle_reserved) return &heavy_queue_;
+  }
   if (!light_queue_.empty()) return &light_queue_;
-  if (!slot.reserved && !heavy_queue_.empty()) return &heavy_queue_;
-  return nullptr;
+  return heavy_queue_.empty() ? nullptr : &heavy_queue_;
 }
 
 JobAnswer WorkerPool::queue_timeout_answer(const PlanJob& job) const {
@@ -219,10 +228,21 @@ void WorkerPool::dispatch_loop(size_t index) {
         answer = run_on_worker(slot, *job);
       }
       answer.ready_at = Clock::now();
-      std::lock_guard<std::mutex> lock(job->mutex);
-      job->answer = std::move(answer);
-      job->state = PlanJob::State::done;
-      job->changed.notify_all();
+      const bool recycle = answer.recycle_worker;
+      {
+        std::lock_guard<std::mutex> lock(job->mutex);
+        job->answer = std::move(answer);
+        job->state = PlanJob::State::done;
+        job->changed.notify_all();
+      }
+      if (recycle) {
+        // The worker ends after that answer (its memory stayed above its limit): replaced now, after
+        // the answer is out and before the next job could find it gone. Killed rather than awaited:
+        // it has nothing left to do, and its exit must not hold this slot.
+        reap(slot, true, nullptr);
+        metrics_.count_worker_restart("recycled");
+        respawn(slot);
+      }
     }
     // Under the mutex, and notified on every path: wait_idle() tests running_ under it, so a
     // change made outside it could fall between its test and its sleep and never wake it.
@@ -322,12 +342,7 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
         a.worker_ms = m->worker_ms;
         a.exchange_ms = ms_between(sent_at, Clock::now());
         a.queue_ms = queue_ms;
-        if (m->recycle) {
-          // It ends after this answer: replaced now, before the next job finds it gone.
-          reap(slot, false, nullptr);
-          metrics_.count_worker_restart("recycled");
-          respawn(slot);
-        }
+        a.recycle_worker = m->recycle;
         if (taken) --busy_;
         return a;
       }

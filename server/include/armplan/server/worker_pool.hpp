@@ -70,6 +70,7 @@ struct JobAnswer {
   // the exchange with it (that plus the frames both ways), and when the answer was ready.
   double worker_ms = 0.0, total_ms = 0.0, exchange_ms = 0.0;
   Clock::time_point ready_at{};
+  bool recycle_worker = false;  // the worker ends after this answer (its memory stayed above its limit)
 };
 
 struct PlanJob {
