@@ -504,11 +504,19 @@ TEST(WorkerMemory, AWorkerStillAboveItsLimitIsReplaced) {
   std::vector<pid_t> pids{s.server.pool().worker_pids().at(0)};
   for (int i = 0; i < 2; ++i) {
     expect_plan_holds(example("seed-direct.json"), s.post(example("seed-direct.json")));
-    pids.push_back(s.server.pool().worker_pids().at(0));
-    EXPECT_NE(pids.back(), pids[pids.size() - 2]);
-    EXPECT_GT(pids.back(), 0);
+    // The replacement is started just after the answer is out.
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    pid_t now = s.server.pool().worker_pids().at(0);
+    while ((now <= 0 || now == pids.back()) && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      now = s.server.pool().worker_pids().at(0);
+    }
+    EXPECT_GT(now, 0);
+    EXPECT_NE(now, pids.back());
+    pids.push_back(now);
   }
-  const std::string m = metrics_with(s, {"armplan_worker_restarts_total{reason=\"recycled\"} 2"});
+  const std::string m =
+      metrics_with(s, {"armplan_worker_restarts_total{reason=\"recycled\"} 2", "armplan_workers_alive 1"});
   EXPECT_NE(m.find("armplan_worker_restarts_total{reason=\"recycled\"} 2"), std::string::npos) << m;
   EXPECT_NE(m.find("armplan_worker_restarts_total{reason=\"crashed\"} 0"), std::string::npos);
   EXPECT_NE(m.find("armplan_workers_alive 1"), std::string::npos);
