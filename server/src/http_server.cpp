@@ -34,8 +34,8 @@ constexpr int kListenBacklog = 1024;
 // plan, or a retriable 503 -- instead of being reset when the listening socket closes.
 constexpr auto kAcceptQuietPeriod = std::chrono::milliseconds(250);
 
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 double ms_between(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+double ms_since(Clock::time_point t0) { return ms_between(t0, Clock::now()); }
 
 // A caller's X-Request-Id is echoed when it is short and printable; otherwise one is made up.
 std::string request_id_for(const std::string& given) {
@@ -282,7 +282,8 @@ void PlanServer::install_routes() {
     job->body = std::move(body_text);
     job->request_id = request_id;
     job->method = method_name;
-    job->heavy = plan_work(parsed->plan) > config_.heavy_work;
+    const double work = plan_work(parsed->plan);
+    job->heavy = work > config_.heavy_work;
     job->arrival = arrival;
     job->deadline = arrival + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(limit_ms));
     const Clock::time_point validated_at = Clock::now();
@@ -302,7 +303,7 @@ void PlanServer::install_routes() {
                    "smaller (fewer steps, starts, obstacles or MPC steps)",
                    request_id, {},
                    {{"queue", heavy_queue_of(config_)}, {"workers", config_.workers - reserved_workers_of(config_)},
-                    {"lane", "heavy"}, {"work", plan_work(parsed->plan)}, {"heavy_work", config_.heavy_work}});
+                    {"lane", "heavy"}, {"work", work}, {"heavy_work", config_.heavy_work}});
       } else {
         send_error(res, api::ErrorCode::shutting_down, "the server is shutting down; retry on another replica", request_id);
       }

@@ -118,10 +118,8 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
   if (job->heavy) {
     // Idle workers that take heavy jobs and that no light job waiting will take first (the idle
     // reserved workers take light jobs before they do).
-    int idle = 0, idle_reserved = 0;
-    for (const auto& slot : slots_) (slot->reserved ? idle_reserved : idle) += !slot->planning;
-    const int light_left = std::max(0, static_cast<int>(light_queue_.size()) - idle_reserved);
-    idle = std::max(0, idle - light_left);
+    const int light_left = std::max(0, static_cast<int>(light_queue_.size()) - idle_slots(true));
+    const int idle = std::max(0, idle_slots(false) - light_left);
     if (static_cast<int>(heavy_queue_.size()) >= config_.heavy_queue_capacity + idle) return Admission::heavy_queue_full;
     heavy_queue_.push_back(job);
   } else {
@@ -134,15 +132,17 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
   return Admission::accepted;
 }
 
+int WorkerPool::idle_slots(bool reserved) const {
+  int idle = 0;
+  for (const auto& slot : slots_) idle += slot->reserved == reserved && !slot->planning;
+  return idle;
+}
+
 std::deque<std::shared_ptr<PlanJob>>* WorkerPool::next_queue_for(const Slot& slot) {
   if (slot.reserved) return light_queue_.empty() ? nullptr : &light_queue_;
   // A worker that takes heavy jobs leaves the light ones to idle reserved workers when they can take
   // them all: a heavy job admitted to an idle worker must not then wait behind a light one.
-  if (!heavy_queue_.empty()) {
-    int idle_reserved = 0;
-    for (const auto& s : slots_) idle_reserved += s->reserved && !s->planning;
-    if (static_cast<int>(light_queue_.size()) <= idle_reserved) return &heavy_queue_;
-  }
+  if (!heavy_queue_.empty() && static_cast<int>(light_queue_.size()) <= idle_slots(true)) return &heavy_queue_;
   if (!light_queue_.empty()) return &light_queue_;
   return heavy_queue_.empty() ? nullptr : &heavy_queue_;
 }

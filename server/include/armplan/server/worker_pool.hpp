@@ -131,6 +131,7 @@ class WorkerPool {
   };
   // The queue this slot takes its next job from, or null; under mutex_.
   std::deque<std::shared_ptr<PlanJob>>* next_queue_for(const Slot& slot);
+  int idle_slots(bool reserved) const;  // slots (reserved or not) holding no job; under mutex_
   JobAnswer queue_timeout_answer(const PlanJob& job) const;
   bool spawn(Slot& slot, std::string& error);
   void reap(Slot& slot, bool kill_first, std::string* how);
