@@ -85,6 +85,18 @@ paths:
               full-request:
                 summary: Every commonly used field spelled out with its default
                 externalValue: examples/full-request.json
+              panda-direct:
+                summary: A 7-joint Franka Panda among a table, a sphere and a box (direct)
+                externalValue: examples/panda-direct.json
+              ur5e-mpc:
+                summary: A 6-joint UR5e over a table, around a sphere (MPC)
+                externalValue: examples/ur5e-mpc.json
+              puma560-6-direct:
+                summary: The seed's scene with the full 6-joint PUMA 560
+                externalValue: examples/puma560-6-direct.json
+              urdf-panda-direct:
+                summary: The Panda example with the arm given as URDF (solver/urdf/panda.urdf)
+                externalValue: examples/urdf-panda-direct.json
       responses:
         '200':
           description: A plan (status optimal or acceptable for direct, reached or step_limit for mpc).
@@ -559,6 +571,24 @@ components:
           type: number
           minimum: 0
           maximum: 100
+    LinkSphere:
+      description: |
+        A sphere rigidly attached to a URDF arm's link, its centre given in the link's frame. Given for a
+        link, such spheres replace that link's URDF collision geometry (and make a mesh acceptable).
+      type: object
+      additionalProperties: false
+      required: [link, center, radius]
+      properties:
+        link:
+          type: string
+        center:
+          description: m, in the link's frame.
+          $ref: '#/components/schemas/Vector3'
+        radius:
+          description: m; 0 is a point.
+          type: number
+          minimum: 0
+          maximum: 100
     CollisionSettings:
       description: |
         What stays clear of the obstacles, and when. The seed's formulation is
@@ -591,12 +621,16 @@ components:
           maximum: 64
     Arm:
       description: |
-        A preset (default puma560), optionally with overrides, or a general chain of elementary
-        transforms (preset absent or "custom"). With `chain`, joint_min and joint_max are required,
+        A preset (default puma560: the seed's three joints; puma560_6, ur5e and panda: six- and
+        seven-joint arms whose end effector is the flange), optionally with overrides; a general chain
+        of elementary transforms (preset absent or "custom"); or a URDF robot (`urdf`, preset absent or
+        "urdf") planned from base_link to tip_link. With `chain`, joint_min and joint_max are required,
         link_lengths is refused and the velocity limits default to -1 and 1 rad/s; otherwise every
-        limit defaults to the preset's. Each limit vector has n items. collision_spheres are the arm's
-        bodies for `collision.model` arm: a preset has its own (GET /v1/presets lists them; puma560's
-        follow link_lengths), which collision_spheres replaces; a chain has none unless it gives them.
+        limit defaults to the preset's or the URDF's. Each limit vector has n items. collision_spheres
+        are the arm's bodies for `collision.model` arm: a preset has its own (GET /v1/presets lists
+        them; puma560's follow link_lengths), which collision_spheres replaces; a chain has none unless
+        it gives them; a URDF arm's come from its links' collision geometry, and collision_spheres
+        (naming links) replace a link's.
       type: object
       additionalProperties: false
       default: {preset: puma560}
@@ -604,7 +638,7 @@ components:
         preset:
           description: A preset name (the service lists them in details.allowed when refusing one), or custom.
           type: string
-          enum: [puma560, custom]
+          enum: [puma560, puma560_6, ur5e, panda, custom, urdf]
           default: puma560
         link_lengths:
           description: The six lengths L1..L6 of the puma560 chain (m); only with the puma560 preset.
@@ -649,12 +683,34 @@ components:
             $ref: '#/components/schemas/ElementaryTransform'
         collision_spheres:
           description: |
-            The arm's bodies as spheres on the chain's frames (replacing a preset's own). Required, and not
-            empty, when collision.model is arm and there are obstacles (a chain has no default).
+            The arm's bodies as spheres on the chain's frames (replacing a preset's own), or with `urdf`
+            on its links (replacing those links' URDF geometry). Required, and not empty, when
+            collision.model is arm and there are obstacles and the arm has none (a chain has no default).
           type: array
           maxItems: 64
           items:
-            $ref: '#/components/schemas/CollisionSphere'
+            oneOf:
+              - $ref: '#/components/schemas/CollisionSphere'
+              - $ref: '#/components/schemas/LinkSphere'
+        urdf:
+          description: |
+            A URDF robot, as its XML text (at most 512 KiB), parsed with urdfdom. Revolute and continuous
+            joints between base_link and tip_link are the arm's joints, in chain order; fixed joints fold
+            in; prismatic, floating, planar and mimic joints are refused. A continuous joint without
+            limits gets +-2 pi rad and 1 rad/s. Collision geometry of the links that move becomes
+            spheres: spheres as written, cylinders and boxes covered conservatively; a mesh is refused
+            unless collision_spheres name its link. A refusal names the URDF element in details.element.
+          type: string
+          maxLength: 524288
+        base_link:
+          description: With urdf, the link the chain starts from (its frame is the base frame).
+          type: string
+        tip_link:
+          description: With urdf, the link whose frame (moved by tool_offset) is the end effector.
+          type: string
+        tool_offset:
+          description: With urdf, the end-effector point in tip_link's frame (m); default [0, 0, 0].
+          $ref: '#/components/schemas/Vector3'
       dependentSchemas:
         chain:
           required: [joint_min, joint_max]
@@ -662,14 +718,51 @@ components:
             preset:
               const: custom
           not:
-            required: [link_lengths]
-      if:
-        required: [preset]
-        properties:
-          preset:
-            const: custom
-      then:
-        required: [chain]
+            anyOf:
+              - required: [link_lengths]
+              - required: [urdf]
+        urdf:
+          required: [base_link, tip_link]
+          properties:
+            preset:
+              const: urdf
+          not:
+            anyOf:
+              - required: [link_lengths]
+              - required: [chain]
+        base_link:
+          required: [urdf]
+        tip_link:
+          required: [urdf]
+        tool_offset:
+          required: [urdf]
+      allOf:
+        - if:
+            required: [preset]
+            properties:
+              preset:
+                const: custom
+          then:
+            required: [chain]
+        - if:
+            required: [preset]
+            properties:
+              preset:
+                const: urdf
+          then:
+            required: [urdf]
+        - if:
+            required: [urdf]
+          then:
+            properties:
+              collision_spheres:
+                items:
+                  $ref: '#/components/schemas/LinkSphere'
+          else:
+            properties:
+              collision_spheres:
+                items:
+                  $ref: '#/components/schemas/CollisionSphere'
     ElementaryTransform:
       oneOf:
         - $ref: '#/components/schemas/Translation'

@@ -26,7 +26,7 @@ FROM debian:12 AS build
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       build-essential cmake pkg-config \
-      coinor-libipopt-dev liblapack-dev libblas-dev \
+      coinor-libipopt-dev liblapack-dev libblas-dev liburdfdom-dev libtinyxml-dev \
       libeigen3-dev nlohmann-json3-dev libspdlog-dev libcpp-httplib-dev libtcmalloc-minimal4 \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
@@ -43,6 +43,7 @@ RUN cmake --preset release -DARMPLAN_BUILD_TESTS=OFF -DARMPLAN_BUILD_BENCH=OFF \
 FROM debian:12-slim
 # Runtime libraries, by what the binaries link (NEEDED): armplan-server libcpp-httplib.so.0.11,
 # libspdlog.so.1.10, libfmt.so.9; armplan-worker libipopt.so.1 (which brings MUMPS, BLAS, LAPACK);
+# URDF arms liburdfdom_model.so.3.0, libconsole_bridge.so.1.0, libtinyxml.so.2.6.2;
 # the planning executables libtcmalloc_minimal.so.4 (the top-level CMakeLists.txt says why);
 # all libstdc++.so.6 (libc6 and libgcc-s1 are in every Debian root); libhsl.so needs only those.
 # curl: the HEALTHCHECK below. The user has a fixed numeric id so that Kubernetes' runAsNonRoot can
@@ -50,7 +51,8 @@ FROM debian:12-slim
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       coinor-libipopt1v5 libcpp-httplib0.11 libspdlog1.10 libfmt9 libstdc++6 libtcmalloc-minimal4 \
-      curl \
+      liburdfdom-model3.0 liburdfdom-world3.0 liburdfdom-sensor3.0 liburdfdom-model-state3.0 \
+      libconsole-bridge1.0 libtinyxml2.6.2v5 curl \
  && rm -rf /var/lib/apt/lists/* \
  && groupadd --system --gid 10001 armplan \
  && useradd --system --uid 10001 --gid 10001 --no-create-home --home-dir /nonexistent \

@@ -1,6 +1,9 @@
 add_library(armplan_solver STATIC
   src/kinematics.cpp
   src/arm.cpp
+  src/chain_builder.cpp
+  src/arm_presets.cpp
+  src/urdf_arm.cpp
   src/collision.cpp
   src/clearance_rows.cpp
   src/problem.cpp
@@ -13,7 +16,7 @@ add_library(armplan_solver STATIC
   src/linear_solver.cpp
   src/heap.cpp)
 target_include_directories(armplan_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(armplan_solver PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT)
+target_link_libraries(armplan_solver PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT PkgConfig::URDFDOM)
 target_compile_features(armplan_solver PUBLIC cxx_std_17)
 armplan_warnings(armplan_solver)
 

@@ -9,6 +9,7 @@
 #include "armplan/api/limits.hpp"
 #include "armplan/api/response.hpp"
 #include "armplan/solver/collision.hpp"
+#include "armplan/solver/urdf.hpp"
 #include "arm_json.hpp"
 #include "json_read.hpp"
 
@@ -125,7 +126,75 @@ json parse_document(std::string_view body) {
 std::vector<std::string> known_presets() {
   std::vector<std::string> names = arm_preset_names();
   names.emplace_back("custom");
+  names.emplace_back("urdf");
   return names;
+}
+
+// Where the URDF reader's complaint belongs in the request.
+std::string urdf_field(const std::string& element) {
+  if (element == "base_link" || element == "tip_link") return "/arm/" + element;
+  if (element == "link_spheres") return "/arm/collision_spheres";
+  return "/arm/urdf";
+}
+
+// arm.urdf with base_link, tip_link, tool_offset and collision_spheres that name links.
+Arm read_urdf_arm(const json& value) {
+  UrdfChainSpec spec;
+  const json& urdf = required_member(value, "/arm", "urdf");
+  if (!urdf.is_string()) fail("/arm/urdf", "type", std::string("must be a string (the URDF XML), got ") + type_name(urdf));
+  if (urdf.get_ref<const std::string&>().size() > lim::kMaxUrdfBytes) {
+    fail("/arm/urdf", "maxLength",
+         "is " + std::to_string(urdf.get_ref<const std::string&>().size()) + " bytes, more than the " +
+             std::to_string(lim::kMaxUrdfBytes) + " accepted",
+         {{"limit", lim::kMaxUrdfBytes}});
+  }
+  spec.xml = urdf.get<std::string>();
+  spec.base_link = read_string(required_member(value, "/arm", "base_link"), "/arm/base_link");
+  spec.tip_link = read_string(required_member(value, "/arm", "tip_link"), "/arm/tip_link");
+  if (const json* v = find_member(value, "tool_offset")) {
+    const std::vector<double> t = read_numbers(*v, "/arm/tool_offset", 3, kLength);
+    spec.tool_offset_m = Eigen::Vector3d(t[0], t[1], t[2]);
+  }
+  if (const json* v = find_member(value, "collision_spheres")) {
+    require_items(*v, "/arm/collision_spheres", 0, lim::kMaxCollisionSpheres);
+    for (std::size_t i = 0; i < v->size(); ++i) {
+      const std::string p = child("/arm/collision_spheres", i);
+      const json& item = (*v)[i];
+      require_object(item, p);
+      if (find_member(item, "frame") != nullptr) {
+        fail(child(p, "frame"), "link, not frame",
+             "is not allowed with /arm/urdf: a URDF arm's collision spheres name their link (\"link\"), whose "
+             "URDF collision geometry they replace");
+      }
+      expect_object(item, p, {"link", "center", "radius"});
+      LinkSphere s;
+      s.link = read_string(required_member(item, p, "link"), child(p, "link"));
+      const std::vector<double> c = read_numbers(required_member(item, p, "center"), child(p, "center"), 3, kLength);
+      s.center_m = Eigen::Vector3d(c[0], c[1], c[2]);
+      s.radius_m = read_number(required_member(item, p, "radius"), child(p, "radius"), closed(0.0, lim::kMaxRadiusM));
+      spec.link_spheres.push_back(std::move(s));
+    }
+  }
+  UrdfArm got = arm_from_urdf(spec);
+  if (!got.arm) {
+    fail(urdf_field(got.element), "urdf", got.element.rfind("joint", 0) == 0 || got.element.rfind("link", 0) == 0
+                                              ? got.element + " " + got.message
+                                              : got.message,
+         {{"element", got.element}});
+  }
+  if (got.arm->chain.transforms.size() > lim::kMaxChainTransforms) {
+    fail("/arm/urdf", "maxItems",
+         "makes a chain of " + std::to_string(got.arm->chain.transforms.size()) + " elementary transforms, more than " +
+             std::to_string(lim::kMaxChainTransforms),
+         {{"limit", lim::kMaxChainTransforms}});
+  }
+  if (got.arm->collision_spheres.size() > lim::kMaxCollisionSpheres) {
+    fail("/arm/urdf", "maxItems",
+         "its collision geometry makes " + std::to_string(got.arm->collision_spheres.size()) + " spheres, more than " +
+             std::to_string(lim::kMaxCollisionSpheres) + ": give collision spheres for the largest links",
+         {{"limit", lim::kMaxCollisionSpheres}});
+  }
+  return std::move(*got.arm);
 }
 
 Arm read_arm(const json* value) {
@@ -133,17 +202,33 @@ Arm read_arm(const json* value) {
   const std::string ptr = "/arm";
   expect_object(*value, ptr,
                 {"preset", "link_lengths", "joint_min", "joint_max", "velocity_min", "velocity_max", "chain",
-                 "collision_spheres"});
+                 "collision_spheres", "urdf", "base_link", "tip_link", "tool_offset"});
   const json* chain = find_member(*value, "chain");
+  const json* urdf = find_member(*value, "urdf");
   const json* link_lengths = find_member(*value, "link_lengths");
   const json* preset_value = find_member(*value, "preset");
   const std::vector<std::string> presets = known_presets();
   const std::string preset = preset_value != nullptr ? presets[read_enum(*preset_value, "/arm/preset", presets)]
+                             : urdf != nullptr      ? "urdf"
                              : chain != nullptr     ? "custom"
                                                     : "puma560";
+  if (urdf == nullptr) {
+    for (const char* key : {"base_link", "tip_link", "tool_offset"}) {
+      if (find_member(*value, key) != nullptr) fail(child(ptr, key), "urdf only", "applies only together with /arm/urdf");
+    }
+  }
 
   Arm arm;
-  if (chain != nullptr) {
+  if (urdf != nullptr) {
+    if (preset != "urdf") {
+      fail("/arm/preset", "enum", "must be absent or \"urdf\" together with /arm/urdf", {{"allowed", {"urdf"}}});
+    }
+    if (chain != nullptr) fail("/arm/chain", "not with urdf", "is not allowed together with /arm/urdf");
+    if (link_lengths != nullptr) fail("/arm/link_lengths", "not with urdf", "is not allowed together with /arm/urdf");
+    arm = read_urdf_arm(*value);
+  } else if (preset == "urdf") {
+    fail("/arm/urdf", "required", "is required when /arm/preset is \"urdf\"");
+  } else if (chain != nullptr) {
     if (preset != "custom") {
       fail("/arm/preset", "enum", "must be absent or \"custom\" together with /arm/chain", {{"allowed", {"custom"}}});
     }
@@ -188,7 +273,7 @@ Arm read_arm(const json* value) {
     }
   }
   // A chain has no spheres unless it gives them; given to a preset, they replace the preset's.
-  if (const json* v = find_member(*value, "collision_spheres")) {
+  if (const json* v = find_member(*value, "collision_spheres"); v != nullptr && urdf == nullptr) {
     arm.collision_spheres = read_collision_spheres(*v, "/arm/collision_spheres", arm.chain.transforms.size());
   }
   if (const std::string why = validate_arm(arm); !why.empty()) fail(ptr, "arm", why);

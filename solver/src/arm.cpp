@@ -109,10 +109,13 @@ Arm puma560_arm(const std::array<double, 6>& link_lengths_m) {
   return arm;
 }
 
-std::vector<std::string> arm_preset_names() { return {"puma560"}; }
+std::vector<std::string> arm_preset_names() { return {"puma560", "puma560_6", "ur5e", "panda"}; }
 
 std::optional<Arm> arm_preset(const std::string& name) {
   if (name == "puma560") return puma560_arm();
+  if (name == "puma560_6") return puma560_6_arm();
+  if (name == "ur5e") return ur5e_arm();
+  if (name == "panda") return panda_arm();
   return std::nullopt;
 }
 

@@ -305,7 +305,14 @@ def main():
     # Real responses: the examples, and the members of issue 12 (obstacle kinds, the seed's formulation,
     # a chain with its own collision spheres).
     planned = [(name, json.load(open(os.path.join(source, "examples", name))))
-               for name in ["seed-direct.json", "seed-mpc.json", "full-request.json"]]
+               for name in ["seed-direct.json", "seed-mpc.json", "full-request.json", "panda-direct.json",
+                            "puma560-6-direct.json", "urdf-panda-direct.json", "ur5e-mpc.json"]]
+    # The 6- and 7-joint arms in the other method too (issue 14).
+    panda_mpc = dict(json.load(open(os.path.join(source, "examples", "panda-direct.json"))), method="mpc")
+    planned.append(("panda-direct.json as mpc", panda_mpc))
+    if os.environ.get("ARMPLAN_TEST_SANITIZED"):
+        # The UR5e's 31 spheres make its plan ~1 s in a release build: too slow under the sanitizers.
+        planned = [(n, r) for n, r in planned if not n.startswith("ur5e")]
     planned += [(name, req) for name, req in collision_scenarios(source)]
     verifier = plan_verifier(source)
     for name, req in planned:

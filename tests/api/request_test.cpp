@@ -2,7 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <functional>
+#include <sstream>
+
 #include "armplan/api/api.hpp"
+#include "armplan/solver/kinematics.hpp"
 #include "test_util.hpp"
 
 namespace armplan::api::test {
@@ -271,7 +276,87 @@ TEST(Request, UnknownPresetListsThePresets) {
   EXPECT_EQ(e.field, "/arm/preset");
   std::vector<std::string> allowed = arm_preset_names();
   allowed.emplace_back("custom");
+  allowed.emplace_back("urdf");
   EXPECT_EQ(e.details.at("allowed"), json(allowed));
+}
+
+// ------------------------------------------------------------------ URDF arms (issue #14)
+
+std::string panda_urdf() {
+  std::ifstream in(std::string(ARMPLAN_SOURCE_DIR) + "/solver/urdf/panda.urdf");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+json panda_urdf_request() {
+  return {{"method", "direct"},
+          {"arm", {{"urdf", panda_urdf()}, {"base_link", "panda_link0"}, {"tip_link", "panda_flange"}}},
+          {"start", {0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785}},
+          {"target", {0.45, 0.35, 0.35}}};
+}
+
+TEST(Request, UrdfArmReadsTheChainBetweenItsLinks) {
+  const PlanRequest r = parse_ok(panda_urdf_request().dump());
+  const Arm& arm = r.problem.arm;
+  EXPECT_EQ(arm.name, "urdf");
+  EXPECT_EQ(arm.joint_count(), 7);
+  EXPECT_EQ(arm.collision_spheres.size(), panda_arm().collision_spheres.size());
+  EXPECT_EQ(arm.joint_max_rad, panda_arm().joint_max_rad);
+  // Overrides apply to the URDF's limits as to a preset's; a tool offset moves the end effector.
+  json j = panda_urdf_request();
+  j["arm"]["velocity_max"] = {1, 1, 1, 1, 1, 1, 1};
+  j["arm"]["tool_offset"] = {0, 0, 0.1};
+  const PlanRequest o = parse_ok(j.dump());
+  EXPECT_EQ(o.problem.arm.velocity_max_rad_s, std::vector<double>(7, 1.0));
+  const JointVector q = Eigen::Map<const Eigen::VectorXd>(o.problem.start_rad.data(), 7);
+  EXPECT_NEAR((end_effector_position(o.problem.arm.chain, q) - end_effector_position(arm.chain, q)).norm(), 0.1, 1e-12);
+}
+
+TEST(Request, UrdfRefusalsNameTheMemberAndTheElement) {
+  struct Case {
+    const char* name;
+    std::function<void(json&)> edit;
+    std::string field, rule, says;
+  };
+  const std::vector<Case> cases = {
+      {"not a string", [](json& j) { j["arm"]["urdf"] = 5; }, "/arm/urdf", "type", "string"},
+      {"too large", [](json& j) { j["arm"]["urdf"] = std::string(600 * 1024, ' '); }, "/arm/urdf", "maxLength", "bytes"},
+      {"malformed", [](json& j) { j["arm"]["urdf"] = "<robot"; }, "/arm/urdf", "urdf", "parser"},
+      {"no base_link", [](json& j) { j["arm"].erase("base_link"); }, "/arm/base_link", "required", ""},
+      {"unknown base_link", [](json& j) { j["arm"]["base_link"] = "table"; }, "/arm/base_link", "urdf", "table"},
+      {"tip above base", [](json& j) { j["arm"]["base_link"] = "panda_link5"; j["arm"]["tip_link"] = "panda_link2"; },
+       "/arm/tip_link", "urdf", "not below"},
+      {"prismatic",
+       [](json& j) {
+         std::string x = j["arm"]["urdf"];
+         const std::string from = "name=\"panda_joint3\" type=\"revolute\"";
+         x.replace(x.find(from), from.size(), "name=\"panda_joint3\" type=\"prismatic\"");
+         j["arm"]["urdf"] = x;
+       },
+       "/arm/urdf", "urdf", "joint \"panda_joint3\" is prismatic"},
+      {"spheres by frame", [](json& j) { j["arm"]["collision_spheres"] = {{{"frame", 2}, {"center", {0, 0, 0}}, {"radius", 0.1}}}; },
+       "/arm/collision_spheres/0/frame", "link, not frame", "link"},
+      {"spheres off the chain", [](json& j) { j["arm"]["collision_spheres"] = {{{"link", "gripper"}, {"center", {0, 0, 0}}, {"radius", 0.1}}}; },
+       "/arm/collision_spheres", "urdf", "gripper"},
+      {"with a chain", [](json& j) { j["arm"]["chain"] = json::array({{{"type", "translation"}, {"axis", "z"}, {"value", 1}}}); },
+       "/arm/chain", "not with urdf", ""},
+      {"other preset", [](json& j) { j["arm"]["preset"] = "panda"; }, "/arm/preset", "enum", "urdf"},
+      {"link names without urdf", [](json& j) { j["arm"].erase("urdf"); }, "/arm/base_link", "urdf only", ""},
+      {"urdf preset without urdf", [](json& j) { j["arm"] = {{"preset", "urdf"}}; }, "/arm/urdf", "required", ""},
+      {"start of the wrong size", [](json& j) { j["start"] = {0, 0, 0}; }, "/start", "", ""},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    json j = panda_urdf_request();
+    c.edit(j);
+    const ApiError e = parse_error(j.dump());
+    EXPECT_EQ(e.field, c.field) << e.message;
+    if (!c.rule.empty()) {
+      EXPECT_EQ(e.details.value("rule", ""), c.rule) << e.message;
+    }
+    EXPECT_NE(e.message.find(c.says), std::string::npos) << e.message;
+  }
 }
 
 TEST(Request, EveryPresetParsesWithItsOwnSize) {

@@ -66,6 +66,16 @@ void spheres_on_link(Arm& arm, int frame, double radius) {
   }
 }
 
+JointVector random_configuration(const Arm& arm, std::mt19937_64& rng) {
+  JointVector q(arm.joint_count());
+  for (int j = 0; j < q.size(); ++j) {
+    std::uniform_real_distribution<double> d(arm.joint_min_rad[static_cast<size_t>(j)],
+                                             arm.joint_max_rad[static_cast<size_t>(j)]);
+    q[j] = d(rng);
+  }
+  return q;
+}
+
 Arm planar_two_link_arm() {
   KinematicChain c;
   c.joint_count = 2;

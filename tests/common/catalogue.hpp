@@ -48,6 +48,9 @@ struct RandomShape {
 };
 PlanRequest random_puma_request(std::mt19937_64& rng, Method method, RandomShape shape = {});
 
+// A configuration drawn uniformly within the arm's joint limits.
+JointVector random_configuration(const Arm& arm, std::mt19937_64& rng);
+
 // A planar arm of two links in the x-z plane (joints about y), for chains other than the preset.
 Arm planar_two_link_arm();
 // A 7-joint chain with alternating axes, to exercise the largest joint count.

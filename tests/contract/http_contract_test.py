@@ -326,7 +326,7 @@ def check_static(doc, source, server):
     presets = conforms(doc, "GET /v1/presets", "/v1/presets", "GET", request(server.port, "GET", "/v1/presets"), status=200)
     names = [p["name"] for p in (presets or {}).get("presets", [])]
     enum = doc["components"]["schemas"]["Arm"]["properties"]["preset"]["enum"]
-    check(names and names == [n for n in enum if n != "custom"], f"presets {names} are Arm.preset's enum but custom")
+    check(names and names == [n for n in enum if n not in ("custom", "urdf")], f"presets {names} are Arm.preset's enum but custom and urdf")
     # A GET with a body over the limit is refused before routing: the operations' `default`.
     r = request(server.port, "GET", "/v1/presets", b" " * (MAX_BODY + 1))
     conforms(doc, "GET /v1/presets with a large body", "/v1/presets", "GET", r, status=413, code="body_too_large")

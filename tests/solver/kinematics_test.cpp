@@ -15,17 +15,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 std::vector<Arm> arms_under_test() {
   return {puma560_arm(), testing::planar_two_link_arm(), testing::seven_joint_arm(),
-          puma560_arm({0.5, 0.1, 0.3, 0.05, 0.02, 0.25})};
-}
-
-JointVector random_configuration(const Arm& arm, std::mt19937_64& rng) {
-  JointVector q(arm.joint_count());
-  for (int j = 0; j < q.size(); ++j) {
-    std::uniform_real_distribution<double> d(arm.joint_min_rad[static_cast<size_t>(j)],
-                                             arm.joint_max_rad[static_cast<size_t>(j)]);
-    q[j] = d(rng);
-  }
-  return q;
+          puma560_arm({0.5, 0.1, 0.3, 0.05, 0.02, 0.25}), puma560_6_arm(), ur5e_arm(), panda_arm()};
 }
 
 TEST(Kinematics, SeedStartMatchesTheIssue) {
@@ -51,7 +41,7 @@ TEST(Kinematics, AgreesWithHomogeneousProduct) {
   std::mt19937_64 rng(7);
   for (const Arm& arm : arms_under_test()) {
     for (int trial = 0; trial < 50; ++trial) {
-      const JointVector q = random_configuration(arm, rng);
+      const JointVector q = testing::random_configuration(arm, rng);
       const std::vector<double> qv(q.data(), q.data() + q.size());
       EXPECT_LT((end_effector_position(arm.chain, q) - testing::reference_position(arm.chain, qv)).norm(), 1e-14);
     }
@@ -63,7 +53,7 @@ TEST(Kinematics, JacobianMatchesCentralDifferences) {
   const double h = 1e-6;
   for (const Arm& arm : arms_under_test()) {
     for (int trial = 0; trial < 50; ++trial) {
-      const JointVector q = random_configuration(arm, rng);
+      const JointVector q = testing::random_configuration(arm, rng);
       const KinematicsWithDerivatives kin = end_effector_derivatives(arm.chain, q);
       EXPECT_LT((kin.position - end_effector_position(arm.chain, q)).norm(), 1e-15);
       for (int j = 0; j < q.size(); ++j) {
@@ -82,7 +72,7 @@ TEST(Kinematics, HessiansMatchCentralDifferencesOfTheJacobian) {
   const double h = 1e-6;
   for (const Arm& arm : arms_under_test()) {
     for (int trial = 0; trial < 30; ++trial) {
-      const JointVector q = random_configuration(arm, rng);
+      const JointVector q = testing::random_configuration(arm, rng);
       const auto hess = end_effector_hessians(arm.chain, q);
       const Eigen::Vector3d w(0.3, -1.2, 0.7);
       const JointMatrix contracted = end_effector_hessian_contracted(arm.chain, q, w);

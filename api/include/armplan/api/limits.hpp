@@ -23,7 +23,8 @@ inline constexpr std::size_t kPuma560LinkCount = 6;
 inline constexpr double kMaxAngleRad = 100.0;        // |start|, |joint limits|, |chain offsets|
 inline constexpr double kMaxVelocityRadS = 100.0;    // |velocity limits|
 inline constexpr double kMaxLengthM = 100.0;         // |coordinates|, |link lengths|, |chain translations|
-inline constexpr std::size_t kMaxCollisionSpheres = 64;  // arm.collision_spheres items; radius in [0, kMaxRadiusM]
+inline constexpr std::size_t kMaxCollisionSpheres = 64;
+inline constexpr std::size_t kMaxUrdfBytes = 512 * 1024;  // arm.urdf, within the body's 1 MiB  // arm.collision_spheres items; radius in [0, kMaxRadiusM]
 
 // Scene.
 inline constexpr std::size_t kMaxObstacles = 100;

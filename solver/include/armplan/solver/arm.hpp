@@ -35,6 +35,14 @@ KinematicChain puma560_chain(const std::array<double, 6>& link_lengths_m = kPuma
 // Limits: q1 in [-160, 160] deg, q2, q3 in [-135, 135] deg; velocities +-1 rad/s.
 Arm puma560_arm(const std::array<double, 6>& link_lengths_m = kPuma560LinkLengthsM);
 
+// The 6- and 7-joint presets (solver/src/arm_presets.cpp cites each one's parameters and limits):
+// the full PUMA 560 (the seed's three joints, then a spherical wrist and the flange), Universal
+// Robots' UR5e and Franka Emika's Panda, each with a sphere model of its links. Their end-effector
+// frame is the flange.
+Arm puma560_6_arm();
+Arm ur5e_arm();
+Arm panda_arm();
+
 // Names of the presets that arm_preset() knows.
 std::vector<std::string> arm_preset_names();
 std::optional<Arm> arm_preset(const std::string& name);

@@ -60,6 +60,30 @@ JointMatrix end_effector_hessian_contracted(const KinematicChain& chain, const J
 std::array<JointMatrix, 3> end_effector_hessians(const KinematicChain& chain, const JointVector& q);
 
 // ---------------------------------------------------------------------------------------------
+// Building chains from rigid transforms and joint axes (URDF joints, DH tables) with elementary
+// transforms only, so that every chain stays in the one form the derivatives above (and any
+// independent checker of an echoed chain) understand. Each appends to `chain` in its current frame.
+
+// T(v_m): a translation along x, y and z, in that order (zero components leave no transform).
+void append_translation(KinematicChain& chain, const Eigen::Vector3d& v_m);
+// A constant rotation `r` (orthonormal, det +1) as Rz(yaw) Ry(pitch) Rx(roll), angles of magnitude
+// below 1e-14 rad left out.
+void append_rotation(KinematicChain& chain, const Eigen::Matrix3d& r);
+// A rotation by q[joint] about `axis` (any non-zero vector; its direction is used): about +-x, +-y
+// or +-z (within 1e-12) one elementary rotation with sign +-1; otherwise that rotation about z
+// between the constant rotation taking z to the axis and its inverse, so that the frame after it is
+// the frame before it turned by q about the axis. Precondition: 0 <= joint < kMaxJoints;
+// chain.joint_count is raised to joint + 1 when smaller.
+void append_joint_rotation(KinematicChain& chain, const Eigen::Vector3d& axis, int joint);
+
+// The pose of frame `frame` (0 the base ... transforms.size()) at q: rotation and origin.
+struct FramePose {
+  Eigen::Matrix3d rotation;
+  Eigen::Vector3d origin_m;
+};
+FramePose frame_pose(const KinematicChain& chain, const JointVector& q, int frame);
+
+// ---------------------------------------------------------------------------------------------
 // Points attached to frames. Frame f is the product of the chain's first f transforms (0 the base,
 // transforms.size() the end-effector frame). One walk of the chain at q serves every point.
 
