@@ -94,6 +94,9 @@ paths:
               puma560-6-direct:
                 summary: The seed's scene with the full 6-joint PUMA 560
                 externalValue: examples/puma560-6-direct.json
+              panda-pose-mpc:
+                summary: A pose target (position and orientation) for the Panda, by MPC
+                externalValue: examples/panda-pose-mpc.json
               urdf-panda-direct:
                 summary: The Panda example with the arm given as URDF (solver/urdf/panda.urdf)
                 externalValue: examples/urdf-panda-direct.json
@@ -404,6 +407,20 @@ components:
         target:
           description: Target position of the end effector (m). Must lie outside every obstacle.
           $ref: '#/components/schemas/Vector3'
+        target_orientation:
+          description: |
+            A pose target: the end-effector frame's orientation in the base frame, a unit quaternion
+            [w, x, y, z] (norm 1 within 1e-6, rule unit). Every stage cost and the terminal cost add the
+            orientation cost 3 - tr(R_t' R) = 2 (1 - cos theta) weighted by weights.orientation (times dt)
+            and weights.orientation_terminal; MPC stops only once theta < mpc.stop_angle as well. Absent:
+            position only.
+          type: array
+          minItems: 4
+          maxItems: 4
+          items:
+            type: number
+            minimum: -1.000001
+            maximum: 1.000001
         obstacles:
           description: |
             Solid spheres, boxes and half-spaces that the bodies of `collision.model` keep out of (along the
@@ -827,6 +844,14 @@ components:
         Q_terminal:
           $ref: '#/components/schemas/Weight3'
           default: [10, 10, 10]
+        orientation:
+          description: With target_orientation, on every stage's orientation cost (times dt, as Q).
+          $ref: '#/components/schemas/Weight'
+          default: 1
+        orientation_terminal:
+          description: With target_orientation, on the terminal state's orientation cost (direct; mpc times terminal_weight).
+          $ref: '#/components/schemas/Weight'
+          default: 10
     Weight:
       type: number
       minimum: 0
@@ -863,6 +888,12 @@ components:
           exclusiveMinimum: 0
           maximum: 10
           default: 0.001
+        stop_angle:
+          description: rad; with target_orientation, stop only once the orientation error is below this too.
+          type: number
+          exclusiveMinimum: 0
+          maximum: 3.141592653589793
+          default: 0.01
         max_steps:
           description: At most this many applied controls.
           type: integer
@@ -940,7 +971,8 @@ components:
         A plan, as the planner makes it (the `armplan` CLI prints exactly this, without `request_id` and
         `timing.queue_ms`; the service's answer is `PlanResponse`).
         steps controls, steps + 1 states. `reached`, `solver.step_iterations` and `timing.step_solve_ms`
-        are present exactly for mpc. Every figure is recomputed from the trajectory itself.
+        are present exactly for mpc; `orientation_error` and `final_orientation_error` exactly with a
+        target_orientation. Every figure is recomputed from the trajectory itself.
       type: object
       additionalProperties: false
       required: [method, status, steps, dt, controls, joints, end_effector, distance_to_target, final_distance,
@@ -975,6 +1007,12 @@ components:
           $ref: '#/components/schemas/Numbers'
         final_distance:
           description: m
+          type: number
+        orientation_error:
+          description: With target_orientation only; steps + 1 angles (rad, in [0, pi]) between the end-effector frame and the target orientation.
+          $ref: '#/components/schemas/Numbers'
+        final_orientation_error:
+          description: With target_orientation only; the last orientation error (rad).
           type: number
         min_clearance:
           description: |

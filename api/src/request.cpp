@@ -280,14 +280,30 @@ Arm read_arm(const json* value) {
   return arm;
 }
 
+// Values within this of norm 1 are kept as given, others are scaled to norm 1: the scaled value stays
+// within it, so that parse(serialize(r)) is r again.
+constexpr double kKeptUnitNorm = 1e-12;
+
+// [w, x, y, z] with norm 1 within kUnitTolerance (rule unit), scaled to norm 1 beyond rounding.
+Eigen::Quaterniond read_unit_quaternion(const json& value, const std::string& pointer) {
+  const double bound = 1.0 + lim::kUnitTolerance;  // implied by the norm
+  const std::vector<double> q = read_numbers(value, pointer, 4, closed(-bound, bound));
+  Eigen::Quaterniond out(q[0], q[1], q[2], q[3]);
+  const double norm = out.norm();
+  if (!(std::abs(norm - 1.0) <= lim::kUnitTolerance)) {
+    fail(pointer, "unit",
+         "must be a unit quaternion [w, x, y, z] (norm 1 within " + number_text(lim::kUnitTolerance) +
+             "), got norm " + number_text(norm),
+         {{"norm", norm}, {"tolerance", lim::kUnitTolerance}});
+  }
+  if (std::abs(norm - 1.0) > kKeptUnitNorm) out.normalize();
+  return out;
+}
+
 Eigen::Vector3d read_vector3(const json& object, const std::string& pointer, std::string_view key) {
   const std::vector<double> v = read_numbers(required_member(object, pointer, key), child(pointer, key), 3, kLength);
   return {v[0], v[1], v[2]};
 }
-
-// Values within this of norm 1 are kept as given, others are scaled to norm 1: the scaled value stays
-// within it, so that parse(serialize(r)) is r again.
-constexpr double kKeptUnitNorm = 1e-12;
 
 Obstacle read_obstacle(const json& item, const std::string& p) {
   require_object(item, p);
@@ -309,20 +325,7 @@ Obstacle read_obstacle(const json& item, const std::string& p) {
       const std::vector<double> size =
           read_numbers(required_member(item, p, "size"), child(p, "size"), 3, left_open(0.0, lim::kMaxLengthM));
       o.size_m = Eigen::Vector3d(size[0], size[1], size[2]);
-      if (const json* v = find_member(item, "orientation")) {
-        const std::string q_ptr = child(p, "orientation");
-        const double bound = 1.0 + lim::kUnitTolerance;  // implied by the norm
-        const std::vector<double> q = read_numbers(*v, q_ptr, 4, closed(-bound, bound));
-        o.orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);  // w, x, y, z
-        const double norm = o.orientation.norm();
-        if (!(std::abs(norm - 1.0) <= lim::kUnitTolerance)) {
-          fail(q_ptr, "unit",
-               "must be a unit quaternion [w, x, y, z] (norm 1 within " + number_text(lim::kUnitTolerance) +
-                   "), got norm " + number_text(norm),
-               {{"norm", norm}, {"tolerance", lim::kUnitTolerance}});
-        }
-        if (std::abs(norm - 1.0) > kKeptUnitNorm) o.orientation.normalize();
-      }
+      if (const json* v = find_member(item, "orientation")) o.orientation = read_unit_quaternion(*v, child(p, "orientation"));
       break;
     }
     case Obstacle::Kind::plane: {
@@ -408,10 +411,14 @@ Weights read_weights(const json* value, std::size_t n) {
   w.R.assign(n, 1.0);  // spelled out so that an omitted R equals an explicit [1, ..., 1]
   if (value == nullptr) return w;
   const std::string ptr = "/weights";
-  expect_object(*value, ptr, {"Q", "R", "Q_terminal"});
+  expect_object(*value, ptr, {"Q", "R", "Q_terminal", "orientation", "orientation_terminal"});
   if (const json* v = find_member(*value, "Q")) w.Q = read_numbers(*v, "/weights/Q", 3, kWeight);
   if (const json* v = find_member(*value, "R")) w.R = read_numbers(*v, "/weights/R", n, kWeight);
   if (const json* v = find_member(*value, "Q_terminal")) w.Q_terminal = read_numbers(*v, "/weights/Q_terminal", 3, kWeight);
+  if (const json* v = find_member(*value, "orientation")) w.orientation = read_number(*v, "/weights/orientation", kWeight);
+  if (const json* v = find_member(*value, "orientation_terminal")) {
+    w.orientation_terminal = read_number(*v, "/weights/orientation_terminal", kWeight);
+  }
   return w;
 }
 
@@ -444,10 +451,14 @@ MpcSettings read_mpc(const json* value) {
   MpcSettings m;
   if (value == nullptr) return m;
   const std::string ptr = "/mpc";
-  expect_object(*value, ptr, {"horizon", "stop_distance", "max_steps", "terminal_weight", "warm_start_duals"});
+  expect_object(*value, ptr,
+                {"horizon", "stop_distance", "stop_angle", "max_steps", "terminal_weight", "warm_start_duals"});
   if (const json* v = find_member(*value, "horizon")) m.horizon = read_integer(*v, "/mpc/horizon", 1, lim::kMaxHorizon);
   if (const json* v = find_member(*value, "stop_distance")) {
     m.stop_distance_m = read_number(*v, "/mpc/stop_distance", left_open(0.0, lim::kMaxStopDistanceM));
+  }
+  if (const json* v = find_member(*value, "stop_angle")) {
+    m.stop_angle_rad = read_number(*v, "/mpc/stop_angle", left_open(0.0, lim::kMaxStopAngleRad));
   }
   if (const json* v = find_member(*value, "max_steps")) m.max_steps = read_integer(*v, "/mpc/max_steps", 1, lim::kMaxMpcSteps);
   if (const json* v = find_member(*value, "terminal_weight")) {
@@ -491,7 +502,8 @@ SolverSettings read_solver(const json* value) {
 
 PlanRequest read_request(const json& body) {
   expect_object(body, "",
-                {"method", "start", "target", "obstacles", "collision", "dt", "arm", "weights", "direct", "mpc", "solver"});
+                {"method", "start", "target", "target_orientation", "obstacles", "collision", "dt", "arm", "weights",
+                 "direct", "mpc", "solver"});
   PlanRequest r;
   r.method = read_enum(required_member(body, "", "method"), "/method", {"direct", "mpc"}) == 0 ? Method::direct : Method::mpc;
   r.problem.arm = read_arm(find_member(body, "arm"));
@@ -499,6 +511,9 @@ PlanRequest read_request(const json& body) {
   r.problem.start_rad = read_numbers(required_member(body, "", "start"), "/start", n, kAngle);
   const std::vector<double> target = read_numbers(required_member(body, "", "target"), "/target", 3, kLength);
   r.problem.target_m = Eigen::Vector3d(target[0], target[1], target[2]);
+  if (const json* v = find_member(body, "target_orientation")) {
+    r.problem.target_orientation = read_unit_quaternion(*v, "/target_orientation");
+  }
   r.problem.obstacles = read_obstacles(find_member(body, "obstacles"));
   r.problem.collision = read_collision(find_member(body, "collision"));
   check_collision_bodies(body, r.problem);

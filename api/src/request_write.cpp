@@ -58,6 +58,7 @@ json arm_json(const Arm& arm) {
       implied = preset->collision_spheres;
     }
   }
+  // A chain, or a URDF arm: written as the chain it resolved to (the URDF itself is not kept).
   if (!implied) {
     out["preset"] = "custom";
     out["chain"] = chain_json(arm.chain);
@@ -97,6 +98,10 @@ nlohmann::json serialize_plan_request(const PlanRequest& r) {
   out["arm"] = arm_json(p.arm);
   out["start"] = p.start_rad;
   out["target"] = vector3(p.target_m);
+  if (p.target_orientation) {
+    const Eigen::Quaterniond& q = *p.target_orientation;
+    out["target_orientation"] = {q.w(), q.x(), q.y(), q.z()};
+  }
   json obstacles = json::array();
   for (const Obstacle& o : p.obstacles) obstacles.push_back(obstacle_json(o));
   out["obstacles"] = std::move(obstacles);
@@ -108,10 +113,15 @@ nlohmann::json serialize_plan_request(const PlanRequest& r) {
   // Weights::R empty means "all 1"; the parser spells that out as n ones, and so do we.
   const std::vector<double> r_weights =
       p.weights.R.empty() ? std::vector<double>(static_cast<std::size_t>(p.arm.joint_count()), 1.0) : p.weights.R;
-  out["weights"] = {{"Q", p.weights.Q}, {"R", r_weights}, {"Q_terminal", p.weights.Q_terminal}};
+  out["weights"] = {{"Q", p.weights.Q},
+                    {"R", r_weights},
+                    {"Q_terminal", p.weights.Q_terminal},
+                    {"orientation", p.weights.orientation},
+                    {"orientation_terminal", p.weights.orientation_terminal}};
   out["direct"] = {{"terminal_time", r.direct.terminal_time_s}};
   out["mpc"] = {{"horizon", r.mpc.horizon},
                 {"stop_distance", r.mpc.stop_distance_m},
+                {"stop_angle", r.mpc.stop_angle_rad},
                 {"max_steps", r.mpc.max_steps},
                 {"terminal_weight", r.mpc.terminal_weight},
                 {"warm_start_duals", r.mpc.warm_start_duals}};

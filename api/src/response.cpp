@@ -187,6 +187,10 @@ nlohmann::json serialize_plan(const PlanResult& r, const Problem& problem) {
   put_trajectory(out, r);
   out["dt"] = r.dt_s;
   out["final_distance"] = r.final_distance_m;
+  if (r.final_orientation_error_rad) {
+    out["orientation_error"] = r.orientation_error_rad;
+    out["final_orientation_error"] = *r.final_orientation_error_rad;
+  }
   out["min_clearance"] = r.min_clearance_m ? json(*r.min_clearance_m) : json(nullptr);
   out["min_clearance_at"] = r.min_clearance_m && r.min_clearance_at ? clearance_location_json(*r.min_clearance_at, r.dt_s)
                                                                      : json(nullptr);
@@ -232,12 +236,13 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSett
     const bool mpc = r.method == Method::mpc;
     if (mpc) {
       require_members(body, "", {"method", "status", "steps", "dt", "controls", "joints", "end_effector",
-                                 "distance_to_target", "final_distance", "min_clearance", "min_clearance_at", "arm",
-                                 "collision", "cost", "reached", "solver", "timing"});
+                                 "distance_to_target", "final_distance", "orientation_error", "final_orientation_error",
+                                 "min_clearance", "min_clearance_at", "arm", "collision", "cost", "reached", "solver",
+                                 "timing"});
     } else {
       require_members(body, "", {"method", "status", "steps", "dt", "controls", "joints", "end_effector",
-                                 "distance_to_target", "final_distance", "min_clearance", "min_clearance_at", "arm",
-                                 "collision", "cost", "solver", "timing"});
+                                 "distance_to_target", "final_distance", "orientation_error", "final_orientation_error",
+                                 "min_clearance", "min_clearance_at", "arm", "collision", "cost", "solver", "timing"});
     }
     r.status = read_status(required_member(body, "", "status"), "/status");
     if (!is_plan(r.status)) fail("/status", "enum", "is not the status of a plan");
@@ -253,6 +258,17 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSett
     for (const auto& p : read_matrix(body, "end_effector", steps + 1, 3)) r.end_effector_m.emplace_back(p[0], p[1], p[2]);
     r.distance_to_target_m = read_any_numbers(required_member(body, "", "distance_to_target"), "/distance_to_target", steps + 1);
     r.final_distance_m = read_finite(required_member(body, "", "final_distance"), "/final_distance");
+    // Both or neither (a pose target's).
+    const json* orientation = find_member(body, "orientation_error");
+    const json* final_orientation = find_member(body, "final_orientation_error");
+    if ((orientation == nullptr) != (final_orientation == nullptr)) {
+      fail(orientation == nullptr ? "/orientation_error" : "/final_orientation_error", "required",
+           "orientation_error and final_orientation_error come together");
+    }
+    if (orientation != nullptr) {
+      r.orientation_error_rad = read_any_numbers(*orientation, "/orientation_error", steps + 1);
+      r.final_orientation_error_rad = read_finite(*final_orientation, "/final_orientation_error");
+    }
     const json& clearance = required_member(body, "", "min_clearance");
     if (!clearance.is_null()) r.min_clearance_m = read_finite(clearance, "/min_clearance");
     const json& at = required_member(body, "", "min_clearance_at");

@@ -223,4 +223,49 @@ JointMatrix point_hessian_contracted(const ChainPoses& poses, int frame, const E
   return h;
 }
 
+namespace {
+
+Eigen::Vector3d skew_part(const Eigen::Matrix3d& m) {
+  return {m(1, 2) - m(2, 1), m(2, 0) - m(0, 2), m(0, 1) - m(1, 0)};
+}
+
+}  // namespace
+
+OrientationCost orientation_cost(const ChainPoses& poses, const Eigen::Matrix3d& target, bool with_hessian) {
+  const int n = poses.joint_count;
+  const Eigen::Matrix3d m = poses.rotation.back() * target.transpose();
+  const double trace = m.trace();
+  OrientationCost out;
+  out.value = 3.0 - trace;
+  out.gradient = JointVector::Zero(n);
+  const Eigen::Vector3d v = skew_part(m);
+  const int count = poses.axes_before.back();
+  for (int a = 0; a < count; ++a) {
+    const JointAxisPose& ax = poses.axes[static_cast<size_t>(a)];
+    out.gradient[ax.joint] -= ax.sign * ax.axis_world.dot(v);
+  }
+  if (!with_hessian) return out;
+  out.hessian = JointMatrix::Zero(n, n);
+  for (int b = 0; b < count; ++b) {
+    const JointAxisPose& later = poses.axes[static_cast<size_t>(b)];
+    const Eigen::Vector3d m_wb = m * later.axis_world;
+    for (int a = 0; a <= b; ++a) {
+      const JointAxisPose& earlier = poses.axes[static_cast<size_t>(a)];
+      const double h = -earlier.sign * later.sign *
+                       (earlier.axis_world.dot(m_wb) - earlier.axis_world.dot(later.axis_world) * trace);
+      out.hessian(earlier.joint, later.joint) += h;
+      if (a != b) out.hessian(later.joint, earlier.joint) += h;
+    }
+  }
+  return out;
+}
+
+double orientation_error_rad(const ChainPoses& poses, const Eigen::Matrix3d& target) {
+  // tr(R_t' R) = 1 + 2 cos theta; atan2 of |v|/2 = sin theta keeps it accurate near 0 and pi.
+  const Eigen::Matrix3d m = target.transpose() * poses.rotation.back();
+  const double c = 0.5 * (m.trace() - 1.0);
+  const double s = 0.5 * skew_part(m).norm();
+  return std::atan2(s, c);
+}
+
 }  // namespace armplan

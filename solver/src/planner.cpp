@@ -139,7 +139,7 @@ struct Planner::Impl {
   // completed by pose_broken_rows. `uniform_in_time` poses a pair in every step or none, so that
   // an MPC step's rows keep their layout when shifted.
   SolveOutcome solve_screened(const Problem& problem, const std::vector<double>& start, int steps,
-                              const Eigen::Vector3d& terminal, const std::vector<double>& guess,
+                              const detail::TerminalWeights& terminal, const std::vector<double>& guess,
                               const SolverSettings& settings, Clock::time_point deadline, bool uniform_in_time) {
     nlp->configure(problem, steps, terminal, settings.obstacle_margin_m);
     std::vector<char> posed;
@@ -201,7 +201,7 @@ struct Planner::Impl {
   };
   template <class OnBetter>
   StartsOutcome best_of_starts(const Problem& problem, const std::vector<double>& start, int steps,
-                               const Eigen::Vector3d& terminal, const std::vector<detail::InitialGuess>& guesses,
+                               const detail::TerminalWeights& terminal, const std::vector<detail::InitialGuess>& guesses,
                                const SolverSettings& settings, Clock::time_point deadline, bool uniform_in_time,
                                OnBetter&& on_better) {
     StartsOutcome r;
@@ -248,7 +248,7 @@ PlanResult Planner::Impl::plan_direct(const PlanRequest& request, Clock::time_po
                                       Clock::time_point deadline) {
   const Problem& problem = request.problem;
   const int steps = direct_horizon_steps(request.direct.terminal_time_s, problem.dt_s);
-  const Eigen::Vector3d terminal = Eigen::Map<const Eigen::Vector3d>(problem.weights.Q_terminal.data());
+  const detail::TerminalWeights terminal = detail::direct_terminal_weights(problem);
   PlanResult best;
   const std::vector<detail::InitialGuess> guesses = detail::initial_guesses(
       problem, problem.start_rad, steps, request.solver.starting_strategy, request.solver.max_starts);
@@ -278,19 +278,26 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
   const MpcSettings& mpc = request.mpc;
   const int n = problem.arm.joint_count();
   const int horizon = mpc.horizon;
-  const Eigen::Vector3d terminal =
-      mpc.terminal_weight * Eigen::Map<const Eigen::Vector3d>(problem.weights.Q_terminal.data());
+  const detail::TerminalWeights terminal = detail::mpc_terminal_weights(problem, mpc.terminal_weight);
   PlanResult result;
   result.method = Method::mpc;
   result.dt_s = problem.dt_s;
 
   std::vector<std::vector<double>> executed;
   std::vector<double> state = problem.start_rad;
-  auto distance_of = [&](const std::vector<double>& q) {
+  // Eq. 15, and with a target orientation its error too.
+  const std::optional<Eigen::Matrix3d> target_rotation =
+      problem.target_orientation ? std::optional<Eigen::Matrix3d>(problem.target_orientation->toRotationMatrix())
+                                 : std::nullopt;
+  ChainPoses poses;
+  auto at_target = [&](const std::vector<double>& q) {
     JointVector v = Eigen::Map<const Eigen::VectorXd>(q.data(), n);
-    return (end_effector_position(problem.arm.chain, v) - problem.target_m).norm();
+    if ((end_effector_position(problem.arm.chain, v) - problem.target_m).norm() >= mpc.stop_distance_m) return false;
+    if (!target_rotation) return true;
+    walk_chain_poses(problem.arm.chain, v, poses);
+    return orientation_error_rad(poses, *target_rotation) < mpc.stop_angle_rad;
   };
-  bool reached = distance_of(state) < mpc.stop_distance_m;
+  bool reached = at_target(state);
   // The adopted solution of the last step, primal and dual (in the layout of every row), and the
   // rows it posed, to warm-start the next.
   std::vector<double> previous_z, previous_zl, previous_zu, previous_lambda;
@@ -366,7 +373,7 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
     std::vector<double> control(previous_z.begin(), previous_z.begin() + n);
     for (int j = 0; j < n; ++j) state[static_cast<size_t>(j)] += problem.dt_s * control[static_cast<size_t>(j)];
     executed.push_back(std::move(control));
-    reached = distance_of(state) < mpc.stop_distance_m;
+    reached = at_target(state);
     if (Clock::now() >= deadline && !reached && step + 1 < mpc.max_steps) {
       failed = true;
       failure = SolveOutcome{};
@@ -375,7 +382,7 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
       break;
     }
   }
-  detail::fill_trajectory(result, problem, executed, Eigen::Vector3d::Zero());
+  detail::fill_trajectory(result, problem, executed, detail::TerminalWeights{});
   if (failed) {
     result.status = failure.status == PlanStatus::optimal ? PlanStatus::numerical_failure : failure.status;
     result.violation = failure.violation;

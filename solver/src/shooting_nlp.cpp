@@ -7,7 +7,7 @@ namespace {
 constexpr double kInfinity = 2e19;  // Ipopt's default nlp_upper_bound_inf is 1e19
 }
 
-bool ShootingNlp::configure(const Problem& problem, int steps, const Eigen::Vector3d& terminal_diagonal,
+bool ShootingNlp::configure(const Problem& problem, int steps, const TerminalWeights& terminal,
                             double margin_m, const std::vector<char>& posed) {
   const int n = problem.arm.joint_count();
   ClearanceRows rows = make_clearance_rows(problem, margin_m);
@@ -31,7 +31,12 @@ bool ShootingNlp::configure(const Problem& problem, int steps, const Eigen::Vect
   pose_rows(posed);
   const bool same_shape = same_kind && previous == posed_;
   for (int m = 0; m < 3; ++m) running_weight_[m] = problem.dt_s * problem.weights.Q[static_cast<size_t>(m)];
-  terminal_weight_ = terminal_diagonal;
+  terminal_weight_ = terminal.position;
+  target_rotation_.reset();
+  if (problem.target_orientation) target_rotation_ = problem.target_orientation->toRotationMatrix();
+  running_orientation_ = problem.dt_s * problem.weights.orientation;
+  terminal_orientation_ = terminal.orientation;
+  orientation_.assign(target_rotation_ ? static_cast<size_t>(steps) : 0, OrientationCost{});
   velocity_cost_.assign(static_cast<size_t>(n), problem.dt_s);
   for (size_t j = 0; j < problem.weights.R.size(); ++j) velocity_cost_[j] = problem.dt_s * problem.weights.R[j];
   row_bound_.resize(static_cast<size_t>(steps) * static_cast<size_t>(per_step));
@@ -80,7 +85,7 @@ void ShootingNlp::set_start(const std::vector<double>& start_rad) {
   start_ = start_rad;
   JointVector q0 = Eigen::Map<const Eigen::VectorXd>(start_.data(), n_);
   const Eigen::Vector3d e0 = end_effector_position(problem_->arm.chain, q0) - problem_->target_m;
-  constant_cost_ = e0.dot(running_weight_.cwiseProduct(e0));
+  constant_cost_ = e0.dot(running_weight_.cwiseProduct(e0)) + running_orientation_ * orientation_cost_at(*problem_, start_);
   // Only the first sample next to the start depends on it; every other bound is the same each solve.
   start_clearance_ = pair_clearances(*problem_, rows_, start_);
   const int per_step = rows_.rows_per_step();
@@ -134,6 +139,10 @@ void ShootingNlp::set_initial_duals(std::vector<double> z_lower, std::vector<dou
 
 const Eigen::Vector3d& ShootingNlp::stage_weight(int k) const {
   return k + 1 == steps_ ? terminal_weight_ : running_weight_;
+}
+
+double ShootingNlp::orientation_weight(int k) const {
+  return k + 1 == steps_ ? terminal_orientation_ : running_orientation_;
 }
 
 bool ShootingNlp::is_end_effector_point(int body) const {
@@ -219,6 +228,10 @@ void ShootingNlp::update_kinematics(const Ipopt::Number* x) {
     KinematicsWithDerivatives kin = end_effector_derivatives(problem_->arm.chain, q);
     position_[static_cast<size_t>(k)] = kin.position;
     jacobian_[static_cast<size_t>(k)] = kin.jacobian;
+    if (target_rotation_) {
+      walk_chain_poses(problem_->arm.chain, q, poses_);
+      orientation_[static_cast<size_t>(k)] = orientation_cost(poses_, *target_rotation_, true);
+    }
   }
   if (rows_.pairs.empty()) return;
   const int per_step = rows_.rows_per_step();
@@ -262,6 +275,7 @@ bool ShootingNlp::eval_f(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
     for (int j = 0; j < n_; ++j) f += velocity_cost_[static_cast<size_t>(j)] * a[j] * a[j];
     const Eigen::Vector3d e = position_[static_cast<size_t>(k)] - problem_->target_m;
     f += e.dot(stage_weight(k).cwiseProduct(e));
+    if (target_rotation_) f += orientation_weight(k) * orientation_[static_cast<size_t>(k)].value;
   }
   obj_value = f;
   return true;
@@ -275,6 +289,8 @@ bool ShootingNlp::eval_grad_f(Ipopt::Index, const Ipopt::Number* x, bool new_x, 
     for (int j = 0; j < n_; ++j) g[j] = 2.0 * velocity_cost_[static_cast<size_t>(j)] * a[j];
     const Eigen::Vector3d we = 2.0 * stage_weight(k).cwiseProduct(position_[static_cast<size_t>(k)] - problem_->target_m);
     Eigen::Map<Eigen::VectorXd>(g + n_, n_) = jacobian_[static_cast<size_t>(k)].transpose() * we;
+    if (target_rotation_)
+      Eigen::Map<Eigen::VectorXd>(g + n_, n_) += orientation_weight(k) * orientation_[static_cast<size_t>(k)].gradient;
   }
   return true;
 }
@@ -464,6 +480,8 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
     JointMatrix h = jac.transpose() * metric.asDiagonal() * jac;
     h += end_effector_hessian_contracted(problem_->arm.chain, q, contraction);
     h += hessian_x_[static_cast<size_t>(k)];
+    // The half Hessian, like the rows': values are 2 h.
+    if (target_rotation_) h += (0.5 * obj_factor * orientation_weight(k)) * orientation_[static_cast<size_t>(k)].hessian;
     for (int r = 0; r < n_; ++r)
       for (int c = 0; c <= r; ++c) values[e++] = 2.0 * h(r, c);
   }

@@ -16,6 +16,7 @@
 
 #include "armplan/solver/problem.hpp"
 #include "clearance_rows.hpp"
+#include "trajectory.hpp"
 
 namespace armplan::detail {
 
@@ -23,11 +24,10 @@ class ShootingNlp : public Ipopt::TNLP {
  public:
   using Clock = std::chrono::steady_clock;
 
-  // The problem must outlive the solves. `terminal_diagonal` weighs e_N (Q_terminal for direct,
-  // terminal_weight * Q_terminal for mpc). `posed` (steps x pairs of make_clearance_rows, index
+  // The problem must outlive the solves. `terminal` weighs the last state (trajectory.hpp). `posed` (steps x pairs of make_clearance_rows, index
   // k * pairs + p) says which pairs get their rows in step k; empty poses every row. Returns true
   // when the shape (and so the sparsity) is unchanged from the previous configuration.
-  bool configure(const Problem& problem, int steps, const Eigen::Vector3d& terminal_diagonal, double margin_m,
+  bool configure(const Problem& problem, int steps, const TerminalWeights& terminal, double margin_m,
                  const std::vector<char>& posed = {});
   // Poses another selection of the same clearance rows (as configure's `posed`), keeping the rest
   // of the configuration: a new sparsity pattern, not new rows. Precondition: configure() was called.
@@ -96,6 +96,7 @@ class ShootingNlp : public Ipopt::TNLP {
  private:
   void update_kinematics(const Ipopt::Number* x);
   const Eigen::Vector3d& stage_weight(int k) const;  // weight diagonal on X_{k+1}
+  double orientation_weight(int k) const;            // weight on X_{k+1}'s orientation cost
   // Joint angles of sample j of step k, and its weight sigma = s_j dt on a_k (0 at the steps).
   JointVector sample_configuration(const Ipopt::Number* x, int k, int j, double& sigma) const;
   // True when body b is the end-effector point, whose rows at the steps reuse the state's kinematics.
@@ -124,6 +125,11 @@ class ShootingNlp : public Ipopt::TNLP {
   std::vector<JointMatrix> hessian_x_, hessian_a_, hessian_c_;
   std::vector<Eigen::Vector3d> ee_metric_, ee_contraction_;
   Eigen::Vector3d running_weight_, terminal_weight_;  // dt * Q, and the terminal diagonal
+  // With a target orientation: its rotation, dt * weights.orientation and the terminal weight, and
+  // per state X_{k+1} its orientation cost (value, gradient, Hessian) at the current x.
+  std::optional<Eigen::Matrix3d> target_rotation_;
+  double running_orientation_ = 0.0, terminal_orientation_ = 0.0;
+  std::vector<OrientationCost> orientation_;
   std::vector<double> velocity_cost_;                 // dt * R
   std::vector<double> start_;
   std::vector<double> guess_z_, guess_z_lower_, guess_z_upper_, guess_lambda_;

@@ -17,16 +17,33 @@ double r_weight(const Problem& problem, size_t j) { return problem.weights.R.emp
 
 }  // namespace
 
-double stage_cost(const Problem& problem, const Eigen::Vector3d& position, const std::vector<double>& control) {
+TerminalWeights direct_terminal_weights(const Problem& problem) {
+  return {Eigen::Map<const Eigen::Vector3d>(problem.weights.Q_terminal.data()), problem.weights.orientation_terminal};
+}
+
+TerminalWeights mpc_terminal_weights(const Problem& problem, double terminal_weight) {
+  const TerminalWeights direct = direct_terminal_weights(problem);
+  return {terminal_weight * direct.position, terminal_weight * direct.orientation};
+}
+
+double orientation_cost_at(const Problem& problem, const std::vector<double>& q) {
+  if (!problem.target_orientation) return 0.0;
+  ChainPoses poses;
+  walk_chain_poses(problem.arm.chain, as_joint_vector(q), poses);
+  return orientation_cost(poses, problem.target_orientation->toRotationMatrix(), false).value;
+}
+
+double stage_cost(const Problem& problem, const Eigen::Vector3d& position, double orientation_cost,
+                  const std::vector<double>& control) {
   const Eigen::Vector3d e = position - problem.target_m;
-  double c = 0.0;
+  double c = problem.weights.orientation * orientation_cost;
   for (int m = 0; m < 3; ++m) c += problem.weights.Q[static_cast<size_t>(m)] * e[m] * e[m];
   for (size_t j = 0; j < control.size(); ++j) c += r_weight(problem, j) * control[j] * control[j];
   return problem.dt_s * c;
 }
 
 void fill_trajectory(PlanResult& result, const Problem& problem, const std::vector<std::vector<double>>& controls,
-                     const Eigen::Vector3d& terminal_diagonal) {
+                     const TerminalWeights& terminal) {
   const size_t n = problem.start_rad.size();
   result.steps = static_cast<int>(controls.size());
   result.dt_s = problem.dt_s;
@@ -46,6 +63,19 @@ void fill_trajectory(PlanResult& result, const Problem& problem, const std::vect
     result.distance_to_target_m.push_back((p - problem.target_m).norm());
   }
   result.final_distance_m = result.distance_to_target_m.back();
+  std::vector<double> orientation_costs(result.joints_rad.size(), 0.0);
+  result.orientation_error_rad.clear();
+  result.final_orientation_error_rad.reset();
+  if (problem.target_orientation) {
+    const Eigen::Matrix3d target = problem.target_orientation->toRotationMatrix();
+    ChainPoses poses;
+    for (size_t k = 0; k < result.joints_rad.size(); ++k) {
+      walk_chain_poses(problem.arm.chain, as_joint_vector(result.joints_rad[k]), poses);
+      orientation_costs[k] = orientation_cost(poses, target, false).value;
+      result.orientation_error_rad.push_back(orientation_error_rad(poses, target));
+    }
+    result.final_orientation_error_rad = result.orientation_error_rad.back();
+  }
   result.min_clearance_m.reset();
   result.min_clearance_at.reset();
   result.substeps = substeps_for(problem);
@@ -54,9 +84,10 @@ void fill_trajectory(PlanResult& result, const Problem& problem, const std::vect
     result.min_clearance_at = c->at;
   }
   double cost = 0.0;
-  for (size_t k = 0; k < controls.size(); ++k) cost += stage_cost(problem, result.end_effector_m[k], controls[k]);
+  for (size_t k = 0; k < controls.size(); ++k)
+    cost += stage_cost(problem, result.end_effector_m[k], orientation_costs[k], controls[k]);
   const Eigen::Vector3d e = result.end_effector_m.back() - problem.target_m;
-  cost += e.dot(terminal_diagonal.cwiseProduct(e));
+  cost += e.dot(terminal.position.cwiseProduct(e)) + terminal.orientation * orientation_costs.back();
   result.cost = cost;
 }
 

@@ -13,14 +13,28 @@ namespace armplan::detail {
 
 using Eigen3 = Eigen::Vector3d;
 
-// Fills steps, controls, joints (simulated by Eq. 4 from the start), end effector, distances,
-// final distance, min clearance and cost. The cost sums the stage costs of every applied
-// control and adds e_N' terminal e_N with the given diagonal (zeros for mpc's reported cost).
-void fill_trajectory(PlanResult& result, const Problem& problem, const std::vector<std::vector<double>>& controls,
-                     const Eigen::Vector3d& terminal_diagonal);
+// The terminal state's weights: a diagonal on its position error, and one on its orientation cost
+// (with a target orientation). Direct: Q_terminal and orientation_terminal; mpc: both times
+// terminal_weight.
+struct TerminalWeights {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  double orientation = 0.0;
+};
+TerminalWeights direct_terminal_weights(const Problem& problem);
+TerminalWeights mpc_terminal_weights(const Problem& problem, double terminal_weight);
 
-// Stage cost dt * (e'Qe + a'Ra) of one state and control.
-double stage_cost(const Problem& problem, const Eigen::Vector3d& position, const std::vector<double>& control);
+// The orientation cost 3 - tr(R_t' R(q)) of the end-effector frame, 0 without a target orientation.
+double orientation_cost_at(const Problem& problem, const std::vector<double>& q);
+
+// Fills steps, controls, joints (simulated by Eq. 4 from the start), end effector, distances,
+// final distance, orientation errors, min clearance and cost. The cost sums the stage costs of
+// every applied control and adds the terminal state's (zero weights for mpc's reported cost).
+void fill_trajectory(PlanResult& result, const Problem& problem, const std::vector<std::vector<double>>& controls,
+                     const TerminalWeights& terminal);
+
+// Stage cost dt * (e'Qe + a'Ra + w_o c_o) of one state and control, c_o its orientation cost.
+double stage_cost(const Problem& problem, const Eigen::Vector3d& position, double orientation_cost,
+                  const std::vector<double>& control);
 
 // Largest violation of the problem's constraints by a stated trajectory of states X_1..X_N and
 // controls (stacked as the NLP's variables), or nullopt if all hold within `tolerance`. Clearance

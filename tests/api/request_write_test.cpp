@@ -66,13 +66,18 @@ class ExampleRoundTrip : public ::testing::TestWithParam<const char*> {};
 TEST_P(ExampleRoundTrip, SerializeOfParseReparsesToTheSameRequest) {
   const Expected<PlanRequest> parsed = parse_plan_request(example(GetParam()));
   ASSERT_TRUE(parsed.has_value()) << dump_json(error_body(parsed.error()));
-  expect_same_request(reparse(*parsed), *parsed);
+  // A URDF arm is written as the chain it resolved to (urdf_arm.cpp: elementary transforms only).
+  PlanRequest expected = *parsed;
+  if (expected.problem.arm.name == "urdf") expected.problem.arm.name = "custom";
+  expect_same_request(reparse(*parsed), expected);
   // A fixed point: serialising the re-parsed request writes the same document.
   EXPECT_EQ(serialize_plan_request(reparse(*parsed)), serialize_plan_request(*parsed));
 }
 
 INSTANTIATE_TEST_SUITE_P(Examples, ExampleRoundTrip,
-                         ::testing::Values("seed-direct.json", "seed-mpc.json", "full-request.json"));
+                         ::testing::Values("seed-direct.json", "seed-mpc.json", "full-request.json", "panda-direct.json",
+                                           "ur5e-mpc.json", "puma560-6-direct.json", "urdf-panda-direct.json",
+                                           "panda-pose-mpc.json"));
 
 TEST(SerializeRequest, WritesEveryMember) {
   const json body = serialize_plan_request(*parse_plan_request(example("seed-mpc.json")));
@@ -84,7 +89,7 @@ TEST(SerializeRequest, WritesEveryMember) {
   EXPECT_EQ(body.at("arm").at("preset"), "puma560");
   EXPECT_EQ(body.at("arm").at("link_lengths"), json(kPuma560LinkLengthsM));
   EXPECT_FALSE(body.at("arm").contains("chain"));
-  EXPECT_EQ(body.at("mpc").size(), 5u);
+  EXPECT_EQ(body.at("mpc").size(), 6u);
   EXPECT_EQ(body.at("solver").size(), 7u);
   EXPECT_EQ(body.at("solver").at("linear_solver"), "armplan_ldl");
   EXPECT_EQ(body.at("weights").at("R"), json({1.0, 1.0, 1.0}));

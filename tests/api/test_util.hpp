@@ -111,6 +111,10 @@ inline void expect_same_request(const PlanRequest& a, const PlanRequest& b, doub
   expect_near_vector(p.arm.velocity_max_rad_s, q.arm.velocity_max_rad_s, limits_tol, "velocity_max");
   EXPECT_EQ(p.start_rad, q.start_rad);
   EXPECT_EQ(p.target_m, q.target_m);
+  ASSERT_EQ(p.target_orientation.has_value(), q.target_orientation.has_value());
+  if (p.target_orientation) {
+    EXPECT_EQ(p.target_orientation->coeffs(), q.target_orientation->coeffs());
+  }
   ASSERT_EQ(p.obstacles.size(), q.obstacles.size());
   for (std::size_t i = 0; i < p.obstacles.size(); ++i) {
     const Obstacle& o = p.obstacles[i];
@@ -134,9 +138,12 @@ inline void expect_same_request(const PlanRequest& a, const PlanRequest& b, doub
   EXPECT_EQ(p.weights.Q, q.weights.Q);
   EXPECT_EQ(p.weights.R, q.weights.R);
   EXPECT_EQ(p.weights.Q_terminal, q.weights.Q_terminal);
+  EXPECT_EQ(p.weights.orientation, q.weights.orientation);
+  EXPECT_EQ(p.weights.orientation_terminal, q.weights.orientation_terminal);
   EXPECT_EQ(a.direct.terminal_time_s, b.direct.terminal_time_s);
   EXPECT_EQ(a.mpc.horizon, b.mpc.horizon);
   EXPECT_EQ(a.mpc.stop_distance_m, b.mpc.stop_distance_m);
+  EXPECT_EQ(a.mpc.stop_angle_rad, b.mpc.stop_angle_rad);
   EXPECT_EQ(a.mpc.max_steps, b.mpc.max_steps);
   EXPECT_EQ(a.mpc.terminal_weight, b.mpc.terminal_weight);
   EXPECT_EQ(a.mpc.warm_start_duals, b.mpc.warm_start_duals);

@@ -88,6 +88,10 @@ std::optional<double> reference_clearance(const Problem& p, const std::vector<st
 }
 
 Eigen::Vector3d reference_position(const KinematicChain& chain, const std::vector<double>& q) {
+  return reference_pose(chain, q).block<3, 1>(0, 3);
+}
+
+Eigen::Matrix4d reference_pose(const KinematicChain& chain, const std::vector<double>& q) {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
   for (const ElementaryTransform& t : chain.transforms) {
     Eigen::Matrix4d f = Eigen::Matrix4d::Identity();
@@ -99,7 +103,13 @@ Eigen::Vector3d reference_position(const KinematicChain& chain, const std::vecto
     }
     m = m * f;
   }
-  return m.block<3, 1>(0, 3);
+  return m;
+}
+
+double reference_orientation_error(const KinematicChain& chain, const std::vector<double>& q,
+                                   const Eigen::Quaterniond& target) {
+  const Eigen::Quaterniond now(Eigen::Matrix3d(reference_pose(chain, q).block<3, 3>(0, 0)));
+  return 2.0 * std::acos(std::min(1.0, std::abs(now.normalized().dot(target.normalized()))));
 }
 
 std::vector<std::string> plan_violations(const PlanRequest& request, const PlanResult& r) {
@@ -132,6 +142,14 @@ std::vector<std::string> plan_violations(const PlanRequest& request, const PlanR
     if ((t - r.end_effector_m[k]).norm() > kTol) bad.push_back(say("end_effector[", k, "] is not FK(joints)"));
     const Eigen::Vector3d e = t - p.target_m;
     if (std::abs(e.norm() - r.distance_to_target_m[k]) > kTol) bad.push_back(say("distance_to_target[", k, "] wrong"));
+    // With a pose target: the angle to the target orientation, and its cost 2 (1 - cos theta).
+    double orientation = 0.0;
+    if (p.target_orientation) {
+      const double theta = reference_orientation_error(p.arm.chain, x, *p.target_orientation);
+      orientation = 2.0 * (1.0 - std::cos(theta));
+      if (r.orientation_error_rad.size() != steps + 1 || std::abs(r.orientation_error_rad[k] - theta) > 1e-7)
+        bad.push_back(say("orientation_error[", k, "] does not recompute (", theta, ")"));
+    }
     if (k < steps) {
       const std::vector<double>& a = r.controls_rad_s[k];
       double stage = 0.0;
@@ -143,13 +161,19 @@ std::vector<std::string> plan_violations(const PlanRequest& request, const PlanR
           bad.push_back(say("dynamics broken at step ", k));
         stage += (p.weights.R.empty() ? 1.0 : p.weights.R[j]) * a[j] * a[j];
       }
-      cost += p.dt_s * stage;
+      cost += p.dt_s * (stage + p.weights.orientation * orientation);
     } else if (request.method == Method::direct) {
       for (int m = 0; m < 3; ++m) cost += p.weights.Q_terminal[static_cast<size_t>(m)] * e[m] * e[m];
+      cost += p.weights.orientation_terminal * orientation;
     }
   }
   if (std::abs(r.final_distance_m - r.distance_to_target_m.back()) > 0) bad.push_back("final_distance is not the last distance");
-  if (std::abs(cost - r.cost) > 1e-9 * std::max(1.0, std::abs(cost))) bad.push_back(say("cost ", r.cost, " recomputes to ", cost));
+  // (The orientation cost is recomputed through an arccos: 1e-7 relative, not 1e-9.)
+  const double cost_room = p.target_orientation ? 1e-7 : 1e-9;
+  if (std::abs(cost - r.cost) > cost_room * std::max(1.0, std::abs(cost))) bad.push_back(say("cost ", r.cost, " recomputes to ", cost));
+  if (p.target_orientation.has_value() != r.final_orientation_error_rad.has_value() ||
+      (r.final_orientation_error_rad && *r.final_orientation_error_rad != r.orientation_error_rad.back()))
+    bad.push_back("final_orientation_error is not the last orientation error");
   // Clearance along the motion as the request defines it, densely sampled: never inside, and the
   // reported figure is the motion's minimum (which the samples can only overestimate, slightly).
   const std::optional<double> clearance = reference_clearance(p, r.joints_rad, 128);
@@ -162,7 +186,8 @@ std::vector<std::string> plan_violations(const PlanRequest& request, const PlanR
       bad.push_back(say("min_clearance ", r.min_clearance_m.value_or(NAN), " does not recompute (", *clearance, ")"));
   }
   if (request.method == Method::mpc) {
-    const bool reached = r.final_distance_m < request.mpc.stop_distance_m;
+    const bool reached = r.final_distance_m < request.mpc.stop_distance_m &&
+                         (!p.target_orientation || *r.final_orientation_error_rad < request.mpc.stop_angle_rad);
     if (reached != r.reached) bad.push_back("reached disagrees with the final distance");
     if (r.status != (reached ? PlanStatus::reached : PlanStatus::step_limit)) bad.push_back("mpc status disagrees with reached");
     if (!reached && static_cast<int>(steps) != request.mpc.max_steps) bad.push_back("mpc stopped early without reaching");

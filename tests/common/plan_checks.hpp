@@ -2,6 +2,7 @@
 // What a user checks of a plan, recomputed from its trajectory with a forward kinematics written
 // separately from the solver's (homogeneous 4x4 products, no derivative machinery).
 
+#include <Eigen/Geometry>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,6 +13,11 @@ namespace armplan::testing {
 
 // Position of the end effector by multiplying the chain's homogeneous transforms.
 Eigen::Vector3d reference_position(const KinematicChain& chain, const std::vector<double>& q);
+// The end-effector frame (4 x 4) by the same product, and its angle (rad) to a target orientation by
+// the quaternion distance 2 acos |<q, q_t>|.
+Eigen::Matrix4d reference_pose(const KinematicChain& chain, const std::vector<double>& q);
+double reference_orientation_error(const KinematicChain& chain, const std::vector<double>& q,
+                                   const Eigen::Quaterniond& target);
 
 // Position of `local` given in frame `frame` (the chain's first `frame` transforms), the same way.
 Eigen::Vector3d reference_point(const KinematicChain& chain, int frame, const Eigen::Vector3d& local,

@@ -164,13 +164,13 @@ TEST(ShootingNlp, DerivativesAgreeWithFiniteDifferences) {
       r.problem.start_rad = {0.2, -0.3, -0.4};
       detail::ShootingNlp nlp;
       const int steps = 4;
-      nlp.configure(r.problem, steps, Eigen::Vector3d(10, 10, 10), 1e-6);
+      nlp.configure(r.problem, steps, {Eigen::Vector3d(10, 10, 10), 0.0}, 1e-6);
       const int every_row = nlp.row_count();
       if (screened) {
         const size_t pairs = nlp.clearance_rows().pairs.size();
         std::vector<char> posed(static_cast<size_t>(steps) * pairs);
         for (size_t i = 0; i < posed.size(); ++i) posed[i] = (i / pairs + i % pairs) % 3 != 0;
-        nlp.configure(r.problem, steps, Eigen::Vector3d(10, 10, 10), 1e-6, posed);
+        nlp.configure(r.problem, steps, {Eigen::Vector3d(10, 10, 10), 0.0}, 1e-6, posed);
         ASSERT_LT(nlp.row_count(), every_row);
       }
       Ipopt::Index nv = 0, m = 0, nnz_j = 0, nnz_h = 0;
@@ -229,6 +229,70 @@ TEST(ShootingNlp, DerivativesAgreeWithFiniteDifferences) {
     }
   }
   }
+  }
+}
+
+// A pose target adds the orientation cost to every stage and the terminal state: the objective's
+// gradient against central differences of its value, and the Lagrangian's Hessian against those
+// of the gradient, on the 7-joint Panda (direct's terminal weights and mpc's).
+TEST(ShootingNlp, PoseTargetDerivativesAgreeWithFiniteDifferences) {
+  for (const double terminal_orientation : {10.0, 0.0}) {
+    PlanRequest r;
+    r.problem.arm = panda_arm();
+    r.problem.start_rad = {0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785};
+    r.problem.target_m = {0.45, 0.35, 0.35};
+    r.problem.target_orientation = Eigen::Quaterniond(0.2, 0.9, -0.3, 0.25).normalized();
+    r.problem.weights.orientation = 2.5;
+    r.problem.obstacles = {Obstacle{{0.45, 0.05, 0.45}, 0.08}};
+    r.problem.dt_s = 0.1;
+    detail::ShootingNlp nlp;
+    const int steps = 3;
+    nlp.configure(r.problem, steps, {Eigen::Vector3d(10, 20, 30), terminal_orientation}, 1e-6);
+    Ipopt::Index nv = 0, m = 0, nnz_j = 0, nnz_h = 0;
+    Ipopt::TNLP::IndexStyleEnum style;
+    nlp.get_nlp_info(nv, m, nnz_j, nnz_h, style);
+    std::mt19937_64 rng(9);
+    std::uniform_real_distribution<double> u(-0.8, 0.8);
+    std::vector<double> x(static_cast<size_t>(nv)), lambda(static_cast<size_t>(m));
+    for (double& v : x) v = u(rng);
+    for (double& v : lambda) v = u(rng);
+    std::vector<Ipopt::Index> jr(static_cast<size_t>(nnz_j)), jc(static_cast<size_t>(nnz_j));
+    std::vector<Ipopt::Index> hr(static_cast<size_t>(nnz_h)), hc(static_cast<size_t>(nnz_h));
+    std::vector<double> hv(static_cast<size_t>(nnz_h));
+    nlp.eval_jac_g(nv, x.data(), true, m, nnz_j, jr.data(), jc.data(), nullptr);
+    nlp.eval_h(nv, x.data(), true, 0.7, m, lambda.data(), true, nnz_h, hr.data(), hc.data(), nullptr);
+    nlp.eval_h(nv, x.data(), true, 0.7, m, lambda.data(), true, nnz_h, nullptr, nullptr, hv.data());
+    Eigen::MatrixXd hess = Eigen::MatrixXd::Zero(nv, nv);
+    for (size_t e = 0; e < hv.size(); ++e) {
+      hess(hr[e], hc[e]) += hv[e];
+      if (hr[e] != hc[e]) hess(hc[e], hr[e]) += hv[e];
+    }
+    auto objective = [&](const std::vector<double>& at) {
+      double f = 0.0;
+      nlp.eval_f(nv, at.data(), true, f);
+      return f;
+    };
+    auto lagrangian_gradient = [&](const std::vector<double>& at) {
+      std::vector<double> grad(static_cast<size_t>(nv)), values(static_cast<size_t>(nnz_j));
+      nlp.eval_grad_f(nv, at.data(), true, grad.data());
+      nlp.eval_jac_g(nv, at.data(), true, m, nnz_j, nullptr, nullptr, values.data());
+      Eigen::VectorXd out = 0.7 * Eigen::Map<Eigen::VectorXd>(grad.data(), nv);
+      for (size_t e = 0; e < values.size(); ++e) out[jc[e]] += lambda[static_cast<size_t>(jr[e])] * values[e];
+      return out;
+    };
+    std::vector<double> grad(static_cast<size_t>(nv));
+    nlp.eval_grad_f(nv, x.data(), true, grad.data());
+    constexpr double kStep = 1e-6;
+    for (int v = 0; v < nv; ++v) {
+      std::vector<double> up = x, down = x;
+      up[static_cast<size_t>(v)] += kStep;
+      down[static_cast<size_t>(v)] -= kStep;
+      const double df = (objective(up) - objective(down)) / (2 * kStep);
+      EXPECT_NEAR(grad[static_cast<size_t>(v)], df, 1e-6 * std::max(1.0, std::abs(df))) << "gradient " << v;
+      const Eigen::VectorXd dh = (lagrangian_gradient(up) - lagrangian_gradient(down)) / (2 * kStep);
+      EXPECT_LT((hess.col(v) - dh).lpNorm<Eigen::Infinity>(), 2e-5 * std::max(1.0, dh.lpNorm<Eigen::Infinity>()))
+          << "Hessian column " << v;
+    }
   }
 }
 

@@ -2,6 +2,7 @@
 // and the preset against the seed's numbers.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <random>
 
 #include "armplan/solver/arm.hpp"
@@ -90,6 +91,44 @@ TEST(Kinematics, HessiansMatchCentralDifferencesOfTheJacobian) {
         for (int m = 0; m < 3; ++m)
           for (int l = 0; l < q.size(); ++l)
             EXPECT_NEAR(hess[static_cast<size_t>(m)](l, j), fd(m, l), 1e-7) << arm.name << " d2T" << m << "/dq" << l << "dq" << j;
+      }
+    }
+  }
+}
+
+// The orientation cost 3 - tr(R_t' R(q)) and its exact derivatives against central differences,
+// and its angle against the quaternion distance.
+TEST(Kinematics, OrientationCostDerivativesMatchCentralDifferences) {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double h = 1e-6;
+  for (const Arm& arm : arms_under_test()) {
+    for (int trial = 0; trial < 20; ++trial) {
+      const JointVector q = testing::random_configuration(arm, rng);
+      const Eigen::Quaterniond target = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized();
+      const Eigen::Matrix3d rt = target.toRotationMatrix();
+      ChainPoses poses;
+      walk_chain_poses(arm.chain, q, poses);
+      const OrientationCost c = orientation_cost(poses, rt, true);
+      EXPECT_LT((c.hessian - c.hessian.transpose()).norm(), 1e-12);
+      // theta from the quaternion between them: 2 acos |<q_t, q(R)>|, and the cost 2 (1 - cos theta).
+      const double theta = orientation_error_rad(poses, rt);
+      const Eigen::Quaterniond now(poses.rotation.back());
+      EXPECT_NEAR(theta, 2.0 * std::acos(std::min(1.0, std::abs(now.dot(target)))), 1e-7);
+      EXPECT_NEAR(c.value, 2.0 * (1.0 - std::cos(theta)), 1e-12);
+      auto cost_at = [&](const JointVector& at, bool hessian) {
+        ChainPoses p;
+        walk_chain_poses(arm.chain, at, p);
+        return orientation_cost(p, rt, hessian);
+      };
+      for (int j = 0; j < q.size(); ++j) {
+        JointVector qp = q, qm = q;
+        qp[j] += h;
+        qm[j] -= h;
+        EXPECT_NEAR(c.gradient[j], (cost_at(qp, false).value - cost_at(qm, false).value) / (2 * h), 1e-8)
+            << arm.name << " joint " << j;
+        const JointVector fd = (cost_at(qp, false).gradient - cost_at(qm, false).gradient) / (2 * h);
+        for (int l = 0; l < q.size(); ++l) EXPECT_NEAR(c.hessian(l, j), fd[l], 1e-7) << arm.name << " " << l << "," << j;
       }
     }
   }

@@ -280,6 +280,54 @@ TEST(Planner, ShortestProblemsPlanWithMumpsAsWithArmplanLdl) {
 // The size the server's fair queue schedules by: variables plus clearance rows over every NLP a plan
 // may solve. What a user would check: it counts starts and MPC steps, grows with obstacles and the
 // horizon, and puts the seed's plans far below a K = 1000 plan among many obstacles.
+// Pose targets on the 6- and 7-joint arms: the target is the pose of a configuration within the
+// limits, so it is reachable; MPC stops only within both tolerances, direct ends close to both.
+TEST(Planner, PoseTargetsAreReachedInPositionAndOrientation) {
+  struct Case {
+    Arm arm;
+    std::vector<double> start, goal;
+  };
+  const std::vector<Case> cases = {
+      {panda_arm(), {0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785}, {0.6, -0.3, -0.4, -2.0, 0.3, 1.9, 0.2}},
+      {ur5e_arm(), {0.0, -1.571, 1.571, -1.571, -1.571, 0.0}, {0.5, -1.2, 1.2, -1.8, -1.3, 0.6}},
+      {puma560_6_arm(), {-0.785, -0.785, -1.047, 0.0, 0.5, 0.0}, {-0.4, -0.6, -1.2, 0.4, 0.9, 0.3}}};
+  for (const Case& c : cases) {
+    for (const Method method : {Method::direct, Method::mpc}) {
+      SCOPED_TRACE(c.arm.name + (method == Method::direct ? " direct" : " mpc"));
+      PlanRequest r;
+      r.method = method;
+      r.problem.arm = c.arm;
+      r.problem.start_rad = c.start;
+      const Eigen::Matrix4d goal = testing::reference_pose(c.arm.chain, c.goal);
+      r.problem.target_m = goal.block<3, 1>(0, 3);
+      r.problem.target_orientation = Eigen::Quaterniond(Eigen::Matrix3d(goal.block<3, 3>(0, 0)));
+      r.problem.dt_s = 0.1;
+      r.problem.weights.Q = {10, 10, 10};
+      r.problem.weights.R.assign(c.start.size(), 0.1);
+      r.problem.weights.Q_terminal = {100, 100, 100};
+      r.problem.weights.orientation = 1.0;
+      r.problem.weights.orientation_terminal = 100.0;
+      r.direct.terminal_time_s = 4.0;
+      r.mpc.max_steps = 300;
+      r = testing::with_test_time_limit(r);
+      const PlanResult result = Planner().plan(r);
+      ASSERT_TRUE(is_plan(result.status)) << result.message;
+      for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << why;
+      ASSERT_TRUE(result.final_orientation_error_rad);
+      if (method == Method::mpc) {
+        EXPECT_EQ(result.status, PlanStatus::reached);
+        EXPECT_LT(*result.final_orientation_error_rad, r.mpc.stop_angle_rad);
+        EXPECT_LT(result.final_distance_m, r.mpc.stop_distance_m);
+      } else {
+        EXPECT_LT(*result.final_orientation_error_rad, 0.02);
+        EXPECT_LT(result.final_distance_m, 0.005);
+      }
+      // The start was far from the target orientation: the plan turned the tool.
+      EXPECT_GT(result.orientation_error_rad.front(), 0.3);
+    }
+  }
+}
+
 TEST(PlanWork, CountsStartsStepsAndRows) {
   const PlanRequest direct = testing::seed_request(Method::direct);
   PlanRequest one_start = direct;

@@ -51,7 +51,8 @@ inline constexpr int kMaxDirectSteps = 1000;           // K = direct_horizon_ste
 // MPC.
 inline constexpr int kMaxHorizon = 200;                // horizon in [1, kMaxHorizon]
 inline constexpr int kMaxMpcSteps = 10000;             // max_steps in [1, kMaxMpcSteps]
-inline constexpr double kMaxStopDistanceM = 10.0;      // stop_distance in (0, kMaxStopDistanceM]
+inline constexpr double kMaxStopDistanceM = 10.0;
+inline constexpr double kMaxStopAngleRad = 3.141592653589793;  // stop_angle in (0, pi]      // stop_distance in (0, kMaxStopDistanceM]
 inline constexpr double kMaxTerminalWeight = 1e6;      // terminal_weight in [0, kMaxTerminalWeight]
 
 // Solver.

@@ -113,4 +113,21 @@ Jacobian point_jacobian(const ChainPoses& poses, int frame, const Eigen::Vector3
 JointMatrix point_hessian_contracted(const ChainPoses& poses, int frame, const Eigen::Vector3d& p_world,
                                      const Eigen::Vector3d& w);
 
+// ---------------------------------------------------------------------------------------------
+// Orientation of the end-effector frame (the chain's last frame) against a target rotation R_t.
+// The cost c(q) = 3 - tr(R_t' R(q)) = 2 (1 - cos theta), theta the angle of the rotation between
+// them: smooth everywhere (no singularity at theta = pi), theta^2 near the target. Derivatives come
+// from dR/dphi = [w]x R for a rotation of world axis w, so with M = R R_t': dc/dphi_a = -w_a . v(M),
+// v(M) = (M_23 - M_32, M_31 - M_13, M_12 - M_21), and for a before (or equal to) b in the chain
+// d2c/dphi_a dphi_b = -(w_a' M w_b - (w_a . w_b) tr M).
+struct OrientationCost {
+  double value = 0.0;
+  JointVector gradient;  // n
+  JointMatrix hessian;   // n x n, symmetric; only when asked for
+};
+// Precondition: `poses` walked at q by walk_chain_poses; target orthonormal.
+OrientationCost orientation_cost(const ChainPoses& poses, const Eigen::Matrix3d& target, bool with_hessian);
+// theta (rad, in [0, pi]) of the end-effector frame at `poses` against the target.
+double orientation_error_rad(const ChainPoses& poses, const Eigen::Matrix3d& target);
+
 }  // namespace armplan

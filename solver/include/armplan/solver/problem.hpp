@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <optional>
 #include <vector>
 
 #include "armplan/solver/arm.hpp"
@@ -45,12 +46,19 @@ struct Weights {
   std::vector<double> Q = {1.0, 1.0, 1.0};           // 3, on the end-effector error of every stage
   std::vector<double> R;                             // n, on the joint velocities (empty = all 1)
   std::vector<double> Q_terminal = {10.0, 10.0, 10.0};  // 3, on the terminal error (direct)
+  // With Problem::target_orientation: on the orientation cost 3 - tr(R_t' R(X)) = 2 (1 - cos theta)
+  // (kinematics.hpp) of every stage (times dt, as Q) and of the terminal state (direct; MPC with
+  // terminal_weight).
+  double orientation = 1.0;
+  double orientation_terminal = 10.0;
 };
 
 struct Problem {
   Arm arm;
   std::vector<double> start_rad;     // n joint angles X_0
   Eigen::Vector3d target_m = Eigen::Vector3d::Zero();
+  // A pose target: the end-effector frame's orientation in the base frame (unit). Absent: position only.
+  std::optional<Eigen::Quaterniond> target_orientation;
   std::vector<Obstacle> obstacles;   // what the modelled bodies stay out of (collision)
   double dt_s = 0.2;
   Weights weights;
@@ -92,6 +100,7 @@ struct DirectSettings {
 struct MpcSettings {
   int horizon = 10;                // H predicted controls per step
   double stop_distance_m = 1e-3;   // stop once ||T(X_k) - P|| < stop_distance
+  double stop_angle_rad = 1e-2;    // ... and, with a target orientation, its error theta < stop_angle
   int max_steps = 500;             // at most this many applied controls
   // Terminal cost terminal_weight * e_H' Q_terminal e_H on the horizon's last state; 0 is the seed's V = 0.
   double terminal_weight = 0.0;

@@ -16,7 +16,7 @@ enum class Method { direct, mpc };
 enum class PlanStatus {
   optimal,              // direct: Ipopt converged to tolerance
   acceptable,           // direct: Ipopt stopped at its acceptable level
-  reached,              // mpc: ||T(X_k) - P|| < stop_distance
+  reached,              // mpc: ||T(X_k) - P|| < stop_distance (and theta < stop_angle)
   step_limit,           // mpc: max_steps controls applied without reaching (the method, not a fault)
   invalid_problem,      // preconditions broken (see message); nothing was solved
   start_out_of_limits,  // start outside the joint limits
@@ -74,6 +74,10 @@ struct PlanResult {
   std::vector<Eigen::Vector3d> end_effector_m;      // steps + 1
   std::vector<double> distance_to_target_m;         // steps + 1
   double final_distance_m = 0.0;
+  // With a target orientation: the angle (rad) between the end-effector frame and it, per state and
+  // at the last (both empty / absent without one).
+  std::vector<double> orientation_error_rad;  // steps + 1
+  std::optional<double> final_orientation_error_rad;
   // The smallest signed distance (m) between a modelled body's surface and an obstacle's, under the
   // problem's collision setting: over X_1..X_K, or along the whole executed motion when
   // continuous (exact to 0.1 mm); none without obstacles or steps.
@@ -82,7 +86,7 @@ struct PlanResult {
   int substeps = 0;  // samples per step of the continuous constraints (0: at the steps only)
   int clearance_rows = 0;  // clearance constraint rows of the (last) NLP solved, after pruning
   double cost = 0.0;   // direct: Eq. 9 including the terminal term; mpc: executed stage costs
-  bool reached = false;  // mpc: final distance < stop_distance
+  bool reached = false;  // mpc: final distance < stop_distance (and orientation error < stop_angle)
 
   int iterations = 0;               // total Ipopt iterations (all starts, all steps)
   std::vector<int> step_iterations;  // mpc: per applied step
