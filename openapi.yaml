@@ -691,6 +691,18 @@ components:
             type: number
             minimum: 0
             maximum: 100
+        acceleration_max:
+          description: |
+            rad/s^2, each > 0; optional (no acceleration limit by default). Consecutive controls differ by
+            at most acceleration_max * dt per joint, with the arm at rest before the first control (each
+            MPC step starts from the control applied last). A broken one is violation kind acceleration_limit.
+          type: array
+          minItems: 1
+          maxItems: 7
+          items:
+            type: number
+            exclusiveMinimum: 0
+            maximum: 10000
         chain:
           description: The end-effector transform as a product of elementary transforms, base first.
           type: array
@@ -1185,6 +1197,9 @@ components:
           $ref: '#/components/schemas/JointAngles'
         velocity_max:
           $ref: '#/components/schemas/JointAngles'
+        acceleration_max:
+          description: Present when the request set acceleration limits.
+          $ref: '#/components/schemas/JointAngles'
         collision_spheres:
           description: The request's, or the preset's own (which may be more than a request may give).
           type: array
@@ -1406,7 +1421,7 @@ components:
       properties:
         kind:
           type: string
-          enum: [dynamics, obstacle, joint_limit, velocity_limit]
+          enum: [dynamics, obstacle, joint_limit, velocity_limit, acceleration_limit]
         step:
           description: State index k (1..K) for state constraints, control index for velocities; -1 if none.
           type: integer
@@ -1416,7 +1431,7 @@ components:
           type: integer
           minimum: -1
         amount:
-          description: rad, rad/s or m (for obstacles the penetration depth).
+          description: rad, rad/s (acceleration_limit - the change of velocity beyond acceleration_max * dt) or m (for obstacles the penetration depth).
           type: number
         body:
           description: kind obstacle only; the body that misses its clearance (as in min_clearance_at).

@@ -202,7 +202,7 @@ Arm read_arm(const json* value) {
   const std::string ptr = "/arm";
   expect_object(*value, ptr,
                 {"preset", "link_lengths", "joint_min", "joint_max", "velocity_min", "velocity_max", "chain",
-                 "collision_spheres", "urdf", "base_link", "tip_link", "tool_offset"});
+                 "acceleration_max", "collision_spheres", "urdf", "base_link", "tip_link", "tool_offset"});
   const json* chain = find_member(*value, "chain");
   const json* urdf = find_member(*value, "urdf");
   const json* link_lengths = find_member(*value, "link_lengths");
@@ -262,6 +262,7 @@ Arm read_arm(const json* value) {
   // Standing still must stay possible: velocity_min <= 0 <= velocity_max (the schema says the same).
   read_override("velocity_min", arm.velocity_min_rad_s, closed(-lim::kMaxVelocityRadS, 0.0));
   read_override("velocity_max", arm.velocity_max_rad_s, closed(0.0, lim::kMaxVelocityRadS));
+  read_override("acceleration_max", arm.acceleration_max_rad_s2, left_open(0.0, lim::kMaxAccelerationRadS2));
   // validate_arm() would refuse min > max as well, but could not say which joint; name it here.
   for (std::size_t j = 0; j < n; ++j) {
     if (!(arm.joint_min_rad[j] <= arm.joint_max_rad[j])) {

@@ -72,6 +72,7 @@ json arm_json(const Arm& arm) {
   out["joint_max"] = arm.joint_max_rad;
   out["velocity_min"] = arm.velocity_min_rad_s;
   out["velocity_max"] = arm.velocity_max_rad_s;
+  if (!arm.acceleration_max_rad_s2.empty()) out["acceleration_max"] = arm.acceleration_max_rad_s2;
   return out;
 }
 

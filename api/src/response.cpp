@@ -79,13 +79,15 @@ constexpr int kMaxInt = 2147483647;
 
 // The arm planned with, as the plan's `arm`: its geometry in the request's format and its limits.
 json resolved_arm_json(const Arm& arm) {
-  return {{"preset", arm.name},
-          {"chain", chain_json(arm.chain)},
-          {"joint_min", arm.joint_min_rad},
-          {"joint_max", arm.joint_max_rad},
-          {"velocity_min", arm.velocity_min_rad_s},
-          {"velocity_max", arm.velocity_max_rad_s},
-          {"collision_spheres", collision_spheres_json(arm.collision_spheres)}};
+  json out = {{"preset", arm.name},
+              {"chain", chain_json(arm.chain)},
+              {"joint_min", arm.joint_min_rad},
+              {"joint_max", arm.joint_max_rad},
+              {"velocity_min", arm.velocity_min_rad_s},
+              {"velocity_max", arm.velocity_max_rad_s},
+              {"collision_spheres", collision_spheres_json(arm.collision_spheres)}};
+  if (!arm.acceleration_max_rad_s2.empty()) out["acceleration_max"] = arm.acceleration_max_rad_s2;
+  return out;
 }
 
 const char* model_name(CollisionModel model) { return model == CollisionModel::arm ? "arm" : "end_effector"; }
@@ -99,7 +101,8 @@ json clearance_location_json(const ClearanceLocation& at, double dt_s) {
 Arm read_resolved_arm(const json& body) {
   const std::string ptr = "/arm";
   const json& v = required_member(body, "", "arm");
-  expect_object(v, ptr, {"preset", "chain", "joint_min", "joint_max", "velocity_min", "velocity_max", "collision_spheres"});
+  expect_object(v, ptr, {"preset", "chain", "joint_min", "joint_max", "velocity_min", "velocity_max", "acceleration_max",
+                         "collision_spheres"});
   Arm arm;
   arm.name = read_string(required_member(v, ptr, "preset"), "/arm/preset");
   arm.chain = read_chain(required_member(v, ptr, "chain"), "/arm/chain");
@@ -108,6 +111,9 @@ Arm read_resolved_arm(const json& body) {
   arm.joint_max_rad = read_any_numbers(required_member(v, ptr, "joint_max"), "/arm/joint_max", n);
   arm.velocity_min_rad_s = read_any_numbers(required_member(v, ptr, "velocity_min"), "/arm/velocity_min", n);
   arm.velocity_max_rad_s = read_any_numbers(required_member(v, ptr, "velocity_max"), "/arm/velocity_max", n);
+  if (const json* a = find_member(v, "acceleration_max")) {
+    arm.acceleration_max_rad_s2 = read_any_numbers(*a, "/arm/acceleration_max", n);
+  }
   // A preset's own spheres may be more than a request may give: no count bound here.
   const json& spheres = required_member(v, ptr, "collision_spheres");
   require_array(spheres, "/arm/collision_spheres");

@@ -125,6 +125,14 @@ std::string validate_arm(const Arm& arm) {
   if (std::string why = check_limits(arm.joint_min_rad, arm.joint_max_rad, n, "joint"); !why.empty()) return why;
   if (std::string why = check_limits(arm.velocity_min_rad_s, arm.velocity_max_rad_s, n, "velocity"); !why.empty())
     return why;
+  if (!arm.acceleration_max_rad_s2.empty()) {
+    if (arm.acceleration_max_rad_s2.size() != n) return detail::sentence("acceleration limits must have ", n, " entries");
+    for (size_t j = 0; j < n; ++j) {
+      if (!std::isfinite(arm.acceleration_max_rad_s2[j]) || !(arm.acceleration_max_rad_s2[j] > 0.0)) {
+        return detail::sentence("acceleration limit of joint ", j, " must be finite and > 0");
+      }
+    }
+  }
   const int frames = static_cast<int>(arm.chain.transforms.size());
   for (size_t i = 0; i < arm.collision_spheres.size(); ++i) {
     const CollisionSphere& c = arm.collision_spheres[i];

@@ -102,7 +102,7 @@ struct Planner::Impl {
     if (nlp->solution().size() == static_cast<size_t>(nlp->variable_count())) {
       // The rows posed; those left out are screen()'s to check (they are not this solve's claim).
       out.violation = detail::worst_violation(problem, nlp->clearance_rows(), nlp->start_clearance(), start,
-                                              nlp->solution().data(), nlp->steps(), kFeasibilityTolerance,
+                                              nlp->previous_control(), nlp->solution().data(), nlp->steps(), kFeasibilityTolerance,
                                               nlp->posed_pairs());
       // A solve that claims success but hands back a trajectory breaking the constraints is a failure.
       if (out.violation && is_plan(out.status)) {
@@ -140,8 +140,10 @@ struct Planner::Impl {
   // an MPC step's rows keep their layout when shifted.
   SolveOutcome solve_screened(const Problem& problem, const std::vector<double>& start, int steps,
                               const detail::TerminalWeights& terminal, const std::vector<double>& guess,
-                              const SolverSettings& settings, Clock::time_point deadline, bool uniform_in_time) {
+                              const SolverSettings& settings, Clock::time_point deadline, bool uniform_in_time,
+                              const std::vector<double>& previous_control = {}) {
     nlp->configure(problem, steps, terminal, settings.obstacle_margin_m);
+    if (!previous_control.empty()) nlp->set_previous_control(previous_control);
     std::vector<char> posed;
     // The seed's formulation poses every row: its plans stay the seed's, to the bit.
     const bool seed_formulation =
@@ -333,6 +335,7 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
       // posed in every step of the horizon or none, so the shifted solution fits the same rows.
       const bool same_rows = nlp->posed_pairs() == previous_posed;
       if (!same_rows) nlp->pose_rows(previous_posed);
+      nlp->set_previous_control(executed.back());
       nlp->set_initial_guess(shifted(previous_z, stage_vars));
       const bool duals = mpc.warm_start_duals && !previous_lambda.empty();
       if (duals) {
@@ -347,7 +350,7 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
         // A warm start that lost its way is retried once from scratch before the step is given up.
         const SolveOutcome cold = solve_screened(problem, state, horizon, terminal,
                                                  detail::zero_controls_guess(state, horizon).z, request.solver,
-                                                 deadline, true);
+                                                 deadline, true, executed.back());
         result.linear_solver_fallbacks += cold.fallbacks;
         result.solves += cold.solves;
         const int iterations = out.iterations + cold.iterations;
@@ -416,7 +419,7 @@ PlanResult Planner::plan(const PlanRequest& request) {
   PlanResult r = request.method == Method::direct ? impl_->plan_direct(request, t_begin, deadline)
                                                   : impl_->plan_mpc(request, t_begin, deadline);
   r.linear_solver = detail::effective_linear_solver(request.solver);
-  if (r.iterations > 0) r.clearance_rows = impl_->nlp->row_count() - impl_->nlp->steps() * impl_->nlp->joints();
+  if (r.iterations > 0) r.clearance_rows = impl_->nlp->posed_clearance_rows();
   return r;
 }
 

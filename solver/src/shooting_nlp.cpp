@@ -22,11 +22,15 @@ bool ShootingNlp::configure(const Problem& problem, int steps, const TerminalWei
       row_grid_[r] = g;
     }
   }
-  const bool same_kind = n == n_ && steps == steps_ && rows.continuous == rows_.continuous;
+  const bool same_kind = n == n_ && steps == steps_ && rows.continuous == rows_.continuous &&
+                         problem.arm.acceleration_max_rad_s2.empty() != !acceleration_;
   const std::vector<std::vector<int>> previous = std::move(posed_);
   problem_ = &problem;
   n_ = n;
   steps_ = steps;
+  acceleration_ = !problem.arm.acceleration_max_rad_s2.empty();
+  lead_rows_ = acceleration_ ? 2 * n : n;
+  previous_control_.assign(static_cast<size_t>(n), 0.0);
   rows_ = std::move(rows);
   pose_rows(posed);
   const bool same_shape = same_kind && previous == posed_;
@@ -64,7 +68,7 @@ void ShootingNlp::pose_rows(const std::vector<char>& posed) {
       if (posed.empty() || posed[static_cast<size_t>(k) * pairs + static_cast<size_t>(row_pair_[static_cast<size_t>(r)])])
         rows_of_step.push_back(r);
     }
-    row_begin_[static_cast<size_t>(k) + 1] = row_begin_[static_cast<size_t>(k)] + n_ + static_cast<int>(rows_of_step.size());
+    row_begin_[static_cast<size_t>(k) + 1] = row_begin_[static_cast<size_t>(k)] + lead_rows_ + static_cast<int>(rows_of_step.size());
   }
   posed_mask_ = posed;
 }
@@ -109,10 +113,10 @@ std::vector<double> ShootingNlp::lambda_of_every_row() const {
   if (lambda_.size() != static_cast<size_t>(row_count())) return out;
   for (int k = 0; k < steps_; ++k) {
     const int from = row_begin_[static_cast<size_t>(k)];
-    for (int j = 0; j < n_; ++j) out[static_cast<size_t>(k * stage + j)] = lambda_[static_cast<size_t>(from + j)];
+    for (int j = 0; j < lead_rows_; ++j) out[static_cast<size_t>(k * stage + j)] = lambda_[static_cast<size_t>(from + j)];
     const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
     for (size_t i = 0; i < posed.size(); ++i)
-      out[static_cast<size_t>(k * stage + n_ + posed[i])] = lambda_[static_cast<size_t>(from + n_) + i];
+      out[static_cast<size_t>(k * stage + lead_rows_ + posed[i])] = lambda_[static_cast<size_t>(from + lead_rows_) + i];
   }
   return out;
 }
@@ -122,10 +126,10 @@ std::vector<double> ShootingNlp::lambda_of_posed_rows(const std::vector<double>&
   std::vector<double> out(static_cast<size_t>(row_count()), 0.0);
   for (int k = 0; k < steps_; ++k) {
     const int to = row_begin_[static_cast<size_t>(k)];
-    for (int j = 0; j < n_; ++j) out[static_cast<size_t>(to + j)] = every_row[static_cast<size_t>(k * stage + j)];
+    for (int j = 0; j < lead_rows_; ++j) out[static_cast<size_t>(to + j)] = every_row[static_cast<size_t>(k * stage + j)];
     const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
     for (size_t i = 0; i < posed.size(); ++i)
-      out[static_cast<size_t>(to + n_) + i] = every_row[static_cast<size_t>(k * stage + n_ + posed[i])];
+      out[static_cast<size_t>(to + lead_rows_) + i] = every_row[static_cast<size_t>(k * stage + lead_rows_ + posed[i])];
   }
   return out;
 }
@@ -169,6 +173,7 @@ bool ShootingNlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& n
   for (int k = 0; k < steps_; ++k)
     clearance_entries += static_cast<int>(posed_[static_cast<size_t>(k)].size()) * n_ * (rows_.continuous && k > 0 ? 2 : 1);
   nnz_jac_g = steps_ * 2 * n_ + (steps_ - 1) * n_ + clearance_entries;
+  if (acceleration_) nnz_jac_g += steps_ * n_ + (steps_ - 1) * n_;
   const int triangle = n_ * (n_ + 1) / 2;
   nnz_h_lag = rows_.continuous ? steps_ * (2 * triangle) + (steps_ - 1) * n_ * n_ : steps_ * (n_ + triangle);
   index_style = C_STYLE;
@@ -195,10 +200,19 @@ bool ShootingNlp::get_bounds_info(Ipopt::Index, Ipopt::Number* x_l, Ipopt::Numbe
       g_l[row0 + j] = rhs;
       g_u[row0 + j] = rhs;
     }
+    if (acceleration_) {
+      for (int j = 0; j < n_; ++j) {
+        const size_t uj = static_cast<size_t>(j);
+        const double step = arm.acceleration_max_rad_s2[uj] * problem_->dt_s;
+        const double centre = k == 0 ? previous_control_[uj] : 0.0;
+        g_l[row0 + n_ + j] = centre - step;
+        g_u[row0 + n_ + j] = centre + step;
+      }
+    }
     const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
     for (size_t i = 0; i < posed.size(); ++i) {
-      g_l[row0 + n_ + static_cast<int>(i)] = row_bound_[static_cast<size_t>(k * per_step + posed[i])];
-      g_u[row0 + n_ + static_cast<int>(i)] = kInfinity;
+      g_l[row0 + lead_rows_ + static_cast<int>(i)] = row_bound_[static_cast<size_t>(k * per_step + posed[i])];
+      g_u[row0 + lead_rows_ + static_cast<int>(i)] = kInfinity;
     }
   }
   return true;
@@ -307,8 +321,11 @@ bool ShootingNlp::eval_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
       row[j] = next[j] - problem_->dt_s * a[j];
       if (k > 0) row[j] -= x[2 * n_ * (k - 1) + n_ + j];
     }
+    if (acceleration_) {
+      for (int j = 0; j < n_; ++j) row[n_ + j] = a[j] - (k > 0 ? x[2 * n_ * (k - 1) + j] : 0.0);
+    }
     const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
-    for (size_t i = 0; i < posed.size(); ++i) row[n_ + static_cast<int>(i)] = row_value_[static_cast<size_t>(k * per_step + posed[i])];
+    for (size_t i = 0; i < posed.size(); ++i) row[lead_rows_ + static_cast<int>(i)] = row_value_[static_cast<size_t>(k * per_step + posed[i])];
   }
   return true;
 }
@@ -327,15 +344,22 @@ bool ShootingNlp::eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, I
         iRow[e] = row0 + j, jCol[e++] = a0 + j;
         if (k > 0) iRow[e] = row0 + j, jCol[e++] = prev0 + j;
       }
+      if (acceleration_) {
+        for (int j = 0; j < n_; ++j) {
+          iRow[e] = row0 + n_ + j, jCol[e++] = a0 + j;
+          if (k > 0) iRow[e] = row0 + n_ + j, jCol[e++] = a0 - 2 * n_ + j;
+        }
+      }
+      const int c0 = row0 + lead_rows_;
       const int posed_rows = static_cast<int>(posed_[static_cast<size_t>(k)].size());
       for (int r = 0; r < posed_rows; ++r) {
         if (!rows_.continuous) {
-          for (int j = 0; j < n_; ++j) iRow[e] = row0 + n_ + r, jCol[e++] = x0 + j;
+          for (int j = 0; j < n_; ++j) iRow[e] = c0 + r, jCol[e++] = x0 + j;
           continue;
         }
         if (k > 0)
-          for (int j = 0; j < n_; ++j) iRow[e] = row0 + n_ + r, jCol[e++] = prev0 + j;
-        for (int j = 0; j < n_; ++j) iRow[e] = row0 + n_ + r, jCol[e++] = a0 + j;
+          for (int j = 0; j < n_; ++j) iRow[e] = c0 + r, jCol[e++] = prev0 + j;
+        for (int j = 0; j < n_; ++j) iRow[e] = c0 + r, jCol[e++] = a0 + j;
       }
     }
     return true;
@@ -346,6 +370,12 @@ bool ShootingNlp::eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, I
       values[e++] = 1.0;
       values[e++] = -problem_->dt_s;
       if (k > 0) values[e++] = -1.0;
+    }
+    if (acceleration_) {
+      for (int j = 0; j < n_; ++j) {
+        values[e++] = 1.0;
+        if (k > 0) values[e++] = -1.0;
+      }
     }
     for (const int r : posed_[static_cast<size_t>(k)]) {
       const JointVector& grad = row_gradient_[static_cast<size_t>(k * per_step + r)];
@@ -399,7 +429,7 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
   ee_contraction_.assign(static_cast<size_t>(steps_), Eigen::Vector3d::Zero());
   for (int k = 0; k < steps_ && pairs > 0; ++k) {
     const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
-    const Ipopt::Number* lam = lambda + row_begin_[static_cast<size_t>(k)] + n_;
+    const Ipopt::Number* lam = lambda + row_begin_[static_cast<size_t>(k)] + lead_rows_;
     for_each_posed_sample(k, [&](int j, size_t first, size_t end) {
       double sigma = 0.0;
       const JointVector q = sample_configuration(x, k, j, sigma);

@@ -4,7 +4,8 @@
 // Variables, stage by stage: z = [a_0, X_1, a_1, X_2, ..., a_{N-1}, X_N] (2n per stage), so the
 // KKT matrix is block-banded in time. Constraints, stage by stage: n dynamics rows
 // X_{k+1} - X_k - dt a_k = 0 (X_0 is data: for k = 0 the row is X_1 - dt a_0 with bounds X_0, so a
-// new start changes bounds only), then the clearance rows of the step (clearance_rows.hpp): for
+// new start changes bounds only); with acceleration limits A, n rows a_k - a_{k-1} in [-A dt, A dt]
+// (for k = 0 the row is a_0 with bounds previous control +- A dt, likewise data); then the clearance rows of the step (clearance_rows.hpp): for
 // each sample and each (body, obstacle) pair, the obstacle's constraint function of the body's centre
 // bounded below. At the steps only, a sample is X_{k+1} itself (the seed's rows, unchanged); along
 // the motion, sample j is q = X_k + s_j dt a_k, s_j = (j + 1) / M, so its rows touch X_k and a_k.
@@ -34,6 +35,10 @@ class ShootingNlp : public Ipopt::TNLP {
   void pose_rows(const std::vector<char>& posed);
   // X_0 of this solve. Precondition: configure() was called.
   void set_start(const std::vector<double>& start_rad);
+  // With acceleration limits: the joint velocities before a_0 (configure sets zeros, the arm at
+  // rest; an MPC step sets the control applied last), which bound a_0 within A dt of them.
+  void set_previous_control(const std::vector<double>& control_rad_s) { previous_control_ = control_rad_s; }
+  const std::vector<double>& previous_control() const { return previous_control_; }
   void set_initial_guess(const std::vector<double>& z) { guess_z_ = z; }
   // Multipliers for a warm start (sizes: 2nN, 2nN, rows); empty vectors disable.
   void set_initial_duals(std::vector<double> z_lower, std::vector<double> z_upper, std::vector<double> lambda);
@@ -44,11 +49,11 @@ class ShootingNlp : public Ipopt::TNLP {
 
   int variable_count() const { return 2 * n_ * steps_; }
   int row_count() const { return row_begin_.back(); }
-  // Rows of a stage (dynamics and clearance). Precondition: every row is posed (configure's
-  // `posed` empty), so that every stage has the same rows.
-  int stage_rows() const { return n_ + rows_.rows_per_step(); }
+  // Rows of a stage (dynamics, acceleration and clearance). Precondition: every row is posed
+  // (configure's `posed` empty), so that every stage has the same rows.
+  int stage_rows() const { return lead_rows_ + rows_.rows_per_step(); }
   // Clearance rows posed to Ipopt (all of rows_ unless configure was given a selection).
-  int posed_clearance_rows() const { return row_count() - steps_ * n_; }
+  int posed_clearance_rows() const { return row_count() - steps_ * lead_rows_; }
   const ClearanceRows& clearance_rows() const { return rows_; }
   const std::vector<double>& start_clearance() const { return start_clearance_; }
   // The last solve's constraint multipliers in the layout of every row posed (stage_rows() per
@@ -108,6 +113,9 @@ class ShootingNlp : public Ipopt::TNLP {
 
   const Problem* problem_ = nullptr;
   int n_ = 0, steps_ = 0;
+  int lead_rows_ = 0;  // rows of a stage before its clearance rows: n dynamics (+ n acceleration)
+  bool acceleration_ = false;
+  std::vector<double> previous_control_;
   ClearanceRows rows_;
   // Per step: the posed clearance rows, as indices into the step's full layout (rows_), ascending.
   std::vector<std::vector<int>> posed_;

@@ -127,8 +127,9 @@ void for_each_clearance_sample(const Problem& problem, const ClearanceRows& rows
 
 std::optional<ConstraintViolation> worst_violation(const Problem& problem, const ClearanceRows& rows,
                                                    const std::vector<double>& start_clearance,
-                                                   const std::vector<double>& start, const double* z, int steps,
-                                                   double tolerance, const std::vector<char>& posed) {
+                                                   const std::vector<double>& start,
+                                                   const std::vector<double>& previous_control, const double* z,
+                                                   int steps, double tolerance, const std::vector<char>& posed) {
   const int n = static_cast<int>(start.size());
   ConstraintViolation worst;
   worst.amount = tolerance;
@@ -145,6 +146,10 @@ std::optional<ConstraintViolation> worst_violation(const Problem& problem, const
       consider("dynamics", k + 1, j, std::abs(x[j] - x_prev[j] - problem.dt_s * a[j]));
       consider("velocity_limit", k, j, std::max(a[j] - arm.velocity_max_rad_s[uj], arm.velocity_min_rad_s[uj] - a[j]));
       consider("joint_limit", k + 1, j, std::max(x[j] - arm.joint_max_rad[uj], arm.joint_min_rad[uj] - x[j]));
+      if (!arm.acceleration_max_rad_s2.empty()) {
+        const double before = k > 0 ? z[2 * n * (k - 1) + j] : (previous_control.empty() ? 0.0 : previous_control[uj]);
+        consider("acceleration_limit", k, j, std::abs(a[j] - before) - arm.acceleration_max_rad_s2[uj] * problem.dt_s);
+      }
     }
   }
   const size_t pairs = rows.pairs.size();

@@ -41,9 +41,11 @@ double stage_cost(const Problem& problem, const Eigen::Vector3d& position, doubl
 // is checked as the NLP poses it (`rows`, with the start's clearances): every sample keeps its
 // required clearance, which is what makes the motion between samples clear. A non-empty `posed`
 // (steps x pairs, as ShootingNlp::configure takes it) limits the clearance check to those rows.
+// With acceleration limits, `previous_control` is the velocity before a_0 (zeros: at rest).
 std::optional<ConstraintViolation> worst_violation(const Problem& problem, const ClearanceRows& rows,
                                                    const std::vector<double>& start_clearance,
-                                                   const std::vector<double>& start, const double* variables,
+                                                   const std::vector<double>& start,
+                                                   const std::vector<double>& previous_control, const double* variables,
                                                    int steps, double tolerance, const std::vector<char>& posed = {});
 
 // Per step k and pair p (index k * pairs + p): the smallest slack (m) of the pair's samples in the

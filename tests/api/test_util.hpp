@@ -109,6 +109,7 @@ inline void expect_same_request(const PlanRequest& a, const PlanRequest& b, doub
   expect_near_vector(p.arm.joint_max_rad, q.arm.joint_max_rad, limits_tol, "joint_max");
   expect_near_vector(p.arm.velocity_min_rad_s, q.arm.velocity_min_rad_s, limits_tol, "velocity_min");
   expect_near_vector(p.arm.velocity_max_rad_s, q.arm.velocity_max_rad_s, limits_tol, "velocity_max");
+  EXPECT_EQ(p.arm.acceleration_max_rad_s2, q.arm.acceleration_max_rad_s2);
   EXPECT_EQ(p.start_rad, q.start_rad);
   EXPECT_EQ(p.target_m, q.target_m);
   ASSERT_EQ(p.target_orientation.has_value(), q.target_orientation.has_value());

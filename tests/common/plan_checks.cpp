@@ -159,6 +159,12 @@ std::vector<std::string> plan_violations(const PlanRequest& request, const PlanR
           bad.push_back(say("velocity of joint ", j, " out of limits at step ", k));
         if (std::abs(r.joints_rad[k + 1][j] - x[j] - p.dt_s * a[j]) > 1e-12)
           bad.push_back(say("dynamics broken at step ", k));
+        // Acceleration limits: from rest before the first control.
+        if (!p.arm.acceleration_max_rad_s2.empty()) {
+          const double before = k > 0 ? r.controls_rad_s[k - 1][j] : 0.0;
+          if (std::abs(a[j] - before) > p.arm.acceleration_max_rad_s2[j] * p.dt_s + kTol)
+            bad.push_back(say("acceleration of joint ", j, " out of limits at step ", k, ": ", (a[j] - before) / p.dt_s));
+        }
         stage += (p.weights.R.empty() ? 1.0 : p.weights.R[j]) * a[j] * a[j];
       }
       cost += p.dt_s * (stage + p.weights.orientation * orientation);

@@ -233,12 +233,15 @@ TEST(ShootingNlp, DerivativesAgreeWithFiniteDifferences) {
 }
 
 // A pose target adds the orientation cost to every stage and the terminal state: the objective's
-// gradient against central differences of its value, and the Lagrangian's Hessian against those
-// of the gradient, on the 7-joint Panda (direct's terminal weights and mpc's).
+// gradient against central differences of its value, the constraints' Jacobian (with acceleration
+// rows in one pass) and the Lagrangian's Hessian against those of the gradient, on the 7-joint
+// Panda (direct's terminal weights and mpc's).
 TEST(ShootingNlp, PoseTargetDerivativesAgreeWithFiniteDifferences) {
   for (const double terminal_orientation : {10.0, 0.0}) {
     PlanRequest r;
     r.problem.arm = panda_arm();
+    // With acceleration limits in one pass: their rows are linear, with a Jacobian to check too.
+    if (terminal_orientation > 0.0) r.problem.arm.acceleration_max_rad_s2 = {15, 7.5, 10, 12.5, 15, 20, 20};
     r.problem.start_rad = {0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785};
     r.problem.target_m = {0.45, 0.35, 0.35};
     r.problem.target_orientation = Eigen::Quaterniond(0.2, 0.9, -0.3, 0.25).normalized();
@@ -258,8 +261,11 @@ TEST(ShootingNlp, PoseTargetDerivativesAgreeWithFiniteDifferences) {
     for (double& v : lambda) v = u(rng);
     std::vector<Ipopt::Index> jr(static_cast<size_t>(nnz_j)), jc(static_cast<size_t>(nnz_j));
     std::vector<Ipopt::Index> hr(static_cast<size_t>(nnz_h)), hc(static_cast<size_t>(nnz_h));
-    std::vector<double> hv(static_cast<size_t>(nnz_h));
+    std::vector<double> hv(static_cast<size_t>(nnz_h)), jv(static_cast<size_t>(nnz_j));
     nlp.eval_jac_g(nv, x.data(), true, m, nnz_j, jr.data(), jc.data(), nullptr);
+    nlp.eval_jac_g(nv, x.data(), true, m, nnz_j, nullptr, nullptr, jv.data());
+    Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(m, nv);
+    for (size_t e = 0; e < jv.size(); ++e) jac(jr[e], jc[e]) += jv[e];
     nlp.eval_h(nv, x.data(), true, 0.7, m, lambda.data(), true, nnz_h, hr.data(), hc.data(), nullptr);
     nlp.eval_h(nv, x.data(), true, 0.7, m, lambda.data(), true, nnz_h, nullptr, nullptr, hv.data());
     Eigen::MatrixXd hess = Eigen::MatrixXd::Zero(nv, nv);
@@ -289,6 +295,13 @@ TEST(ShootingNlp, PoseTargetDerivativesAgreeWithFiniteDifferences) {
       down[static_cast<size_t>(v)] -= kStep;
       const double df = (objective(up) - objective(down)) / (2 * kStep);
       EXPECT_NEAR(grad[static_cast<size_t>(v)], df, 1e-6 * std::max(1.0, std::abs(df))) << "gradient " << v;
+      std::vector<double> g_up(static_cast<size_t>(m)), g_down(static_cast<size_t>(m));
+      nlp.eval_g(nv, up.data(), true, m, g_up.data());
+      nlp.eval_g(nv, down.data(), true, m, g_down.data());
+      const Eigen::VectorXd dg =
+          (Eigen::Map<Eigen::VectorXd>(g_up.data(), m) - Eigen::Map<Eigen::VectorXd>(g_down.data(), m)) / (2 * kStep);
+      EXPECT_LT((jac.col(v) - dg).lpNorm<Eigen::Infinity>(), 1e-6 * std::max(1.0, dg.lpNorm<Eigen::Infinity>()))
+          << "Jacobian column " << v;
       const Eigen::VectorXd dh = (lagrangian_gradient(up) - lagrangian_gradient(down)) / (2 * kStep);
       EXPECT_LT((hess.col(v) - dh).lpNorm<Eigen::Infinity>(), 2e-5 * std::max(1.0, dh.lpNorm<Eigen::Infinity>()))
           << "Hessian column " << v;

@@ -328,6 +328,48 @@ TEST(Planner, PoseTargetsAreReachedInPositionAndOrientation) {
   }
 }
 
+// Acceleration limits bind: the Panda's plan without them changes its joint velocities faster than
+// the published limits allow (from rest); with them, both methods keep every change within A dt.
+TEST(Planner, AccelerationLimitsHoldInBothMethods) {
+  for (const Method method : {Method::direct, Method::mpc}) {
+    SCOPED_TRACE(method == Method::direct ? "direct" : "mpc");
+    PlanRequest r;
+    r.method = method;
+    r.problem.arm = panda_arm();
+    r.problem.start_rad = {0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785};
+    r.problem.target_m = {0.45, 0.35, 0.35};
+    r.problem.obstacles = {Obstacle{{0.45, 0.05, 0.45}, 0.08}};
+    r.problem.dt_s = 0.1;
+    r.problem.weights.Q = {10, 10, 10};
+    r.problem.weights.R.assign(7, 0.1);
+    r.problem.weights.Q_terminal = {100, 100, 100};
+    r.direct.terminal_time_s = 3.0;
+    r.mpc.max_steps = 200;
+    r = testing::with_test_time_limit(r);
+    const std::vector<double> limits = {15, 7.5, 10, 12.5, 15, 20, 20};
+    auto fastest_change = [&](const PlanResult& p) {  // largest |a_k - a_{k-1}| / (A dt), from rest
+      double worst = 0.0;
+      for (size_t k = 0; k < p.controls_rad_s.size(); ++k)
+        for (size_t j = 0; j < 7; ++j) {
+          const double before = k > 0 ? p.controls_rad_s[k - 1][j] : 0.0;
+          worst = std::max(worst, std::abs(p.controls_rad_s[k][j] - before) / (limits[j] * r.problem.dt_s));
+        }
+      return worst;
+    };
+    const PlanResult free = Planner().plan(r);
+    ASSERT_TRUE(is_plan(free.status)) << free.message;
+    EXPECT_GT(fastest_change(free), 1.2) << "the limits should bind on this problem";
+    r.problem.arm.acceleration_max_rad_s2 = limits;
+    const PlanResult limited = Planner().plan(r);
+    ASSERT_TRUE(is_plan(limited.status)) << limited.message;
+    for (const std::string& why : testing::plan_violations(r, limited)) ADD_FAILURE() << why;
+    EXPECT_LE(fastest_change(limited), 1.0 + 1e-6);
+    if (method == Method::mpc) {
+      EXPECT_TRUE(limited.reached);
+    }
+  }
+}
+
 TEST(PlanWork, CountsStartsStepsAndRows) {
   const PlanRequest direct = testing::seed_request(Method::direct);
   PlanRequest one_start = direct;

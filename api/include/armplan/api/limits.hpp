@@ -22,6 +22,7 @@ inline constexpr std::size_t kMaxChainTransforms = 64;
 inline constexpr std::size_t kPuma560LinkCount = 6;
 inline constexpr double kMaxAngleRad = 100.0;        // |start|, |joint limits|, |chain offsets|
 inline constexpr double kMaxVelocityRadS = 100.0;    // |velocity limits|
+inline constexpr double kMaxAccelerationRadS2 = 10000.0;  // acceleration_max in (0, this]
 inline constexpr double kMaxLengthM = 100.0;         // |coordinates|, |link lengths|, |chain translations|
 inline constexpr std::size_t kMaxCollisionSpheres = 64;
 inline constexpr std::size_t kMaxUrdfBytes = 512 * 1024;  // arm.urdf, within the body's 1 MiB  // arm.collision_spheres items; radius in [0, kMaxRadiusM]

@@ -24,6 +24,9 @@ struct Arm {
   std::vector<CollisionSphere> collision_spheres;  // the arm's bodies for CollisionModel::arm
   std::vector<double> joint_min_rad, joint_max_rad;
   std::vector<double> velocity_min_rad_s, velocity_max_rad_s;
+  // Optional (empty: none): |a_k - a_{k-1}| <= acceleration_max * dt per joint between consecutive
+  // controls, with the arm at rest before the first (MPC: from the control applied last).
+  std::vector<double> acceleration_max_rad_s2;
   int joint_count() const { return chain.joint_count; }
 };
 
@@ -52,7 +55,8 @@ std::optional<Arm> arm_preset(const std::string& name);
 std::vector<CollisionSphere> puma560_collision_spheres(const std::array<double, 6>& link_lengths_m = kPuma560LinkLengthsM);
 
 // Empty when the arm is consistent (chain valid, limit vectors of size n, finite, min <= max,
-// velocity_min <= 0 <= velocity_max so that standing still is possible, collision spheres on
+// velocity_min <= 0 <= velocity_max so that standing still is possible, acceleration_max empty or
+// n finite values > 0, collision spheres on
 // existing frames with finite centres and radii >= 0); otherwise what is wrong.
 std::string validate_arm(const Arm& arm);
 

@@ -36,7 +36,7 @@ bool is_plan(PlanStatus status);
 
 // The most violated constraint of an iterate, for infeasible and failed solves.
 struct ConstraintViolation {
-  std::string kind;  // "dynamics" | "obstacle" | "joint_limit" | "velocity_limit"
+  std::string kind;  // "dynamics" | "obstacle" | "joint_limit" | "velocity_limit" | "acceleration_limit"
   int step = -1;     // state index k (1..K) for state constraints, control index for velocities
   int index = -1;    // joint index, or obstacle index for "obstacle"
   double amount = 0.0;  // rad, rad/s or m (for obstacles: how far the required clearance is missed)
