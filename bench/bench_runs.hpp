@@ -47,6 +47,11 @@ inline PlanResult run_direct(benchmark::State& state, const PlanRequest& request
   state.counters["starts"] = static_cast<double>(r.starts.size());
   state.counters["ms_per_iteration"] = r.iterations > 0 ? r.solve_ms / r.iterations : 0.0;
   state.counters["clearance_rows"] = r.clearance_rows;
+  state.counters["variables"] = r.nlp_variables;
+  state.counters["rows"] = r.nlp_rows;
+  state.counters["kkt_nonzeros"] = r.kkt_nonzeros;
+  state.counters["solve_ms"] = r.solve_ms;  // inside Ipopt; the rest of total_ms is guesses, screening, checks
+  state.counters["total_ms"] = r.total_ms;
   return r;
 }
 

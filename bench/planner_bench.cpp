@@ -109,6 +109,19 @@ void BM_ClearanceRows(benchmark::State& state) {
 BENCHMARK(BM_ClearanceRows)->Name("direct/clearance_rows")->ArgsProduct({{1, 5, 20, 50}, {5, 10, 15}})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// Issue #14's benchmark: the 7-joint Panda from its ready pose to a pose target past a table and
+// nine spheres and boxes, K = 50 (tests/common/catalogue.cpp, panda_pose_request), direct from one
+// start and from the default four, and MPC (its warm steps).
+void BM_DirectPanda(benchmark::State& state) {
+  PlanRequest r = testing::panda_pose_request(Method::direct);
+  r.solver.max_starts = static_cast<int>(state.range(0));
+  bench::run_direct(state, r);
+}
+BENCHMARK(BM_DirectPanda)->Name("direct/panda_pose_10_obstacles")->Arg(1)->Arg(4)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_MpcPanda(benchmark::State& state) { bench::run_mpc(state, testing::panda_pose_request(Method::mpc)); }
+BENCHMARK(BM_MpcPanda)->Name("mpc/panda_pose_10_obstacles")->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_Kinematics(benchmark::State& state) {
   const Arm arm = puma560_arm();
   JointVector q(3);

@@ -1,5 +1,7 @@
 #include "armplan/solver/collision.hpp"
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -104,16 +106,34 @@ double certified_distance(const Obstacle& o, double value) {
 namespace {
 
 // Sum over the body's joints of rate(joint) times its lever arm. Walking back from the body's
-// frame, `lever` bounds the distance from each rotation's origin to the centre (translations
-// between them, plus the centre's offset in its frame).
+// frame, the centre is known exactly in every frame up to the nearest joint-driven rotation (only
+// constant transforms lie between), so that rotation's lever is the centre's exact distance from its
+// axis (0 for a body on the axis: a column turning about itself does not move); beyond it `lever`
+// bounds the distance from each rotation's origin to the centre (its distance from the nearest
+// rotation's origin, plus the translations between them).
 template <typename Rate>
 double lever_weighted_sum(const Arm& arm, const CollisionBody& body, Rate&& rate) {
-  double lever = body.center_m.norm(), sum = 0.0;
+  Eigen::Vector3d local = body.center_m;  // the centre in frame i + 1, while the chain is rigid
+  bool rigid = true;
+  double lever = 0.0, sum = 0.0;
   for (int i = body.frame - 1; i >= 0; --i) {
     const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(i)];
+    const int a = t.axis == Axis::x ? 0 : t.axis == Axis::y ? 1 : 2;
     if (t.kind == ElementaryTransform::Kind::translation) {
-      lever += std::abs(t.value_m);
-    } else if (t.joint >= 0) {
+      if (rigid) {
+        local[a] += t.value_m;
+      } else {
+        lever += std::abs(t.value_m);
+      }
+    } else if (t.joint < 0) {
+      if (rigid) local = Eigen::AngleAxisd(t.offset_rad, Eigen::Vector3d::Unit(a)) * local;
+    } else if (rigid) {
+      Eigen::Vector3d off_axis = local;
+      off_axis[a] = 0.0;
+      sum += rate(t.joint) * off_axis.norm();
+      lever = local.norm();
+      rigid = false;
+    } else {
       sum += rate(t.joint) * lever;
     }
   }
@@ -285,13 +305,14 @@ std::optional<Clearance> motion_clearance(const Problem& problem, const std::vec
     }
     return best;
   }
-  // Dense samples of a step, then a golden-section refinement of each sampled local minimum that
-  // could still undercut the best value. A body's centre moves at most `travel` over a step (the
-  // joints' changes times their lever arms) and a clearance is 1-Lipschitz in it, so over the step
-  // a pair stays above (d_k + d_k+1 - travel) / 2 and, between dense samples, above a sample minus
-  // travel / kDenseSamples: pairs (and steps) that cannot undercut the best are skipped. Exact
-  // bounds, so what is skipped never holds the minimum (a K = 1000 plan with 392 pairs: 2.1 s to
-  // 0.03 s, tests/solver/collision_test.cpp holds it to the unskipped search).
+  // Samples of a step on a grid of kDenseSamples, then a golden-section refinement around each grid
+  // cell that could still undercut the best value. A body's centre moves at most `travel` over a
+  // step (the joints' changes times their lever arms; over a fraction f of it, f travel) and a
+  // clearance is 1-Lipschitz in it, so between grid points s_lo < s_hi a pair stays above
+  // (d_lo + d_hi - travel (s_hi - s_lo)) / 2: intervals that cannot undercut the best are skipped.
+  // Exact bounds, so what is skipped never holds the minimum (a K = 1000 plan with 392 pairs: 2.1 s
+  // to 0.03 s; the Panda among 10 obstacles, K = 50: most of a plan's time to a few ms;
+  // tests/solver/collision_test.cpp holds it to the unskipped search).
   struct Candidate {
     double value;
     int step, sample;
@@ -307,38 +328,55 @@ std::optional<Clearance> motion_clearance(const Problem& problem, const std::vec
                         if (d < best.value_m)
                           best = {d, {std::max(k - 1, 0), k == 0 ? 0.0 : 1.0, bodies[body].sphere, static_cast<int>(o)}};
                       });
+  // Per step, branch and bound on the dyadic grid of kDenseSamples: an interval of a pair whose
+  // bound (d_lo + d_hi - travel * length) / 2 cannot undercut the best is dropped, else halved
+  // (its midpoint's distance computed); a near interval of one grid cell becomes a candidate.
+  // Grid points are walked once per step, on first use, for every body.
   std::vector<double> travel(bodies.size());
-  std::vector<char> near(pairs);
-  std::vector<double> dense(static_cast<size_t>(kDenseSamples + 1) * pairs);
+  std::vector<char> walked(static_cast<size_t>(kDenseSamples) + 1);
+  std::vector<Eigen::Vector3d> position((static_cast<size_t>(kDenseSamples) + 1) * bodies.size());
+  struct Interval {
+    size_t pair;
+    int lo, hi;
+    double d_lo, d_hi;
+  };
+  std::vector<Interval> work;
   for (int k = 0; k < steps; ++k) {
     const JointVector a = as_joint_vector(joints[static_cast<size_t>(k)]);
     const JointVector b = as_joint_vector(joints[static_cast<size_t>(k + 1)]);
     for (size_t body = 0; body < bodies.size(); ++body) travel[body] = body_travel_bound(problem.arm, bodies[body], b - a);
-    bool any_near = false;
+    std::fill(walked.begin(), walked.end(), 0);
+    work.clear();
     for (size_t pair = 0; pair < pairs; ++pair) {
-      const double lower = 0.5 * (at_steps[static_cast<size_t>(k) * pairs + pair] +
-                                  at_steps[static_cast<size_t>(k + 1) * pairs + pair] - travel[pair / obstacles]);
-      near[pair] = lower < best.value_m;
-      any_near = any_near || near[pair];
+      work.push_back({pair, 0, kDenseSamples, at_steps[static_cast<size_t>(k) * pairs + pair],
+                      at_steps[static_cast<size_t>(k + 1) * pairs + pair]});
     }
-    if (!any_near) continue;
-    for (int i = 0; i <= kDenseSamples; ++i) {
-      const double s = static_cast<double>(i) / kDenseSamples;
-      for_each_distance(problem, bodies, poses, a + s * (b - a), [&](size_t body, size_t o, double d) {
-        dense[static_cast<size_t>(i) * pairs + body * obstacles + o] = d;
-      });
-    }
-    for (size_t pair = 0; pair < pairs; ++pair) {
-      if (!near[pair]) continue;
-      auto at = [&](int i) { return dense[static_cast<size_t>(i) * pairs + pair]; };
-      const size_t body = pair / obstacles, o = pair % obstacles;
-      const double slack = travel[body] / kDenseSamples;
-      for (int i = 0; i <= kDenseSamples; ++i) {
-        const double d = at(i);
-        if (d < best.value_m) best = {d, {k, static_cast<double>(i) / kDenseSamples, bodies[body].sphere, static_cast<int>(o)}};
-        const bool local_min = (i == 0 || d <= at(i - 1)) && (i == kDenseSamples || d <= at(i + 1));
-        if (local_min && d - slack < best.value_m) candidates.push_back({d, k, i, body, o});
+    auto distance_at = [&](size_t pair, int i) {
+      const size_t body = pair / obstacles, at = static_cast<size_t>(i) * bodies.size();
+      if (!walked[static_cast<size_t>(i)]) {
+        walk_chain_poses(problem.arm.chain, a + (static_cast<double>(i) / kDenseSamples) * (b - a), poses);
+        for (size_t j = 0; j < bodies.size(); ++j)
+          position[at + j] = point_position(poses, bodies[j].frame, bodies[j].center_m);
+        walked[static_cast<size_t>(i)] = 1;
       }
+      return signed_distance(problem.obstacles[pair % obstacles], position[at + body]) - bodies[body].radius_m;
+    };
+    while (!work.empty()) {
+      const Interval v = work.back();
+      work.pop_back();
+      const size_t body = v.pair / obstacles, o = v.pair % obstacles;
+      const double span = travel[body] * (v.hi - v.lo) / kDenseSamples;
+      if (0.5 * (v.d_lo + v.d_hi - span) >= best.value_m) continue;
+      if (v.hi - v.lo == 1) {
+        const bool low_first = v.d_lo <= v.d_hi;
+        candidates.push_back({low_first ? v.d_lo : v.d_hi, k, low_first ? v.lo : v.hi, body, o});
+        continue;
+      }
+      const int mid = (v.lo + v.hi) / 2;
+      const double d = distance_at(v.pair, mid);
+      if (d < best.value_m) best = {d, {k, static_cast<double>(mid) / kDenseSamples, bodies[body].sphere, static_cast<int>(o)}};
+      work.push_back({v.pair, mid, v.hi, d, v.d_hi});
+      work.push_back({v.pair, v.lo, mid, v.d_lo, d});
     }
   }
   std::sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) { return x.value < y.value; });

@@ -23,6 +23,8 @@ struct ChainPose {
   int axis_count = 0;
 };
 
+constexpr double kHalfPi = 1.5707963267948966;
+
 int axis_index(Axis axis) {
   switch (axis) {
     case Axis::x: return 0;
@@ -35,7 +37,17 @@ int axis_index(Axis axis) {
 // rotation <- rotation * R_axis(angle). Every elementary rotation is about a coordinate axis, so
 // only the two other columns change (a third of a general 3x3 product, and no axis-angle setup).
 void rotate_about(Eigen::Matrix3d& rotation, int axis, double angle) {
-  const double c = std::cos(angle), s = std::sin(angle);
+  // DH chains turn by constant quarter turns (alpha = +-pi/2) several times per walk: those take
+  // std::cos / std::sin's own values once, so the result is bit for bit the same.
+  static const double kCosQuarter = std::cos(kHalfPi), kSinQuarter = std::sin(kHalfPi);
+  double c, s;
+  if (angle == kHalfPi) {
+    c = kCosQuarter, s = kSinQuarter;
+  } else if (angle == -kHalfPi) {
+    c = kCosQuarter, s = -kSinQuarter;  // cos is even and sin odd, exactly, in IEEE rounding too
+  } else {
+    c = std::cos(angle), s = std::sin(angle);
+  }
   const int i = (axis + 1) % 3, j = (axis + 2) % 3;  // R_axis maps e_i -> c e_i + s e_j
   const Eigen::Vector3d ci = rotation.col(i), cj = rotation.col(j);
   rotation.col(i) = c * ci + s * cj;

@@ -419,7 +419,15 @@ PlanResult Planner::plan(const PlanRequest& request) {
   PlanResult r = request.method == Method::direct ? impl_->plan_direct(request, t_begin, deadline)
                                                   : impl_->plan_mpc(request, t_begin, deadline);
   r.linear_solver = detail::effective_linear_solver(request.solver);
-  if (r.iterations > 0) r.clearance_rows = impl_->nlp->posed_clearance_rows();
+  if (r.iterations > 0) {
+    r.clearance_rows = impl_->nlp->posed_clearance_rows();
+    Ipopt::Index n = 0, m = 0, nnz_jac = 0, nnz_h = 0;
+    Ipopt::TNLP::IndexStyleEnum style;
+    impl_->nlp->get_nlp_info(n, m, nnz_jac, nnz_h, style);
+    r.nlp_variables = n;
+    r.nlp_rows = m;
+    r.kkt_nonzeros = nnz_jac + nnz_h + n + m;
+  }
   return r;
 }
 

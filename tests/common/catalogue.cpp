@@ -130,6 +130,49 @@ PlanRequest seed_request(Method method) {
   return r;
 }
 
+PlanRequest panda_pose_request(Method method) {
+  PlanRequest r;
+  r.method = method;
+  r.problem.arm = panda_arm();
+  r.problem.start_rad = {0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785};  // Franka's "ready" pose
+  // The pose of q = (0.6, -0.3, -0.4, -2.0, 0.3, 1.9, 0.2), a configuration within the limits.
+  const std::vector<double> goal = {0.6, -0.3, -0.4, -2.0, 0.3, 1.9, 0.2};
+  ChainPoses poses;
+  walk_chain_poses(r.problem.arm.chain, Eigen::Map<const Eigen::VectorXd>(goal.data(), 7), poses);
+  r.problem.target_m = poses.origin.back();
+  r.problem.target_orientation = Eigen::Quaterniond(poses.rotation.back());
+  auto box = [](Eigen::Vector3d c, Eigen::Vector3d size) {
+    Obstacle o;
+    o.kind = Obstacle::Kind::box;
+    o.center_m = c;
+    o.size_m = size;
+    return o;
+  };
+  Obstacle table;
+  table.kind = Obstacle::Kind::plane;
+  table.center_m = Eigen::Vector3d::Zero();
+  table.normal = Eigen::Vector3d::UnitZ();
+  r.problem.obstacles = {table,
+                         Obstacle{{0.55, -0.3, 0.4}, 0.08},
+                         Obstacle{{0.2, 0.45, 0.5}, 0.08},
+                         Obstacle{{0.6, 0.35, 0.25}, 0.07},
+                         box({0.5, -0.45, 0.15}, {0.2, 0.2, 0.3}),
+                         box({-0.4, 0.3, 0.3}, {0.2, 0.3, 0.6}),
+                         Obstacle{{-0.3, -0.4, 0.6}, 0.1},
+                         Obstacle{{0.3, 0.0, 1.1}, 0.08},
+                         box({0.8, 0.0, 0.2}, {0.1, 0.6, 0.4}),
+                         Obstacle{{0.4, 0.3, 0.85}, 0.06}};
+  r.problem.dt_s = 0.1;
+  r.problem.weights.Q = {10, 10, 10};
+  r.problem.weights.R.assign(7, 0.1);
+  r.problem.weights.Q_terminal = {100, 100, 100};
+  r.problem.weights.orientation_terminal = 100.0;
+  r.direct.terminal_time_s = 4.9;  // K = 50
+  r.mpc.max_steps = 300;
+  r.solver.time_limit_ms = kCatalogueTimeLimitMs;
+  return r;
+}
+
 std::vector<CatalogueEntry> problem_catalogue() {
   std::vector<CatalogueEntry> c;
   c.push_back({"seed", seed_request(Method::direct), true, true, 0.0075});
@@ -174,6 +217,8 @@ std::vector<CatalogueEntry> problem_catalogue() {
     e.request.direct.terminal_time_s = 3.0;  // K = 31: the floating-point floor of Eq. 8
     c.push_back(e);
   }
+  // The 7-joint Panda to a pose target past a table and nine spheres and boxes.
+  c.push_back({"panda_pose_10_obstacles", panda_pose_request(Method::direct), true, true, 0.005});
   return c;
 }
 

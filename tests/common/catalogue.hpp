@@ -27,6 +27,10 @@ inline void PrintTo(const CatalogueEntry& e, std::ostream* os) { *os << e.name; 
 // The seed scenario of ../shared/examples (start (-45, -45, -60) deg, two spheres of 0.1 m).
 PlanRequest seed_request(Method method);
 
+// The Franka Panda from its ready pose to a pose target (position and orientation of a
+// configuration within its limits) past a table plane and nine spheres and boxes; dt 0.1 s, K = 50.
+PlanRequest panda_pose_request(Method method);
+
 // For requests that stay in-process (never serialised: the contract caps time_limit_ms at 60 s):
 // under the sanitizers (ARMPLAN_TEST_SANITIZED), where the solver is 5-30x slower and a 2-core CI
 // machine runs two tests at once, an hour instead, so that a plan is judged on its merits and not

@@ -85,6 +85,9 @@ struct PlanResult {
   std::optional<ClearanceLocation> min_clearance_at;
   int substeps = 0;  // samples per step of the continuous constraints (0: at the steps only)
   int clearance_rows = 0;  // clearance constraint rows of the (last) NLP solved, after pruning
+  // Sizes of the last NLP solved: variables, constraint rows, and the nonzeros of the lower
+  // triangle of Ipopt's KKT matrix (Hessian + Jacobian + the n + m diagonal entries).
+  int nlp_variables = 0, nlp_rows = 0, kkt_nonzeros = 0;
   double cost = 0.0;   // direct: Eq. 9 including the terminal term; mpc: executed stage costs
   bool reached = false;  // mpc: final distance < stop_distance (and orientation error < stop_angle)
 
