@@ -1198,8 +1198,14 @@ components:
         velocity_max:
           $ref: '#/components/schemas/JointAngles'
         acceleration_max:
-          description: Present when the request set acceleration limits.
-          $ref: '#/components/schemas/JointAngles'
+          description: Present when the request set acceleration limits (rad/s^2).
+          type: array
+          minItems: 1
+          maxItems: 7
+          items:
+            type: number
+            exclusiveMinimum: 0
+            maximum: 10000
         collision_spheres:
           description: The request's, or the preset's own (which may be more than a request may give).
           type: array

@@ -132,7 +132,7 @@ std::vector<std::string> known_presets() {
 
 // Where the URDF reader's complaint belongs in the request.
 std::string urdf_field(const std::string& element) {
-  if (element == "base_link" || element == "tip_link") return "/arm/" + element;
+  if (element == "base_link" || element == "tip_link" || element == "tool_offset") return "/arm/" + element;
   if (element == "link_spheres") return "/arm/collision_spheres";
   return "/arm/urdf";
 }

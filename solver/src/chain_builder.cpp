@@ -45,7 +45,10 @@ void append_rotation(KinematicChain& chain, const Eigen::Matrix3d& r) {
   double yaw = 0.0, roll = 0.0;
   if (cp > 1e-12) {
     yaw = std::atan2(r(1, 0), r(0, 0));
-    roll = std::atan2(r(2, 1), r(2, 2));
+    // Roll from yaw's own columns (Rz(yaw)' r = Ry(pitch) Rx(roll)): consistent with yaw when
+    // cp is small, where atan2(r21, r22) would carry an independent error of ~eps / cp.
+    const double cy = std::cos(yaw), sy = std::sin(yaw);
+    roll = std::atan2(sy * r(0, 2) - cy * r(1, 2), cy * r(1, 1) - sy * r(0, 1));
   } else {
     yaw = std::atan2(-r(0, 1), r(1, 1));
   }
@@ -72,7 +75,7 @@ void append_joint_rotation(KinematicChain& chain, const Eigen::Vector3d& axis, i
     }
   }
   // Rz(phi) Ry(beta) takes z to a = (sin b cos p, sin b sin p, cos b).
-  const double beta = std::acos(std::clamp(a.z(), -1.0, 1.0));
+  const double beta = std::atan2(std::hypot(a.x(), a.y()), a.z());
   const double phi = std::atan2(a.y(), a.x());
   append_constant_rotation(chain, Axis::z, phi);
   append_constant_rotation(chain, Axis::y, beta);

@@ -136,8 +136,12 @@ std::optional<PlanResult> check_request(const PlanRequest& request) {
   const Weights& w = p.weights;
   if (w.Q.size() != 3 || w.Q_terminal.size() != 3) return invalid("Q and Q_terminal must have 3 entries");
   if (!w.R.empty() && w.R.size() != n) return invalid("R must have one entry per joint");
-  if (!all_non_negative(w.Q) || !all_non_negative(w.R) || !all_non_negative(w.Q_terminal))
+  if (!all_non_negative(w.Q) || !all_non_negative(w.R) || !all_non_negative(w.Q_terminal) ||
+      !all_non_negative({w.orientation, w.orientation_terminal}))
     return invalid("weights must be finite and non-negative");
+  if (p.target_orientation && (!p.target_orientation->coeffs().allFinite() ||
+                               std::abs(p.target_orientation->norm() - 1.0) > kUnitTolerance))
+    return invalid("target_orientation must be a unit quaternion");
   for (size_t i = 0; i < p.obstacles.size(); ++i) {
     if (std::string why = obstacle_problem(p.obstacles[i]); !why.empty())
       return invalid("obstacle " + std::to_string(i) + " " + why);
@@ -157,7 +161,7 @@ std::optional<PlanResult> check_request(const PlanRequest& request) {
   } else {
     const MpcSettings& m = request.mpc;
     if (m.horizon < 1 || m.max_steps < 1 || !(m.stop_distance_m > 0.0) || !(m.terminal_weight >= 0.0) ||
-        !std::isfinite(m.terminal_weight))
+        !std::isfinite(m.terminal_weight) || !(m.stop_angle_rad > 0.0))
       return invalid("mpc settings out of range");
   }
 

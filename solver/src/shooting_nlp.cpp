@@ -23,7 +23,7 @@ bool ShootingNlp::configure(const Problem& problem, int steps, const TerminalWei
     }
   }
   const bool same_kind = n == n_ && steps == steps_ && rows.continuous == rows_.continuous &&
-                         problem.arm.acceleration_max_rad_s2.empty() != !acceleration_;
+                         !problem.arm.acceleration_max_rad_s2.empty() == acceleration_;
   const std::vector<std::vector<int>> previous = std::move(posed_);
   problem_ = &problem;
   n_ = n;

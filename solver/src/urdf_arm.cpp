@@ -75,6 +75,18 @@ std::map<std::string, int> collision_elements_per_link(const std::string& xml) {
   return out;
 }
 
+// True when the link or a link below it has a <collision> element (as parsed).
+bool subtree_has_geometry(const urdf::ModelInterface& model, const urdf::Link& link, int depth = 0) {
+  if (!link.collision_array.empty()) return true;
+  if (depth > 1000) return true;  // a tree that deep is not a robot: assume the worst
+  for (const urdf::JointSharedPtr& j : link.child_joints) {
+    if (!j) continue;
+    const urdf::LinkConstSharedPtr child = model.getLink(j->child_link_name);
+    if (child && subtree_has_geometry(model, *child, depth + 1)) return true;
+  }
+  return false;
+}
+
 void cylinder_spheres(std::vector<CollisionSphere>& out, int frame, const Eigen::Matrix3d& rotation,
                       const Eigen::Vector3d& centre, double radius, double length) {
   const int n = std::max(1, static_cast<int>(std::ceil(length / std::max(radius, 1e-9))));
@@ -146,6 +158,9 @@ UrdfArm arm_from_urdf(const UrdfChainSpec& spec) {
     if (!joint) return failure(quoted("link", path[i]->name), "has no parent joint");
     const std::string where = quoted("joint", joint->name);
     const urdf::Pose& origin = joint->parent_to_joint_origin_transform;
+    if (!vector_of(origin.position).allFinite() || vector_of(origin.position).lpNorm<Eigen::Infinity>() > kMaxUrdfLengthM) {
+      return failure(where, "has an origin beyond 100 m or not finite");
+    }
     append_translation(chain, vector_of(origin.position));
     append_rotation(chain, rotation_of(origin.rotation));
     switch (joint->type) {
@@ -195,65 +210,136 @@ UrdfArm arm_from_urdf(const UrdfChainSpec& spec) {
   if (chain.joint_count == 0) {
     return failure("tip_link", "the chain from \"" + spec.base_link + "\" to \"" + spec.tip_link + "\" has no revolute or continuous joint");
   }
+  if (!spec.tool_offset_m.allFinite() || spec.tool_offset_m.lpNorm<Eigen::Infinity>() > kMaxUrdfLengthM) {
+    return failure("tool_offset", "must be finite and within 100 m");
+  }
   append_translation(chain, spec.tool_offset_m);
 
-  // Collision geometry: the request's spheres for a link replace the URDF's.
+  // The links whose geometry is modelled, each placed in a chain frame: the path's links that move,
+  // and the links fixed to them off the path (a hand, a camera), through their fixed joints. A link
+  // that a movable joint hangs off the path is not planned, so it must be covered by the request's
+  // spheres for the path link it hangs from.
+  struct Placement {
+    urdf::LinkConstSharedPtr link;
+    int frame;
+    Eigen::Matrix3d rotation;  // link frame -> chain frame
+    Eigen::Vector3d offset_m;
+  };
+  std::vector<Placement> placed;
   std::map<std::string, bool> given;
-  for (const LinkSphere& s : spec.link_spheres) {
-    if (frame_of.find(s.link) == frame_of.end()) {
-      return failure("link_spheres", "name link \"" + s.link + "\", which is not on the chain from \"" + spec.base_link +
-                                         "\" to \"" + spec.tip_link + "\"");
-    }
-    given[s.link] = true;
-  }
-  const std::map<std::string, int> written = collision_elements_per_link(spec.xml);
-  for (size_t i = 0; i < path.size(); ++i) {
-    const urdf::LinkConstSharedPtr& link = path[i];
-    const int frame = frame_of[link->name];
-    if (given[link->name]) {
-      for (const LinkSphere& s : spec.link_spheres)
-        if (s.link == link->name) arm.collision_spheres.push_back({frame, s.center_m, s.radius_m});
-      continue;
-    }
+  for (const LinkSphere& s : spec.link_spheres) given[s.link] = true;
+  std::map<std::string, bool> on_path;
+  for (const urdf::LinkConstSharedPtr& link : path) on_path[link->name] = true;
+  for (const urdf::LinkConstSharedPtr& link : path) {
     if (!moves[link->name]) continue;
-    const auto w = written.find(link->name);
-    if (w != written.end() && w->second != static_cast<int>(link->collision_array.size())) {
-      return failure(quoted("link", link->name),
-                     detail::sentence("has ", w->second, " <collision> elements but the URDF parser read ",
-                                      link->collision_array.size(),
-                                      " (a shape it does not know, such as <capsule>, drops the others): use "
-                                      "sphere, cylinder or box, or give collision spheres for this link"));
-    }
-    for (const urdf::CollisionSharedPtr& c : link->collision_array) {
-      if (!c || !c->geometry) continue;
-      const Eigen::Matrix3d r = rotation_of(c->origin.rotation);
-      const Eigen::Vector3d p = vector_of(c->origin.position);
-      switch (c->geometry->type) {
-        case urdf::Geometry::SPHERE: {
-          const auto* s = static_cast<const urdf::Sphere*>(c->geometry.get());
-          arm.collision_spheres.push_back({frame, p, s->radius});
-          break;
+    placed.push_back({link, frame_of[link->name], Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()});
+    for (size_t at = placed.size() - 1; at < placed.size(); ++at) {
+      const Placement here = placed[at];  // (copied: placed grows below)
+      for (const urdf::JointSharedPtr& child_joint : here.link->child_joints) {
+        if (!child_joint || on_path[child_joint->child_link_name]) continue;
+        const urdf::LinkConstSharedPtr child = model->getLink(child_joint->child_link_name);
+        if (!child) continue;
+        if (child_joint->type != urdf::Joint::FIXED) {
+          // Nothing to collide (no collision element below it), or the request's spheres for the
+          // path link cover it.
+          if (given[link->name] || !subtree_has_geometry(*model, *child)) continue;
+          return failure(quoted("joint", child_joint->name),
+                         "moves link \"" + child->name + "\" off the chain from \"" + spec.base_link + "\" to \"" +
+                             spec.tip_link + "\", which is not planned: give collision spheres for link \"" +
+                             link->name + "\" that cover it (they replace its URDF geometry), or plan to a tip_link beyond it");
         }
-        case urdf::Geometry::CYLINDER: {
-          const auto* s = static_cast<const urdf::Cylinder*>(c->geometry.get());
-          cylinder_spheres(arm.collision_spheres, frame, r, p, s->radius, s->length);
-          break;
+        const urdf::Pose& o = child_joint->parent_to_joint_origin_transform;
+        const Eigen::Vector3d t = vector_of(o.position);
+        if (!t.allFinite() || t.lpNorm<Eigen::Infinity>() > kMaxUrdfLengthM) {
+          return failure(quoted("joint", child_joint->name), "has an origin beyond 100 m or not finite");
         }
-        case urdf::Geometry::BOX: {
-          const auto* s = static_cast<const urdf::Box*>(c->geometry.get());
-          box_spheres(arm.collision_spheres, frame, r, p, vector_of(s->dim));
-          break;
-        }
-        default:
-          return failure(quoted("link", link->name),
-                         "has mesh collision geometry, which is not modelled: give collision spheres for this link "
-                         "(arm.collision_spheres items with \"link\": \"" + link->name + "\")");
+        placed.push_back({child, here.frame, here.rotation * rotation_of(o.rotation), here.offset_m + here.rotation * t});
       }
     }
   }
-  for (const CollisionSphere& s : arm.collision_spheres) {
-    if (!s.center_m.allFinite() || !std::isfinite(s.radius_m) || s.radius_m < 0.0 || s.radius_m > 100.0 ||
-        s.center_m.lpNorm<Eigen::Infinity>() > 100.0) {
+  std::map<std::string, bool> modelled;
+  for (const Placement& p : placed) modelled[p.link->name] = true;
+  for (const LinkSphere& s : spec.link_spheres) {
+    if (!modelled[s.link] && !on_path[s.link]) {
+      return failure("link_spheres", "name link \"" + s.link + "\", which is neither on the chain from \"" +
+                                         spec.base_link + "\" to \"" + spec.tip_link + "\" nor fixed to a link on it");
+    }
+  }
+  const std::map<std::string, int> written = collision_elements_per_link(spec.xml);
+  // The spheres a covering makes, counted before any is made (a cylinder of radius 1e-9 would make
+  // a billion).
+  auto count_fits = [&](double count) {
+    return std::isfinite(count) && static_cast<double>(arm.collision_spheres.size()) + count <=
+                                        static_cast<double>(kMaxUrdfCollisionSpheres);
+  };
+  const std::string too_many = detail::sentence("makes more than ", kMaxUrdfCollisionSpheres,
+                                                " collision spheres: give collision spheres for the largest links");
+  auto positive_size = [](double v) { return std::isfinite(v) && v > 0.0 && v <= kMaxUrdfLengthM; };
+  for (const LinkSphere& s : spec.link_spheres) {
+    if (on_path[s.link] && !moves[s.link]) continue;  // fixed to the base: never moves
+    for (const Placement& p : placed) {
+      if (p.link->name != s.link) continue;
+      if (!count_fits(1.0)) return failure("link_spheres", too_many);
+      arm.collision_spheres.push_back({p.frame, p.offset_m + p.rotation * s.center_m, s.radius_m});
+    }
+  }
+  for (const Placement& placement : placed) {
+    const urdf::LinkConstSharedPtr& link = placement.link;
+    if (given[link->name]) continue;
+    const std::string where = quoted("link", link->name);
+    const auto w = written.find(link->name);
+    if (w != written.end() && w->second != static_cast<int>(link->collision_array.size())) {
+      return failure(where, detail::sentence("has ", w->second, " <collision> elements but the URDF parser read ",
+                                             link->collision_array.size(),
+                                             " (a shape it does not know, such as <capsule>, drops the others): use "
+                                             "sphere, cylinder or box, or give collision spheres for this link"));
+    }
+    for (const urdf::CollisionSharedPtr& c : link->collision_array) {
+      if (!c || !c->geometry) continue;
+      const Eigen::Matrix3d r = placement.rotation * rotation_of(c->origin.rotation);
+      const Eigen::Vector3d local = vector_of(c->origin.position);
+      if (!local.allFinite() || local.lpNorm<Eigen::Infinity>() > kMaxUrdfLengthM) {
+        return failure(where, "has a collision origin beyond 100 m or not finite");
+      }
+      const Eigen::Vector3d p = placement.offset_m + placement.rotation * local;
+      const int frame = placement.frame;
+      switch (c->geometry->type) {
+        case urdf::Geometry::SPHERE: {
+          const auto* g = static_cast<const urdf::Sphere*>(c->geometry.get());
+          if (!(std::isfinite(g->radius) && g->radius >= 0.0 && g->radius <= kMaxUrdfLengthM))
+            return failure(where, "has a sphere whose radius is not in [0, 100] m");
+          if (!count_fits(1.0)) return failure(where, too_many);
+          arm.collision_spheres.push_back({frame, p, g->radius});
+          break;
+        }
+        case urdf::Geometry::CYLINDER: {
+          const auto* g = static_cast<const urdf::Cylinder*>(c->geometry.get());
+          if (!positive_size(g->radius) || !positive_size(g->length))
+            return failure(where, "has a cylinder whose radius or length is not in (0, 100] m");
+          if (!count_fits(std::ceil(g->length / g->radius))) return failure(where, too_many);
+          cylinder_spheres(arm.collision_spheres, frame, r, p, g->radius, g->length);
+          break;
+        }
+        case urdf::Geometry::BOX: {
+          const auto* g = static_cast<const urdf::Box*>(c->geometry.get());
+          const Eigen::Vector3d size = vector_of(g->dim);
+          if (!positive_size(size.x()) || !positive_size(size.y()) || !positive_size(size.z()))
+            return failure(where, "has a box whose sides are not in (0, 100] m");
+          Eigen::Vector3d sorted = size;
+          std::sort(sorted.data(), sorted.data() + 3);
+          if (!count_fits(std::ceil(sorted[2] / sorted[1]))) return failure(where, too_many);
+          box_spheres(arm.collision_spheres, frame, r, p, size);
+          break;
+        }
+        default:
+          return failure(where, "has mesh collision geometry, which is not modelled: give collision spheres for this link "
+                                "(arm.collision_spheres items with \"link\": \"" + link->name + "\")");
+      }
+    }
+  }
+  for (const CollisionSphere& sphere : arm.collision_spheres) {
+    if (!sphere.center_m.allFinite() || !std::isfinite(sphere.radius_m) || sphere.radius_m < 0.0 ||
+        sphere.radius_m > kMaxUrdfLengthM || sphere.center_m.lpNorm<Eigen::Infinity>() > kMaxUrdfLengthM) {
       return failure("collision", "a link's collision geometry is not finite or not within 100 m");
     }
   }

@@ -84,12 +84,16 @@ def check_bounds(doc, source):
         ("kMaxTimeLimitMs", s["SolverSettings"]["properties"]["time_limit_ms"]["maximum"]),
         ("kMaxStarts", s["SolverSettings"]["properties"]["max_starts"]["maximum"]),
         ("kMaxObstacleMarginM", s["SolverSettings"]["properties"]["obstacle_margin"]["maximum"]),
+        ("kMaxUrdfBytes", s["Arm"]["properties"]["urdf"]["maxLength"]),
+        ("kMaxAccelerationRadS2", s["Arm"]["properties"]["acceleration_max"]["items"]["maximum"]),
+        ("kMaxStopAngleRad", s["MpcSettings"]["properties"]["stop_angle"]["maximum"]),
+        ("kMaxRadiusM", s["LinkSphere"]["properties"]["radius"]["maximum"]),
     ]
     for name, value in expect:
         check(name in c and c[name] == float(value), f"limits.hpp {name} = {c.get(name)} equals openapi.yaml's {value}")
-    q = s["BoxObstacle"]["properties"]["orientation"]["items"]
-    check("kUnitTolerance" in c and q["maximum"] == 1 + c["kUnitTolerance"] and q["minimum"] == -q["maximum"],
-          f"openapi.yaml's orientation components are within 1 + kUnitTolerance: {q}")
+    for q in (s["BoxObstacle"]["properties"]["orientation"]["items"], req["target_orientation"]["items"]):
+        check("kUnitTolerance" in c and q["maximum"] == 1 + c["kUnitTolerance"] and q["minimum"] == -q["maximum"],
+              f"openapi.yaml's orientation components are within 1 + kUnitTolerance: {q}")
     # Bounds the schema cannot express are stated in the document's description.
     description = doc["info"]["description"]
     for name, text in [("kUnitTolerance", "1e-6"), ("kMinNormalLength", "1e-9"), ("kMaxClearanceRows", "400000")]:

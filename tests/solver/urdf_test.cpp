@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <random>
 
 #include "armplan/solver/urdf.hpp"
@@ -184,6 +185,19 @@ TEST(Urdf, RefusalsNameTheElementAndTheRule) {
       {"capsule drops the rest", spec_of(with(xml, "<link name=\"l3\">", "<link name=\"l3\"><collision><geometry><capsule radius=\"0.1\" length=\"0.2\"/></geometry></collision>")),
        "link \"l3\"", "capsule"},
   };
+  const std::string tiny_cylinder = with(xml, "<cylinder radius=\"0.05\" length=\"0.2\"/>", "<cylinder radius=\"1e-9\" length=\"1\"/>");
+  cases.push_back({"a cylinder that would need a billion spheres", spec_of(tiny_cylinder), "link \"l1\"", "more than 64"});
+  cases.push_back({"a flat box", spec_of(with(xml, "<box size=\"0.3 0.08 0.06\"/>", "<box size=\"1 0 0\"/>")), "link \"l2\"", "sides"});
+  cases.push_back({"a negative radius", spec_of(with(xml, "<sphere radius=\"0.04\"/>", "<sphere radius=\"-1\"/>")), "link \"l3\"", "radius"});
+  cases.push_back({"an origin beyond 100 m", spec_of(with(xml, "<origin xyz=\"0 0.05 0.2\"", "<origin xyz=\"1e308 0.05 0.2\"")), "joint \"j2\"", "100 m"});
+  UrdfChainSpec far_tool = spec_of(xml);
+  far_tool.tool_offset_m = Eigen::Vector3d(0, 0, 200);
+  cases.push_back({"a tool offset beyond 100 m", far_tool, "tool_offset", "100 m"});
+  // A finger on a movable joint off the chain: refused unless the link it hangs from is covered.
+  const std::string finger = with(xml, "</robot>", "<link name=\"finger\"><collision><geometry><sphere radius=\"0.02\"/></geometry></collision></link>"
+      "<joint name=\"slide\" type=\"prismatic\"><parent link=\"l3\"/><child link=\"finger\"/><axis xyz=\"1 0 0\"/>"
+      "<limit lower=\"0\" upper=\"0.04\" velocity=\"0.1\" effort=\"1\"/></joint></robot>");
+  cases.push_back({"a finger off the chain", spec_of(finger), "joint \"slide\"", "not planned"});
   UrdfChainSpec unknown_link = spec_of(xml);
   unknown_link.link_spheres = {{"l9", Eigen::Vector3d::Zero(), 0.1}};
   cases.push_back({"spheres for a link off the chain", unknown_link, "link_spheres", "l9"});
@@ -194,6 +208,41 @@ TEST(Urdf, RefusalsNameTheElementAndTheRule) {
     EXPECT_EQ(got.element, c.element) << got.message;
     EXPECT_NE(got.message.find(c.says), std::string::npos) << got.message;
   }
+}
+
+// A camera fixed to a link off the chain moves with it: its geometry is modelled in that link's
+// frame, through the fixed joint; a finger on a movable joint is accepted once the request's spheres
+// for the link it hangs from cover it.
+TEST(Urdf, LinksFixedOffTheChainAreModelledAndMovableOnesNeedCovering) {
+  const std::string camera = with(kSkewArm, "</robot>",
+      "<link name=\"camera\"><collision><origin xyz=\"0.01 0 0\"/><geometry><sphere radius=\"0.03\"/></geometry></collision></link>"
+      "<joint name=\"camera_mount\" type=\"fixed\"><parent link=\"l2\"/><child link=\"camera\"/>"
+      "<origin xyz=\"0.1 0.05 0\" rpy=\"0 0 1.5707963267948966\"/></joint></robot>");
+  const UrdfArm plain = arm_from_urdf(spec_of(kSkewArm));
+  const UrdfArm with_camera = arm_from_urdf(spec_of(camera));
+  ASSERT_TRUE(plain.arm && with_camera.arm) << with_camera.message;
+  ASSERT_EQ(with_camera.arm->collision_spheres.size(), plain.arm->collision_spheres.size() + 1)
+      << plain.arm->collision_spheres.size();
+  int l2 = -1;
+  for (const auto& [link, f] : plain.link_frames)
+    if (link == "l2") l2 = f;
+  // The camera's sphere (after l2's own: each link's geometry, then what is fixed to it).
+  const auto camera_sphere = std::find_if(with_camera.arm->collision_spheres.begin(), with_camera.arm->collision_spheres.end(),
+                                          [](const CollisionSphere& s) { return s.radius_m == 0.03; });
+  ASSERT_NE(camera_sphere, with_camera.arm->collision_spheres.end());
+  const CollisionSphere& c = *camera_sphere;
+  EXPECT_EQ(c.frame, l2);
+  // (0.1, 0.05, 0) + Rz(pi/2) (0.01, 0, 0) = (0.1, 0.06, 0) in l2's frame.
+  EXPECT_LT((c.center_m - Eigen::Vector3d(0.1, 0.06, 0)).norm(), 1e-12);
+  EXPECT_EQ(c.radius_m, 0.03);
+
+  const std::string finger = with(kSkewArm, "</robot>",
+      "<link name=\"finger\"/><joint name=\"slide\" type=\"prismatic\"><parent link=\"l3\"/><child link=\"finger\"/>"
+      "<axis xyz=\"1 0 0\"/><limit lower=\"0\" upper=\"0.04\" velocity=\"0.1\" effort=\"1\"/></joint></robot>");
+  UrdfChainSpec covered = spec_of(finger);
+  covered.link_spheres = {{"l3", Eigen::Vector3d(0, 0, 0.02), 0.08}};
+  const UrdfArm got = arm_from_urdf(covered);
+  ASSERT_TRUE(got.arm) << got.message;
 }
 
 TEST(Urdf, EightJointsAreMoreThanSupported) {

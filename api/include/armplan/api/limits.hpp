@@ -24,8 +24,8 @@ inline constexpr double kMaxAngleRad = 100.0;        // |start|, |joint limits|,
 inline constexpr double kMaxVelocityRadS = 100.0;    // |velocity limits|
 inline constexpr double kMaxAccelerationRadS2 = 10000.0;  // acceleration_max in (0, this]
 inline constexpr double kMaxLengthM = 100.0;         // |coordinates|, |link lengths|, |chain translations|
-inline constexpr std::size_t kMaxCollisionSpheres = 64;
-inline constexpr std::size_t kMaxUrdfBytes = 512 * 1024;  // arm.urdf, within the body's 1 MiB  // arm.collision_spheres items; radius in [0, kMaxRadiusM]
+inline constexpr std::size_t kMaxCollisionSpheres = 64;  // arm.collision_spheres items; radius in [0, kMaxRadiusM]
+inline constexpr std::size_t kMaxUrdfBytes = 524288;      // arm.urdf (512 KiB), within the body's 1 MiB
 
 // Scene.
 inline constexpr std::size_t kMaxObstacles = 100;
@@ -52,8 +52,8 @@ inline constexpr int kMaxDirectSteps = 1000;           // K = direct_horizon_ste
 // MPC.
 inline constexpr int kMaxHorizon = 200;                // horizon in [1, kMaxHorizon]
 inline constexpr int kMaxMpcSteps = 10000;             // max_steps in [1, kMaxMpcSteps]
-inline constexpr double kMaxStopDistanceM = 10.0;
-inline constexpr double kMaxStopAngleRad = 3.141592653589793;  // stop_angle in (0, pi]      // stop_distance in (0, kMaxStopDistanceM]
+inline constexpr double kMaxStopDistanceM = 10.0;      // stop_distance in (0, kMaxStopDistanceM]
+inline constexpr double kMaxStopAngleRad = 3.141592653589793;  // stop_angle in (0, pi]
 inline constexpr double kMaxTerminalWeight = 1e6;      // terminal_weight in [0, kMaxTerminalWeight]
 
 // Solver.

@@ -13,8 +13,11 @@
 // - Limits: a revolute joint's lower/upper (|bound| <= kMaxUrdfAngleRad, lower <= upper) and its
 //   velocity (> 0, else kUrdfDefaultVelocityRadS); a continuous joint without limits gets
 //   +-kContinuousJointRangeRad and kUrdfDefaultVelocityRadS.
-// - Collision geometry of every link that moves (links fixed to base_link cannot move, so cannot
-//   collide along a motion, and are left out): spheres as they are; a cylinder of radius r and
+// - Collision geometry of every link that moves: the path's links after the first movable joint,
+//   and the links fixed to them off the path (through their fixed joints); links fixed to base_link
+//   cannot move, so cannot collide along a motion, and are left out. A link hung off the path by a
+//   movable joint (a finger) is not planned: it is refused unless `link_spheres` gives spheres for
+//   the path link it hangs from (which must then cover it). Spheres as they are; a cylinder of radius r and
 //   length L as n = ceil(L / r) spheres of radius sqrt(r^2 + (L / 2n)^2) on its axis (each
 //   contains its slice of the cylinder); a box as spheres along its longest side, each the
 //   circumscribed sphere of a slice no longer than the box's second side. Both coverings contain
@@ -36,6 +39,10 @@ namespace armplan {
 inline constexpr double kMaxUrdfAngleRad = 100.0;
 inline constexpr double kContinuousJointRangeRad = 6.283185307179586;  // +-2 pi
 inline constexpr double kUrdfDefaultVelocityRadS = 1.0;
+// Bounds of what a URDF may describe: every length (origins, sizes, radii) within this, and at most
+// this many collision spheres in all (the request contract's own bounds).
+inline constexpr double kMaxUrdfLengthM = 100.0;
+inline constexpr int kMaxUrdfCollisionSpheres = 64;
 
 struct LinkSphere {
   std::string link;
@@ -52,8 +59,9 @@ struct UrdfChainSpec {
 
 struct UrdfArm {
   std::optional<Arm> arm;  // named "urdf"
-  // Without an arm: what is wrong, and where ("xml", "base_link", "tip_link", "link_spheres", or
-  // the URDF element: joint "name" / link "name").
+  // Without an arm: what is wrong, and where ("xml", "base_link", "tip_link", "tool_offset",
+  // "link_spheres", "collision", or the URDF element: joint "name" / link "name"). Lengths beyond
+  // kMaxUrdfLengthM, non-positive shape sizes and more than kMaxUrdfCollisionSpheres spheres are refused.
   std::string element;
   std::string message;
   std::vector<std::string> joint_names;  // the chain's joints, in order
