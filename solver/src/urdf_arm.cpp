@@ -116,7 +116,42 @@ void box_spheres(std::vector<CollisionSphere>& out, int frame, const Eigen::Matr
 
 }  // namespace
 
+// What urdfdom must not see: a joint whose child is its own parent, a link that is the child of two
+// joints, or a cycle of parents. urdfdom builds such a graph of shared pointers before it finds
+// the tree has no root, and the cycle is never freed (608 bytes a request, found by fuzzing).
+// Empty when the joints form a forest; else the joint to blame and why.
+std::pair<std::string, std::string> joint_graph_problem(const std::string& xml) {
+  TiXmlDocument doc;
+  doc.Parse(xml.c_str());
+  const TiXmlElement* robot = doc.FirstChildElement("robot");
+  if (robot == nullptr) return {};  // urdfdom refuses it without building anything
+  std::map<std::string, std::string> parent_of;
+  for (const TiXmlElement* joint = robot->FirstChildElement("joint"); joint != nullptr;
+       joint = joint->NextSiblingElement("joint")) {
+    const char* name = joint->Attribute("name");
+    const TiXmlElement* parent = joint->FirstChildElement("parent");
+    const TiXmlElement* child = joint->FirstChildElement("child");
+    const char* p = parent != nullptr ? parent->Attribute("link") : nullptr;
+    const char* c = child != nullptr ? child->Attribute("link") : nullptr;
+    if (name == nullptr || p == nullptr || c == nullptr) continue;  // urdfdom refuses these itself
+    const std::string where = std::string("joint \"") + name + "\"";
+    if (std::string(p) == c) return {where, "has link \"" + std::string(c) + "\" as its parent and its child"};
+    if (!parent_of.emplace(c, p).second) return {where, "makes link \"" + std::string(c) + "\" the child of a second joint"};
+  }
+  for (const auto& [link, parent] : parent_of) {
+    std::string at = parent;
+    for (size_t hops = 0; hops <= parent_of.size(); ++hops) {
+      if (at == link) return {"xml", "its joints form a cycle through link \"" + link + "\""};
+      const auto up = parent_of.find(at);
+      if (up == parent_of.end()) break;
+      at = up->second;
+    }
+  }
+  return {};
+}
+
 UrdfArm arm_from_urdf(const UrdfChainSpec& spec) {
+  if (const auto [element, why] = joint_graph_problem(spec.xml); !element.empty()) return failure(element, why);
   capture_parser_messages();
   parser_messages.clear();
   urdf::ModelInterfaceSharedPtr model;

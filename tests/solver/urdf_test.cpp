@@ -198,6 +198,16 @@ TEST(Urdf, RefusalsNameTheElementAndTheRule) {
       "<joint name=\"slide\" type=\"prismatic\"><parent link=\"l3\"/><child link=\"finger\"/><axis xyz=\"1 0 0\"/>"
       "<limit lower=\"0\" upper=\"0.04\" velocity=\"0.1\" effort=\"1\"/></joint></robot>");
   cases.push_back({"a finger off the chain", spec_of(finger), "joint \"slide\"", "not planned"});
+  // Graphs urdfdom would leak (a cycle of shared pointers): refused before it sees them.
+  cases.push_back({"a joint whose child is its parent",
+                   spec_of(with(xml, "<parent link=\"base\"/><child link=\"l1\"/>", "<parent link=\"l1\"/><child link=\"l1\"/>")),
+                   "joint \"j1\"", "parent and its child"});
+  cases.push_back({"a link with two parents",
+                   spec_of(with(xml, "<parent link=\"l2b\"/><child link=\"l3\"/>", "<parent link=\"l2b\"/><child link=\"l2\"/>")),
+                   "joint \"j3\"", "second joint"});
+  cases.push_back({"a cycle of parents",
+                   spec_of(with(xml, "<parent link=\"world\"/><child link=\"base\"/>", "<parent link=\"tool\"/><child link=\"base\"/>")),
+                   "xml", "cycle"});
   UrdfChainSpec unknown_link = spec_of(xml);
   unknown_link.link_spheres = {{"l9", Eigen::Vector3d::Zero(), 0.1}};
   cases.push_back({"spheres for a link off the chain", unknown_link, "link_spheres", "l9"});
