@@ -239,13 +239,18 @@ bool ShootingNlp::get_starting_point(Ipopt::Index n, bool init_x, Ipopt::Number*
 void ShootingNlp::update_kinematics(const Ipopt::Number* x) {
   for (int k = 0; k < steps_; ++k) {
     JointVector q = Eigen::Map<const Eigen::VectorXd>(x + 2 * n_ * k + n_, n_);
+    if (target_rotation_) {
+      // One walk gives the frame's rotation for the orientation cost and the end effector too.
+      walk_chain_poses(problem_->arm.chain, q, poses_);
+      const int last = static_cast<int>(problem_->arm.chain.transforms.size());
+      position_[static_cast<size_t>(k)] = poses_.origin.back();
+      jacobian_[static_cast<size_t>(k)] = point_jacobian(poses_, last, poses_.origin.back());
+      orientation_[static_cast<size_t>(k)] = orientation_cost(poses_, *target_rotation_, true);
+      continue;
+    }
     KinematicsWithDerivatives kin = end_effector_derivatives(problem_->arm.chain, q);
     position_[static_cast<size_t>(k)] = kin.position;
     jacobian_[static_cast<size_t>(k)] = kin.jacobian;
-    if (target_rotation_) {
-      walk_chain_poses(problem_->arm.chain, q, poses_);
-      orientation_[static_cast<size_t>(k)] = orientation_cost(poses_, *target_rotation_, true);
-    }
   }
   if (rows_.pairs.empty()) return;
   const int per_step = rows_.rows_per_step();
