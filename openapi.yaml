@@ -636,6 +636,28 @@ components:
           type: integer
           minimum: 1
           maximum: 64
+        self_collision:
+          description: |
+            model arm only: the arm's collision spheres on links at least two apart (links without spheres
+            between two links make them adjacent) keep apart too, with the same margin and the same
+            continuous guarantee, except the pairs of links in arm.self_collision_ignore. A start in
+            self-collision is refused (start_in_collision, field /start). Response: min_self_clearance.
+          type: boolean
+          default: true
+    LinkPair:
+      description: |
+        Two links of the arm: each a link index (0 the base; link l holds the frames after the chain's
+        l-th joint-driven transform, up to the next one) or, for a URDF arm, the name of a link on the
+        chain from base_link to tip_link.
+      type: array
+      minItems: 2
+      maxItems: 2
+      items:
+        oneOf:
+          - type: integer
+            minimum: 0
+            maximum: 64
+          - type: string
     Arm:
       description: |
         A preset (default puma560: the seed's three joints; puma560_6, ur5e and panda: six- and
@@ -740,6 +762,16 @@ components:
         tool_offset:
           description: With urdf, the end-effector point in tip_link's frame (m); default [0, 0, 0].
           $ref: '#/components/schemas/Vector3'
+        self_collision_ignore:
+          description: |
+            Pairs of links whose spheres are not checked against each other (they overlap by design, as a
+            compact wrist's housings do); replaces the preset's list (GET /v1/presets), which ur5e and
+            panda have. A URDF arm has none unless given; its links may be named. Adjacent links are never
+            checked.
+          type: array
+          maxItems: 256
+          items:
+            $ref: '#/components/schemas/LinkPair'
       dependentSchemas:
         chain:
           required: [joint_min, joint_max]
@@ -792,6 +824,10 @@ components:
               collision_spheres:
                 items:
                   $ref: '#/components/schemas/CollisionSphere'
+              self_collision_ignore:
+                items:
+                  items:
+                    type: integer
     ElementaryTransform:
       oneOf:
         - $ref: '#/components/schemas/Translation'
@@ -988,7 +1024,8 @@ components:
       type: object
       additionalProperties: false
       required: [method, status, steps, dt, controls, joints, end_effector, distance_to_target, final_distance,
-                 min_clearance, min_clearance_at, arm, collision, cost, solver, timing]
+                 min_clearance, min_clearance_at, min_self_clearance, min_self_clearance_at, arm, collision, cost,
+                 solver, timing]
       properties:
         request_id:
           description: Service only; the request's id (also the X-Request-Id header).
@@ -1037,6 +1074,17 @@ components:
           oneOf:
             - type: 'null'
             - $ref: '#/components/schemas/ClearanceLocation'
+        min_self_clearance:
+          description: |
+            m; with collision.self_collision (model arm), the smallest distance between the surfaces of two
+            collision spheres checked against each other (on links at least two apart, not ignored), under
+            the same setting (exact to 0.1 mm along the motion). Null when no pair is checked.
+          type: [number, 'null']
+        min_self_clearance_at:
+          description: Where min_self_clearance is; null exactly when min_self_clearance is.
+          oneOf:
+            - type: 'null'
+            - $ref: '#/components/schemas/SelfClearanceLocation'
         arm:
           $ref: '#/components/schemas/PlannedArm'
         collision:
@@ -1172,6 +1220,32 @@ components:
       else:
         not:
           required: [sphere]
+    SelfClearanceLocation:
+      description: |
+        Where two of the arm's spheres come closest: at fraction s of step `step`, time (step + s) * dt
+        (s is 1 when the setting is not continuous); sphere_a on the lower link.
+      type: object
+      additionalProperties: false
+      required: [step, s, time, sphere_a, sphere_b]
+      properties:
+        step:
+          type: integer
+          minimum: 0
+        s:
+          type: number
+          minimum: 0
+          maximum: 1
+        time:
+          type: number
+          minimum: 0
+        sphere_a:
+          description: Index into arm.collision_spheres.
+          type: integer
+          minimum: 0
+        sphere_b:
+          description: Index into arm.collision_spheres.
+          type: integer
+          minimum: 0
     PlannedArm:
       description: |
         The arm planned with, resolved: its preset name (or custom), its chain in the request's `arm.chain`
@@ -1179,7 +1253,7 @@ components:
         the plan. (To send it back as a request's arm, set preset to custom.)
       type: object
       additionalProperties: false
-      required: [preset, chain, joint_min, joint_max, velocity_min, velocity_max, collision_spheres]
+      required: [preset, chain, joint_min, joint_max, velocity_min, velocity_max, collision_spheres, self_collision_ignore]
       properties:
         preset:
           type: string
@@ -1211,16 +1285,30 @@ components:
           type: array
           items:
             $ref: '#/components/schemas/CollisionSphere'
+        self_collision_ignore:
+          description: The pairs of links not checked against each other, as link indices.
+          type: array
+          items:
+            $ref: '#/components/schemas/LinkIndexPair'
+    LinkIndexPair:
+      type: array
+      minItems: 2
+      maxItems: 2
+      items:
+        type: integer
+        minimum: 0
     PlannedCollision:
       description: The collision setting planned with.
       type: object
       additionalProperties: false
-      required: [model, continuous, substeps]
+      required: [model, continuous, self_collision, substeps]
       properties:
         model:
           type: string
           enum: [arm, end_effector]
         continuous:
+          type: boolean
+        self_collision:
           type: boolean
         substeps:
           description: Samples per step used (the request's, or the automatic number); 0 when not continuous.
@@ -1320,7 +1408,8 @@ components:
         non-zero: norm, limit; clearance_rows: limit, rows, steps, substeps, bodies, obstacles.
         start_out_of_limits: joint, value, joint_min, joint_max. start_in_collision: obstacle, body
         (collision_sphere or end_effector) and, for a collision sphere, sphere (its index in the arm's
-        collision spheres). target_in_collision: obstacle. infeasible, not_converged, solver_failed,
+        collision spheres); in self-collision (field /start): rule self_collision, sphere_a, sphere_b,
+        links (their two links), overlap (m). target_in_collision: obstacle. infeasible, not_converged, solver_failed,
         time_limit_exceeded: ipopt_status, linear_solver, linear_solver_fallbacks, violation (when known), max_iterations (not_converged),
         time_limit_ms (time_limit_exceeded); for mpc also failed_step and trajectory, the part executed
         before the failing step. body_too_large: limit_bytes, actual_bytes (absent when the server refused
@@ -1427,13 +1516,13 @@ components:
       properties:
         kind:
           type: string
-          enum: [dynamics, obstacle, joint_limit, velocity_limit, acceleration_limit]
+          enum: [dynamics, obstacle, self_collision, joint_limit, velocity_limit, acceleration_limit]
         step:
           description: State index k (1..K) for state constraints, control index for velocities; -1 if none.
           type: integer
           minimum: -1
         index:
-          description: Joint index, or obstacle index for kind obstacle; -1 if none.
+          description: Joint index; obstacle index for kind obstacle; for kind self_collision the second sphere; -1 if none.
           type: integer
           minimum: -1
         amount:
@@ -1444,7 +1533,7 @@ components:
           type: string
           enum: [end_effector, collision_sphere]
         sphere:
-          description: kind obstacle and body collision_sphere only; index into the arm's collision spheres.
+          description: kind obstacle with body collision_sphere, and kind self_collision (the first sphere); index into the arm's collision spheres.
           type: integer
           minimum: 0
     Trajectory:
@@ -1482,7 +1571,7 @@ components:
         spheres follow a request's link_lengths).
       type: object
       additionalProperties: false
-      required: [name, joints, chain, joint_min, joint_max, velocity_min, velocity_max, collision_spheres]
+      required: [name, joints, chain, joint_min, joint_max, velocity_min, velocity_max, collision_spheres, self_collision_ignore]
       properties:
         name:
           type: string
@@ -1514,6 +1603,11 @@ components:
           type: array
           items:
             $ref: '#/components/schemas/CollisionSphere'
+        self_collision_ignore:
+          description: The preset's pairs of links whose spheres overlap by design (not checked).
+          type: array
+          items:
+            $ref: '#/components/schemas/LinkIndexPair'
     Health:
       type: object
       additionalProperties: false

@@ -17,7 +17,8 @@ nlohmann::json presets_json() {
                         {"joint_max", arm->joint_max_rad},
                         {"velocity_min", arm->velocity_min_rad_s},
                         {"velocity_max", arm->velocity_max_rad_s},
-                        {"collision_spheres", detail::collision_spheres_json(arm->collision_spheres)}};
+                        {"collision_spheres", detail::collision_spheres_json(arm->collision_spheres)},
+                        {"self_collision_ignore", arm->self_collision_ignore}};
     if (name == "puma560") p["link_lengths"] = kPuma560LinkLengthsM;
     list.push_back(p);
   }

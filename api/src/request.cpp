@@ -137,8 +137,9 @@ std::string urdf_field(const std::string& element) {
   return "/arm/urdf";
 }
 
-// arm.urdf with base_link, tip_link, tool_offset and collision_spheres that name links.
-Arm read_urdf_arm(const json& value) {
+// arm.urdf with base_link, tip_link, tool_offset and collision_spheres that name links. The chain
+// frame of each link on the path into link_frames (self_collision_ignore may name them).
+Arm read_urdf_arm(const json& value, std::vector<std::pair<std::string, int>>& link_frames) {
   UrdfChainSpec spec;
   const json& urdf = required_member(value, "/arm", "urdf");
   if (!urdf.is_string()) fail("/arm/urdf", "type", std::string("must be a string (the URDF XML), got ") + type_name(urdf));
@@ -194,7 +195,44 @@ Arm read_urdf_arm(const json& value) {
              std::to_string(lim::kMaxCollisionSpheres) + ": give collision spheres for the largest links",
          {{"limit", lim::kMaxCollisionSpheres}});
   }
+  link_frames = std::move(got.link_frames);
   return std::move(*got.arm);
+}
+
+// arm.self_collision_ignore: pairs of links, each a link index (0 the base, then one per
+// joint-driven transform, as Arm::self_collision_ignore) or, for a URDF arm, the name of a link on
+// the chain.
+std::vector<std::array<int, 2>> read_self_collision_ignore(const json& value, const Arm& arm,
+                                                          const std::vector<std::pair<std::string, int>>* link_frames) {
+  const std::string ptr = "/arm/self_collision_ignore";
+  require_items(value, ptr, 0, lim::kMaxSelfCollisionIgnore);
+  const int links = moving_link_count(arm.chain);
+  std::vector<std::array<int, 2>> out;
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    const std::string p = child(ptr, i);
+    require_items(value[i], p, 2, 2);
+    std::array<int, 2> pair{};
+    for (std::size_t e = 0; e < 2; ++e) {
+      const json& item = value[i][e];
+      const std::string q = child(p, e);
+      if (item.is_string()) {
+        if (link_frames == nullptr) {
+          fail(q, "type", "must be a link index (an integer): link names apply only to a URDF arm (/arm/urdf)");
+        }
+        const std::string& name = item.get_ref<const std::string&>();
+        const auto found = std::find_if(link_frames->begin(), link_frames->end(),
+                                        [&](const auto& lf) { return lf.first == name; });
+        if (found == link_frames->end()) {
+          fail(q, "link", "names link \"" + name + "\", which is not on the chain from /arm/base_link to /arm/tip_link");
+        }
+        pair[e] = link_of_frame(arm.chain, found->second);
+      } else {
+        pair[e] = read_integer(item, q, 0, links);
+      }
+    }
+    out.push_back(pair);
+  }
+  return out;
 }
 
 Arm read_arm(const json* value) {
@@ -202,7 +240,8 @@ Arm read_arm(const json* value) {
   const std::string ptr = "/arm";
   expect_object(*value, ptr,
                 {"preset", "link_lengths", "joint_min", "joint_max", "velocity_min", "velocity_max", "chain",
-                 "acceleration_max", "collision_spheres", "urdf", "base_link", "tip_link", "tool_offset"});
+                 "acceleration_max", "collision_spheres", "self_collision_ignore", "urdf", "base_link", "tip_link",
+                 "tool_offset"});
   const json* chain = find_member(*value, "chain");
   const json* urdf = find_member(*value, "urdf");
   const json* link_lengths = find_member(*value, "link_lengths");
@@ -219,13 +258,14 @@ Arm read_arm(const json* value) {
   }
 
   Arm arm;
+  std::vector<std::pair<std::string, int>> link_frames;
   if (urdf != nullptr) {
     if (preset != "urdf") {
       fail("/arm/preset", "enum", "must be absent or \"urdf\" together with /arm/urdf", {{"allowed", {"urdf"}}});
     }
     if (chain != nullptr) fail("/arm/chain", "not with urdf", "is not allowed together with /arm/urdf");
     if (link_lengths != nullptr) fail("/arm/link_lengths", "not with urdf", "is not allowed together with /arm/urdf");
-    arm = read_urdf_arm(*value);
+    arm = read_urdf_arm(*value, link_frames);
   } else if (preset == "urdf") {
     fail("/arm/urdf", "required", "is required when /arm/preset is \"urdf\"");
   } else if (chain != nullptr) {
@@ -276,6 +316,10 @@ Arm read_arm(const json* value) {
   // A chain has no spheres unless it gives them; given to a preset, they replace the preset's.
   if (const json* v = find_member(*value, "collision_spheres"); v != nullptr && urdf == nullptr) {
     arm.collision_spheres = read_collision_spheres(*v, "/arm/collision_spheres", arm.chain.transforms.size());
+  }
+  // Given, the list replaces the preset's (which GET /v1/presets shows).
+  if (const json* v = find_member(*value, "self_collision_ignore")) {
+    arm.self_collision_ignore = read_self_collision_ignore(*v, arm, urdf != nullptr ? &link_frames : nullptr);
   }
   if (const std::string why = validate_arm(arm); !why.empty()) fail(ptr, "arm", why);
   return arm;
@@ -361,13 +405,14 @@ CollisionSettings read_collision(const json* value) {
   CollisionSettings c;
   if (value == nullptr) return c;
   const std::string ptr = "/collision";
-  expect_object(*value, ptr, {"model", "continuous", "substeps"});
+  expect_object(*value, ptr, {"model", "continuous", "substeps", "self_collision"});
   if (const json* v = find_member(*value, "model")) {
     c.model = read_enum(*v, "/collision/model", {"arm", "end_effector"}) == 0 ? CollisionModel::arm
                                                                               : CollisionModel::end_effector;
   }
   if (const json* v = find_member(*value, "continuous")) c.continuous = read_bool(*v, "/collision/continuous");
   if (const json* v = find_member(*value, "substeps")) c.substeps = read_integer(*v, "/collision/substeps", 1, lim::kMaxSubsteps);
+  if (const json* v = find_member(*value, "self_collision")) c.self_collision = read_bool(*v, "/collision/self_collision");
   return c;
 }
 
@@ -382,23 +427,24 @@ void check_collision_bodies(const json& body, const Problem& p) {
   fail("/arm/collision_spheres", "minItems", "must not be empty: " + why, {{"limit", 1}, {"actual", 0}});
 }
 
-// The clearance constraints' rows (steps x samples per step x bodies x obstacles, as check_request()
-// counts them), bounded before anything is built.
+// The clearance constraints' rows (steps x (samples per step x bodies x obstacles + the self pairs'
+// samples), as check_request() counts them), bounded before anything is built.
 void check_clearance_rows(const json& body, const PlanRequest& r) {
   const Problem& p = r.problem;
-  if (p.obstacles.empty()) return;
+  const double rows = clearance_row_bound(r);
+  if (rows <= lim::kMaxClearanceRows) return;
   const int steps = r.method == Method::direct ? direct_horizon_steps(r.direct.terminal_time_s, p.dt_s) : r.mpc.horizon;
   const int samples = std::max(1, substeps_for(p));
   const std::size_t bodies = collision_bodies(p.arm, p.collision.model).size();
-  const double rows = static_cast<double>(steps) * samples * static_cast<double>(bodies) * static_cast<double>(p.obstacles.size());
-  if (rows <= lim::kMaxClearanceRows) return;
   const json* collision = find_member(body, "collision");
   const bool substeps_given = collision != nullptr && find_member(*collision, "substeps") != nullptr;
-  fail(substeps_given ? "/collision/substeps" : "/obstacles", "clearance_rows",
-       "the collision constraints would need " + number_text(rows) + " rows (" + std::to_string(steps) + " steps x " +
+  const std::string field = substeps_given ? "/collision/substeps" : p.obstacles.empty() ? "/collision/self_collision" : "/obstacles";
+  fail(field, "clearance_rows",
+       "the collision constraints would need " + number_text(rows) + " rows (" + std::to_string(steps) + " steps x (" +
            std::to_string(samples) + " samples per step x " + std::to_string(bodies) + " bodies x " +
-           std::to_string(p.obstacles.size()) + " obstacles), more than " + number_text(lim::kMaxClearanceRows) +
-           ": fewer obstacles, spheres, steps or substeps, or collision.continuous false",
+           std::to_string(p.obstacles.size()) + " obstacles + the self-collision pairs' samples)), more than " +
+           number_text(lim::kMaxClearanceRows) +
+           ": fewer obstacles, spheres, steps or substeps, collision.continuous false or collision.self_collision false",
        {{"limit", lim::kMaxClearanceRows},
         {"rows", rows},
         {"steps", steps},

@@ -46,7 +46,9 @@ json arm_json(const Arm& arm) {
   // The spheres the parser gives the arm written here when collision_spheres is absent: the preset's
   // own (for these link lengths), none for a chain.
   std::optional<std::vector<CollisionSphere>> implied;
+  std::vector<std::array<int, 2>> implied_ignore;
   if (const std::optional<Arm> preset = arm_preset(arm.name)) {
+    implied_ignore = preset->self_collision_ignore;
     if (arm.name == "puma560") {
       if (const auto lengths = puma560_link_lengths(arm.chain)) {
         out["preset"] = arm.name;
@@ -60,6 +62,7 @@ json arm_json(const Arm& arm) {
   }
   // A chain, or a URDF arm: written as the chain it resolved to (the URDF itself is not kept).
   if (!implied) {
+    implied_ignore.clear();
     out["preset"] = "custom";
     out["chain"] = chain_json(arm.chain);
   }
@@ -67,6 +70,7 @@ json arm_json(const Arm& arm) {
   if (!implied || !same_spheres(arm.collision_spheres, *implied)) {
     out["collision_spheres"] = collision_spheres_json(arm.collision_spheres);
   }
+  if (arm.self_collision_ignore != implied_ignore) out["self_collision_ignore"] = arm.self_collision_ignore;
   // Limits are always written: a preset's defaults are then spelled out, a chain requires them anyway.
   out["joint_min"] = arm.joint_min_rad;
   out["joint_max"] = arm.joint_max_rad;
@@ -107,7 +111,8 @@ nlohmann::json serialize_plan_request(const PlanRequest& r) {
   for (const Obstacle& o : p.obstacles) obstacles.push_back(obstacle_json(o));
   out["obstacles"] = std::move(obstacles);
   json collision = {{"model", p.collision.model == CollisionModel::arm ? "arm" : "end_effector"},
-                    {"continuous", p.collision.continuous}};
+                    {"continuous", p.collision.continuous},
+                    {"self_collision", p.collision.self_collision}};
   if (p.collision.substeps > 0) collision["substeps"] = p.collision.substeps;  // absent = automatic
   out["collision"] = std::move(collision);
   out["dt"] = p.dt_s;

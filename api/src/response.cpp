@@ -85,7 +85,8 @@ json resolved_arm_json(const Arm& arm) {
               {"joint_max", arm.joint_max_rad},
               {"velocity_min", arm.velocity_min_rad_s},
               {"velocity_max", arm.velocity_max_rad_s},
-              {"collision_spheres", collision_spheres_json(arm.collision_spheres)}};
+              {"collision_spheres", collision_spheres_json(arm.collision_spheres)},
+              {"self_collision_ignore", arm.self_collision_ignore}};
   if (!arm.acceleration_max_rad_s2.empty()) out["acceleration_max"] = arm.acceleration_max_rad_s2;
   return out;
 }
@@ -98,11 +99,28 @@ json clearance_location_json(const ClearanceLocation& at, double dt_s) {
   return out;
 }
 
+json self_clearance_location_json(const SelfClearanceLocation& at, double dt_s) {
+  return {{"step", at.step}, {"s", at.s}, {"time", (at.step + at.s) * dt_s}, {"sphere_a", at.sphere_a}, {"sphere_b", at.sphere_b}};
+}
+
+SelfClearanceLocation read_self_clearance_location(const json& v, int steps) {
+  const std::string ptr = "/min_self_clearance_at";
+  require_object(v, ptr);
+  expect_object(v, ptr, {"step", "s", "time", "sphere_a", "sphere_b"});
+  SelfClearanceLocation at;
+  at.step = read_integer(required_member(v, ptr, "step"), ptr + "/step", 0, std::max(0, steps - 1));
+  at.s = read_number(required_member(v, ptr, "s"), ptr + "/s", closed(0.0, 1.0));
+  read_finite(required_member(v, ptr, "time"), ptr + "/time");  // (step + s) * dt, not stored
+  at.sphere_a = read_integer(required_member(v, ptr, "sphere_a"), ptr + "/sphere_a", 0, kMaxInt);
+  at.sphere_b = read_integer(required_member(v, ptr, "sphere_b"), ptr + "/sphere_b", 0, kMaxInt);
+  return at;
+}
+
 Arm read_resolved_arm(const json& body) {
   const std::string ptr = "/arm";
   const json& v = required_member(body, "", "arm");
   expect_object(v, ptr, {"preset", "chain", "joint_min", "joint_max", "velocity_min", "velocity_max", "acceleration_max",
-                         "collision_spheres"});
+                         "collision_spheres", "self_collision_ignore"});
   Arm arm;
   arm.name = read_string(required_member(v, ptr, "preset"), "/arm/preset");
   arm.chain = read_chain(required_member(v, ptr, "chain"), "/arm/chain");
@@ -129,18 +147,28 @@ Arm read_resolved_arm(const json& body) {
     s.radius_m = read_number(required_member(item, p, "radius"), child(p, "radius"), closed(0.0, 1e308));
     arm.collision_spheres.push_back(s);
   }
+  const json& ignore = required_member(v, ptr, "self_collision_ignore");
+  require_array(ignore, "/arm/self_collision_ignore");
+  const int links = moving_link_count(arm.chain);
+  for (std::size_t i = 0; i < ignore.size(); ++i) {
+    const std::string p = child(std::string("/arm/self_collision_ignore"), i);
+    require_items(ignore[i], p, 2, 2);
+    arm.self_collision_ignore.push_back(
+        {read_integer(ignore[i][0], child(p, 0), 0, links), read_integer(ignore[i][1], child(p, 1), 0, links)});
+  }
   return arm;
 }
 
 CollisionSettings read_resolved_collision(const json& body, int& substeps) {
   const std::string ptr = "/collision";
   const json& v = required_member(body, "", "collision");
-  expect_object(v, ptr, {"model", "continuous", "substeps"});
+  expect_object(v, ptr, {"model", "continuous", "substeps", "self_collision"});
   CollisionSettings c;
   c.model = read_enum(required_member(v, ptr, "model"), "/collision/model", {"arm", "end_effector"}) == 0
                 ? CollisionModel::arm
                 : CollisionModel::end_effector;
   c.continuous = read_bool(required_member(v, ptr, "continuous"), "/collision/continuous");
+  c.self_collision = read_bool(required_member(v, ptr, "self_collision"), "/collision/self_collision");
   substeps = read_integer(required_member(v, ptr, "substeps"), "/collision/substeps", 0, limits::kMaxSubsteps);
   c.substeps = substeps;
   return c;
@@ -200,9 +228,14 @@ nlohmann::json serialize_plan(const PlanResult& r, const Problem& problem) {
   out["min_clearance"] = r.min_clearance_m ? json(*r.min_clearance_m) : json(nullptr);
   out["min_clearance_at"] = r.min_clearance_m && r.min_clearance_at ? clearance_location_json(*r.min_clearance_at, r.dt_s)
                                                                      : json(nullptr);
+  out["min_self_clearance"] = r.min_self_clearance_m ? json(*r.min_self_clearance_m) : json(nullptr);
+  out["min_self_clearance_at"] = r.min_self_clearance_m && r.min_self_clearance_at
+                                     ? self_clearance_location_json(*r.min_self_clearance_at, r.dt_s)
+                                     : json(nullptr);
   out["arm"] = resolved_arm_json(problem.arm);
   out["collision"] = {{"model", model_name(problem.collision.model)},
                       {"continuous", problem.collision.continuous},
+                      {"self_collision", problem.collision.self_collision},
                       {"substeps", r.substeps}};
   out["cost"] = r.cost;
   if (mpc) out["reached"] = r.reached;
@@ -243,12 +276,13 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSett
     if (mpc) {
       require_members(body, "", {"method", "status", "steps", "dt", "controls", "joints", "end_effector",
                                  "distance_to_target", "final_distance", "orientation_error", "final_orientation_error",
-                                 "min_clearance", "min_clearance_at", "arm", "collision", "cost", "reached", "solver",
-                                 "timing"});
+                                 "min_clearance", "min_clearance_at", "min_self_clearance", "min_self_clearance_at", "arm",
+                                 "collision", "cost", "reached", "solver", "timing"});
     } else {
       require_members(body, "", {"method", "status", "steps", "dt", "controls", "joints", "end_effector",
                                  "distance_to_target", "final_distance", "orientation_error", "final_orientation_error",
-                                 "min_clearance", "min_clearance_at", "arm", "collision", "cost", "solver", "timing"});
+                                 "min_clearance", "min_clearance_at", "min_self_clearance", "min_self_clearance_at", "arm",
+                                 "collision", "cost", "solver", "timing"});
     }
     r.status = read_status(required_member(body, "", "status"), "/status");
     if (!is_plan(r.status)) fail("/status", "enum", "is not the status of a plan");
@@ -283,6 +317,13 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSett
       fail("/min_clearance_at", "type", "must be null when min_clearance is", {{"expected", "null"}, {"actual", type_name(at)}});
     }
     if (!at.is_null()) r.min_clearance_at = read_clearance_location(at, r.steps);
+    const json& self_clearance = required_member(body, "", "min_self_clearance");
+    if (!self_clearance.is_null()) r.min_self_clearance_m = read_finite(self_clearance, "/min_self_clearance");
+    const json& self_at = required_member(body, "", "min_self_clearance_at");
+    if (self_clearance.is_null() != self_at.is_null()) {
+      fail("/min_self_clearance_at", "type", "is null exactly when min_self_clearance is");
+    }
+    if (!self_at.is_null()) r.min_self_clearance_at = read_self_clearance_location(self_at, r.steps);
     const Arm arm = read_resolved_arm(body);
     if (arm.joint_count() != static_cast<int>(n)) {
       fail("/arm/chain", "chain", "has " + std::to_string(arm.joint_count()) + " joints, the trajectory " + std::to_string(n));
@@ -360,7 +401,9 @@ ApiError error_from_result(const PlanResult& r, const PlanRequest& request) {
   ApiError e;
   e.code = error_code_for(r.status).value_or(ErrorCode::internal_error);
   const int index = r.violation ? r.violation->index : -1;
-  const auto obstacle_known = index >= 0 && static_cast<std::size_t>(index) < request.problem.obstacles.size();
+  const bool self_collision = r.violation && r.violation->kind == "self_collision";
+  const auto obstacle_known =
+      !self_collision && index >= 0 && static_cast<std::size_t>(index) < request.problem.obstacles.size();
   switch (r.status) {
     case PlanStatus::invalid_problem:
       e.message = status_message(r, "the problem is inconsistent");
@@ -403,6 +446,20 @@ ApiError error_from_result(const PlanResult& r, const PlanRequest& request) {
         e.field = "/obstacles/" + std::to_string(index);
         e.details = {{"obstacle", index}};
         put_body(e.details, r.violation->body);
+      } else if (self_collision) {
+        // Two of the arm's own spheres overlap: the start is to blame (or a missing ignored pair).
+        const Arm& arm = request.problem.arm;
+        const auto link = [&](int sphere) {
+          return sphere >= 0 && static_cast<std::size_t>(sphere) < arm.collision_spheres.size()
+                     ? link_of_frame(arm.chain, arm.collision_spheres[static_cast<std::size_t>(sphere)].frame)
+                     : -1;
+        };
+        e.field = "/start";
+        e.details = {{"rule", "self_collision"},
+                     {"sphere_a", r.violation->body},
+                     {"sphere_b", index},
+                     {"links", {link(r.violation->body), link(index)}},
+                     {"overlap", r.violation->amount}};
       } else {
         e.field = "/start";
       }
@@ -435,6 +492,7 @@ ApiError error_from_result(const PlanResult& r, const PlanRequest& request) {
                   {"index", r.violation->index},
                   {"amount", r.violation->amount}};
         if (r.violation->kind == "obstacle") put_body(v, r.violation->body);
+        if (r.violation->kind == "self_collision") v["sphere"] = r.violation->body;  // index: the other sphere
         e.details["violation"] = std::move(v);
       }
       if (r.status == PlanStatus::iteration_limit) e.details["max_iterations"] = request.solver.max_iterations;

@@ -92,7 +92,7 @@ const std::vector<Option>& options() {
       {"--queue", "ARMPLAN_QUEUE", "plans that may wait for a worker before 429 (default 64)",
        integer_int(0, 100000, &ServerConfig::queue)},
       {"--heavy-work", "ARMPLAN_HEAVY_WORK",
-       "a plan whose work (variables + clearance rows over the NLPs it may solve) exceeds this is heavy (default 1e6)",
+       "a plan whose work (variables + clearance rows over the NLPs it may solve) exceeds this is heavy (default 2e6)",
        [](const std::string& v, ServerConfig& c) -> std::optional<std::string> {
          const auto n = to_double(v);
          if (!n || *n < 0.0 || *n > 1e15) return "must be a number in [0, 1e15]";

@@ -119,6 +119,17 @@ std::optional<Arm> arm_preset(const std::string& name) {
   return std::nullopt;
 }
 
+int link_of_frame(const KinematicChain& chain, int frame) {
+  int link = 0;
+  for (int i = 0; i < frame && i < static_cast<int>(chain.transforms.size()); ++i)
+    link += chain.transforms[static_cast<size_t>(i)].joint >= 0 ? 1 : 0;
+  return link;
+}
+
+int moving_link_count(const KinematicChain& chain) {
+  return link_of_frame(chain, static_cast<int>(chain.transforms.size()));
+}
+
 std::string validate_arm(const Arm& arm) {
   if (std::string why = validate_chain(arm.chain); !why.empty()) return why;
   const size_t n = static_cast<size_t>(arm.joint_count());
@@ -141,6 +152,14 @@ std::string validate_arm(const Arm& arm) {
     }
     if (!c.center_m.allFinite() || !std::isfinite(c.radius_m) || c.radius_m < 0.0) {
       return detail::sentence("collision sphere ", i, " needs a finite centre and a radius >= 0");
+    }
+  }
+  const int links = moving_link_count(arm.chain);
+  for (size_t i = 0; i < arm.self_collision_ignore.size(); ++i) {
+    for (const int link : arm.self_collision_ignore[i]) {
+      if (link < 0 || link > links) {
+        return detail::sentence("ignored self-collision pair ", i, " names link ", link, "; the chain has links 0..", links);
+      }
     }
   }
   for (size_t j = 0; j < n; ++j) {

@@ -8,6 +8,10 @@
 // sqrt(1.25^2 - 0.75^2) rho = rho), so rho is the link's outer radius. The radii are estimates from
 // the makers' outline drawings and data sheets, rounded up; they are not measured off an arm. Give
 // arm.collision_spheres (or a URDF with collision geometry) for a precise model.
+//
+// Self-collision ignore lists: the pairs of links (non-adjacent) whose spheres overlap in every one
+// of 2000 random configurations within the limits (how MoveIt's setup assistant finds "always in
+// collision" pairs); tests/solver/self_collision_test.cpp draws the lists again and compares.
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -108,6 +112,8 @@ Arm ur5e_arm() {
   tube(s, frame[4], Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, 0.0, d[4]), 0.045);
   tube(s, frame[5], Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, 0.0, d[5]), 0.045);
   symmetric_limits(arm, std::vector<double>(6, 2 * kPi), std::vector<double>(6, kPi));
+  // The wrist is compact: the housings of wrists 1 and 3 overlap in every configuration.
+  arm.self_collision_ignore = {{4, 6}};
   return arm;
 }
 
@@ -144,6 +150,9 @@ Arm panda_arm() {
   arm.joint_max_rad = {2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973};
   arm.velocity_max_rad_s = {2.1750, 2.1750, 2.1750, 2.1750, 2.6100, 2.6100, 2.6100};
   for (double v : arm.velocity_max_rad_s) arm.velocity_min_rad_s.push_back(-v);
+  // Overlapping in every configuration: the elbow's two offset tubes (a4 on link 3, the forearm on
+  // link 5, link 4 being the short a5 tube between), and the wrist's housings (links 5 and 7).
+  arm.self_collision_ignore = {{3, 5}, {5, 7}};
   return arm;
 }
 

@@ -4,6 +4,15 @@
 #include <functional>
 
 namespace armplan::detail {
+namespace {
+
+double padding_of(const Problem& problem, const ClearanceRows& rows, const ClearancePair& pair, double tau_s) {
+  const CollisionBody& body = rows.bodies[static_cast<size_t>(pair.body)];
+  if (pair.is_self()) return self_pair_padding(problem.arm, body, rows.bodies[static_cast<size_t>(pair.other)], tau_s);
+  return sample_padding(problem.arm, body, problem.obstacles[static_cast<size_t>(pair.obstacle)], tau_s);
+}
+
+}  // namespace
 
 ClearanceRows make_clearance_rows(const Problem& problem, double margin_m) {
   ClearanceRows rows;
@@ -33,6 +42,21 @@ ClearanceRows make_clearance_rows(const Problem& problem, double margin_m) {
       rows.pair_samples.push_back(samples);
     }
   }
+  for (const SelfPair& self : self_collision_pairs(problem)) {
+    const ClearancePair pair{self.a, -1, self.b};
+    int samples = rows.samples_per_step;
+    if (automatic) {
+      for (samples = 1; samples < rows.substeps; ++samples)
+        if (padding_of(problem, rows, pair, problem.dt_s / samples) <= kAutoSubstepPaddingM) break;
+    }
+    const double padding = rows.continuous ? padding_of(problem, rows, pair, problem.dt_s / samples) : 0.0;
+    const double closest = self_pair_closest(problem.arm, rows.bodies[static_cast<size_t>(self.a)],
+                                             rows.bodies[static_cast<size_t>(self.b)]);
+    if (closest > margin_m + padding + 1e-9) continue;
+    rows.pairs.push_back(pair);
+    rows.padding_m.push_back(padding);
+    rows.pair_samples.push_back(samples);
+  }
   if (automatic && !rows.pairs.empty()) {
     // Every pair's samples must be grid points, so a pair takes the smallest divisor of the grid
     // that is at least the count it needs: the grid (from the largest need up to kMaxSampleGrid)
@@ -54,9 +78,7 @@ ClearanceRows make_clearance_rows(const Problem& problem, double margin_m) {
     }
     for (size_t p = 0; p < rows.pairs.size(); ++p) {
       rows.pair_samples[p] = round_up(rows.pair_samples[p], best_grid);
-      rows.padding_m[p] = sample_padding(problem.arm, rows.bodies[static_cast<size_t>(rows.pairs[p].body)],
-                                         problem.obstacles[static_cast<size_t>(rows.pairs[p].obstacle)],
-                                         problem.dt_s / rows.pair_samples[p]);
+      rows.padding_m[p] = padding_of(problem, rows, rows.pairs[p], problem.dt_s / rows.pair_samples[p]);
     }
     rows.substeps = rows.samples_per_step = best_grid;
   }
@@ -80,11 +102,18 @@ std::vector<double> pair_clearances(const Problem& problem, const ClearanceRows&
   out.reserve(rows.pairs.size());
   for (const ClearancePair& p : rows.pairs) {
     const CollisionBody& b = rows.bodies[static_cast<size_t>(p.body)];
-    out.push_back(signed_distance(problem.obstacles[static_cast<size_t>(p.obstacle)],
-                                  point_position(poses, b.frame, b.center_m)) -
-                  b.radius_m);
+    const CollisionBody& other = rows.bodies[static_cast<size_t>(p.is_self() ? p.other : p.body)];
+    out.push_back(pair_clearance(problem, rows, p, point_position(poses, b.frame, b.center_m),
+                                 point_position(poses, other.frame, other.center_m)));
   }
   return out;
+}
+
+double pair_clearance(const Problem& problem, const ClearanceRows& rows, const ClearancePair& pair,
+                      const Eigen::Vector3d& body_m, const Eigen::Vector3d& other_m) {
+  const CollisionBody& b = rows.bodies[static_cast<size_t>(pair.body)];
+  if (pair.is_self()) return (body_m - other_m).norm() - b.radius_m - rows.bodies[static_cast<size_t>(pair.other)].radius_m;
+  return signed_distance(problem.obstacles[static_cast<size_t>(pair.obstacle)], body_m) - b.radius_m;
 }
 
 double required_clearance(const Problem& problem, const ClearanceRows& rows, int pair, int step, int g,
@@ -92,6 +121,11 @@ double required_clearance(const Problem& problem, const ClearanceRows& rows, int
   const size_t p = static_cast<size_t>(pair);
   if (!rows.continuous || step != 0 || !rows.first_sample(pair, g)) return rows.margin_m + rows.padding_m[p];
   const ClearancePair& which = rows.pairs[p];
+  if (which.is_self()) {
+    return self_pair_first_sample_clearance(problem.arm, rows.bodies[static_cast<size_t>(which.body)],
+                                            rows.bodies[static_cast<size_t>(which.other)],
+                                            rows.dt_s / rows.pair_samples[p], rows.margin_m, start_clearance[p]);
+  }
   return first_sample_clearance(problem.arm, rows.bodies[static_cast<size_t>(which.body)],
                                 problem.obstacles[static_cast<size_t>(which.obstacle)], rows.dt_s / rows.pair_samples[p],
                                 rows.margin_m, start_clearance[p]);

@@ -12,9 +12,13 @@ namespace armplan::detail {
 // Largest grid of sample points per step that the automatic per-pair sample counts may use.
 inline constexpr int kMaxSampleGrid = 120;
 
+// A body and an obstacle, or (self-collision) two bodies: obstacle -1 and `other` the second body,
+// on the higher link. Self pairs follow every obstacle pair in ClearanceRows::pairs.
 struct ClearancePair {
   int body = 0;      // index into ClearanceRows::bodies
-  int obstacle = 0;  // index into Problem::obstacles
+  int obstacle = 0;  // index into Problem::obstacles, or -1
+  int other = -1;    // self pairs: the second body
+  bool is_self() const { return other >= 0; }
 };
 
 struct ClearanceRows {
@@ -49,6 +53,10 @@ struct ClearanceRows {
 };
 
 ClearanceRows make_clearance_rows(const Problem& problem, double margin_m);
+
+// Clearance (m, surface to surface) of one pair from its bodies' centres.
+double pair_clearance(const Problem& problem, const ClearanceRows& rows, const ClearancePair& pair,
+                      const Eigen::Vector3d& body_m, const Eigen::Vector3d& other_m);
 
 // Clearance (m, surface to surface) of every pair at a configuration.
 std::vector<double> pair_clearances(const Problem& problem, const ClearanceRows& rows, const std::vector<double>& q);

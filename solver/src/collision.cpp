@@ -111,12 +111,13 @@ namespace {
 // axis (0 for a body on the axis: a column turning about itself does not move); beyond it `lever`
 // bounds the distance from each rotation's origin to the centre (its distance from the nearest
 // rotation's origin, plus the translations between them).
+// Only the transforms from `from_transform` on count: the motion relative to that frame.
 template <typename Rate>
-double lever_weighted_sum(const Arm& arm, const CollisionBody& body, Rate&& rate) {
+double lever_weighted_sum(const Arm& arm, const CollisionBody& body, Rate&& rate, int from_transform = 0) {
   Eigen::Vector3d local = body.center_m;  // the centre in frame i + 1, while the chain is rigid
   bool rigid = true;
   double lever = 0.0, sum = 0.0;
-  for (int i = body.frame - 1; i >= 0; --i) {
+  for (int i = body.frame - 1; i >= from_transform; --i) {
     const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(i)];
     const int a = t.axis == Axis::x ? 0 : t.axis == Axis::y ? 1 : 2;
     if (t.kind == ElementaryTransform::Kind::translation) {
@@ -142,8 +143,32 @@ double lever_weighted_sum(const Arm& arm, const CollisionBody& body, Rate&& rate
 
 // How far the body's centre can move while the joints move linearly by dq (any dq, within the
 // limits or not).
-double body_travel_bound(const Arm& arm, const CollisionBody& body, const JointVector& dq) {
-  return lever_weighted_sum(arm, body, [&](int joint) { return std::abs(dq[joint]); });
+double body_travel_bound(const Arm& arm, const CollisionBody& body, const JointVector& dq, int from_transform = 0) {
+  return lever_weighted_sum(arm, body, [&](int joint) { return std::abs(dq[joint]); }, from_transform);
+}
+
+// The reach of the body from the frame before its first joint-driven transform at or after
+// `from_transform` (see BodyReach); frame is -1 when none moves it.
+struct ReachFrom {
+  int frame;
+  double reach_m;
+};
+
+ReachFrom reach_from(const Arm& arm, const CollisionBody& body, int from_transform) {
+  int first_moving = -1;
+  for (int i = from_transform; i < body.frame; ++i) {
+    if (arm.chain.transforms[static_cast<size_t>(i)].joint >= 0) {
+      first_moving = i;
+      break;
+    }
+  }
+  if (first_moving < 0) return {-1, 0.0};
+  double reach = body.center_m.norm();
+  for (int i = first_moving + 1; i < body.frame; ++i) {
+    const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(i)];
+    if (t.kind == ElementaryTransform::Kind::translation) reach += std::abs(t.value_m);
+  }
+  return {first_moving, reach};
 }
 
 }  // namespace
@@ -155,31 +180,69 @@ double body_speed_bound(const Arm& arm, const CollisionBody& body) {
 BodyReach body_reach(const Arm& arm, const CollisionBody& body) {
   ChainPoses poses;
   walk_chain_poses(arm.chain, JointVector::Zero(arm.joint_count()), poses);
-  int first_moving = -1;
-  for (int i = 0; i < body.frame; ++i) {
-    if (arm.chain.transforms[static_cast<size_t>(i)].joint >= 0) {
-      first_moving = i;
-      break;
-    }
-  }
-  if (first_moving < 0) return {point_position(poses, body.frame, body.center_m), 0.0};
-  double reach = body.center_m.norm();
-  for (int i = first_moving + 1; i < body.frame; ++i) {
-    const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(i)];
-    if (t.kind == ElementaryTransform::Kind::translation) reach += std::abs(t.value_m);
-  }
+  const ReachFrom r = reach_from(arm, body, 0);
+  if (r.frame < 0) return {point_position(poses, body.frame, body.center_m), 0.0};
   // Everything before the first moving rotation is constant, so its origin is the same at every q.
-  return {poses.origin[static_cast<size_t>(first_moving)], reach};
+  return {poses.origin[static_cast<size_t>(r.frame)], r.reach_m};
 }
 
-double body_turn_rate_bound(const Arm& arm, const CollisionBody& body) {
+std::vector<SelfPair> self_collision_pairs(const Problem& problem) {
+  std::vector<SelfPair> pairs;
+  const Arm& arm = problem.arm;
+  if (!problem.collision.self_collision || problem.collision.model != CollisionModel::arm) return pairs;
+  auto ignored = [&](int la, int lb) {
+    for (const std::array<int, 2>& i : arm.self_collision_ignore)
+      if ((i[0] == la && i[1] == lb) || (i[0] == lb && i[1] == la)) return true;
+    return false;
+  };
+  const std::vector<CollisionSphere>& s = arm.collision_spheres;
+  // Links that carry spheres, by position: links with none between them meet at joints (a
+  // spherical shoulder's three axes through one point) and count as adjacent.
+  std::vector<int> rank(static_cast<size_t>(moving_link_count(arm.chain)) + 1, 0);
+  for (const CollisionSphere& sphere : s) rank[static_cast<size_t>(link_of_frame(arm.chain, sphere.frame))] = 1;
+  for (size_t l = 1; l < rank.size(); ++l) rank[l] += rank[l - 1];
+  for (size_t a = 0; a < s.size(); ++a) {
+    for (size_t b = a + 1; b < s.size(); ++b) {
+      const bool a_lower = s[a].frame <= s[b].frame;
+      const int lo = static_cast<int>(a_lower ? a : b), hi = static_cast<int>(a_lower ? b : a);
+      const int l_lo = link_of_frame(arm.chain, s[static_cast<size_t>(lo)].frame);
+      const int l_hi = link_of_frame(arm.chain, s[static_cast<size_t>(hi)].frame);
+      if (rank[static_cast<size_t>(l_hi)] - rank[static_cast<size_t>(l_lo)] < 2 || ignored(l_lo, l_hi)) continue;
+      pairs.push_back({lo, hi});
+    }
+  }
+  return pairs;
+}
+
+double self_pair_speed_bound(const Arm& arm, const CollisionBody& a, const CollisionBody& b) {
+  return lever_weighted_sum(arm, b, [&](int joint) { return max_speed(arm, joint); }, a.frame);
+}
+
+
+double self_pair_closest(const Arm& arm, const CollisionBody& a, const CollisionBody& b) {
+  ChainPoses poses;
+  walk_chain_poses(arm.chain, JointVector::Zero(arm.joint_count()), poses);
+  const Eigen::Vector3d pa = point_position(poses, a.frame, a.center_m);
+  const ReachFrom r = reach_from(arm, b, a.frame);
+  const double gap = r.frame < 0 ? (pa - point_position(poses, b.frame, b.center_m)).norm()
+                                 : (pa - poses.origin[static_cast<size_t>(r.frame)]).norm() - r.reach_m;
+  return gap - a.radius_m - b.radius_m;
+}
+
+namespace {
+
+double turn_rate_from(const Arm& arm, const CollisionBody& body, int from_transform) {
   double rate = 0.0;
-  for (int i = 0; i < body.frame; ++i) {
+  for (int i = from_transform; i < body.frame; ++i) {
     const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(i)];
     if (t.kind == ElementaryTransform::Kind::rotation && t.joint >= 0) rate += max_speed(arm, t.joint);
   }
   return rate;
 }
+
+}  // namespace
+
+double body_turn_rate_bound(const Arm& arm, const CollisionBody& body) { return turn_rate_from(arm, body, 0); }
 
 namespace {
 
@@ -215,9 +278,10 @@ double sample_padding(const Arm& arm, const CollisionBody& body, const Obstacle&
   return padding_with(bounds_of(arm, body), body, obstacle, tau_s);
 }
 
-double first_sample_clearance(const Arm& arm, const CollisionBody& body, const Obstacle& obstacle, double tau_s,
-                              double margin_m, double d0_m) {
-  const BodyBounds b = bounds_of(arm, body);
+namespace {
+
+double first_sample_with(const BodyBounds& b, const CollisionBody& body, const Obstacle& obstacle, double tau_s,
+                         double margin_m, double d0_m) {
   const double regular = margin_m + padding_with(b, body, obstacle, tau_s);
   const double first_order = b.speed * tau_s + 2.0 * margin_m - d0_m;
   double second_order = std::numeric_limits<double>::infinity();
@@ -230,6 +294,34 @@ double first_sample_clearance(const Arm& arm, const CollisionBody& body, const O
     second_order = margin_m;  // a body that cannot turn (or accelerate) has d linear in t
   }
   return std::max(regular, std::min(first_order, second_order));
+}
+
+// Self pairs. In a's frame, a is a still sphere obstacle and b a body moved by the transforms
+// between them only: its speed and turn rate count those joints alone, and the bounds above apply.
+BodyBounds relative_bounds(const Arm& arm, const CollisionBody& a, const CollisionBody& b) {
+  return {self_pair_speed_bound(arm, a, b), turn_rate_from(arm, b, a.frame)};
+}
+
+Obstacle as_obstacle(const CollisionBody& a) {
+  Obstacle o;
+  o.radius_m = a.radius_m;
+  return o;
+}
+
+}  // namespace
+
+double first_sample_clearance(const Arm& arm, const CollisionBody& body, const Obstacle& obstacle, double tau_s,
+                              double margin_m, double d0_m) {
+  return first_sample_with(bounds_of(arm, body), body, obstacle, tau_s, margin_m, d0_m);
+}
+
+double self_pair_padding(const Arm& arm, const CollisionBody& a, const CollisionBody& b, double tau_s) {
+  return padding_with(relative_bounds(arm, a, b), b, as_obstacle(a), tau_s);
+}
+
+double self_pair_first_sample_clearance(const Arm& arm, const CollisionBody& a, const CollisionBody& b,
+                                        double tau_s, double margin_m, double d0_m) {
+  return first_sample_with(relative_bounds(arm, a, b), b, as_obstacle(a), tau_s, margin_m, d0_m);
 }
 
 int substeps_for(const Problem& problem) {
@@ -246,95 +338,119 @@ int substeps_for(const Problem& problem) {
     for (const Obstacle& o : problem.obstacles)
       while (m < kMaxSubsteps && padding_with(b, body, o, problem.dt_s / m) > kAutoSubstepPaddingM) ++m;
   }
+  const std::vector<CollisionBody> bodies = collision_bodies(problem.arm, c.model);
+  for (const SelfPair& pair : self_collision_pairs(problem)) {
+    const CollisionBody& a = bodies[static_cast<size_t>(pair.a)];
+    const CollisionBody& b = bodies[static_cast<size_t>(pair.b)];
+    // A pair that can never come within its padding needs no samples (nor rows).
+    const BodyBounds relative = relative_bounds(problem.arm, a, b);
+    const Obstacle sphere_a = as_obstacle(a);
+    if (self_pair_closest(problem.arm, a, b) > padding_with(relative, b, sphere_a, problem.dt_s / m)) continue;
+    while (m < kMaxSubsteps && padding_with(relative, b, sphere_a, problem.dt_s / m) > kAutoSubstepPaddingM) ++m;
+  }
   return m;
 }
 
 namespace {
 
-// Distances of every body to every obstacle at one configuration; calls visit(body, obstacle, d).
-template <typename Visit>
-void for_each_distance(const Problem& problem, const std::vector<CollisionBody>& bodies, ChainPoses& poses,
-                       const JointVector& q, Visit&& visit) {
-  walk_chain_poses(problem.arm.chain, q, poses);
-  for (size_t b = 0; b < bodies.size(); ++b) {
-    const Eigen::Vector3d p = point_position(poses, bodies[b].frame, bodies[b].center_m);
-    for (size_t o = 0; o < problem.obstacles.size(); ++o)
-      visit(b, o, signed_distance(problem.obstacles[o], p) - bodies[b].radius_m);
-  }
-}
-
-// Clearance of one body and obstacle at fraction s of the step from a to b.
-double pair_clearance_at(const Problem& problem, const CollisionBody& body, const Obstacle& obstacle,
-                         const JointVector& a, const JointVector& b, double s, ChainPoses& poses) {
-  walk_chain_poses(problem.arm.chain, a + s * (b - a), poses);
-  return signed_distance(obstacle, point_position(poses, body.frame, body.center_m)) - body.radius_m;
-}
-
 // Samples per step of the dense pass; minima are then refined by golden-section search.
 constexpr int kDenseSamples = 64;
 
-}  // namespace
+// Pairs of things whose clearance a motion keeps: a body and an obstacle, or two of the arm's spheres.
+// distance(pair, positions) takes the bodies' centres at one configuration; travels(dq, out) bounds how far
+// each pair's clearance can change over a step whose joints change by dq (a clearance is
+// 1-Lipschitz in the centres, so this is at most how far a centre moves relative to the other).
+struct ObstaclePairs {
+  const Problem& problem;
+  const std::vector<CollisionBody>& bodies;
+  size_t count() const { return bodies.size() * problem.obstacles.size(); }
+  double distance(size_t pair, const Eigen::Vector3d* positions) const {
+    const size_t body = pair / problem.obstacles.size();
+    return signed_distance(problem.obstacles[pair % problem.obstacles.size()], positions[body]) - bodies[body].radius_m;
+  }
+  void travels(const JointVector& dq, std::vector<double>& out) const {
+    out.resize(count());
+    for (size_t body = 0; body < bodies.size(); ++body) {
+      const double t = body_travel_bound(problem.arm, bodies[body], dq);
+      for (size_t o = 0; o < problem.obstacles.size(); ++o) out[body * problem.obstacles.size() + o] = t;
+    }
+  }
+};
 
-std::optional<Clearance> configuration_clearance(const Problem& problem, const std::vector<double>& q) {
-  if (problem.obstacles.empty()) return std::nullopt;
-  const std::vector<CollisionBody> bodies = collision_bodies(problem.arm, problem.collision.model);
-  if (bodies.empty()) return std::nullopt;
-  ChainPoses poses;
-  Clearance best;
-  best.value_m = std::numeric_limits<double>::infinity();
-  for_each_distance(problem, bodies, poses, as_joint_vector(q), [&](size_t b, size_t o, double d) {
-    if (d < best.value_m) best = {d, {0, 0.0, bodies[b].sphere, static_cast<int>(o)}};
-  });
-  return best;
+struct SpherePairs {
+  const Problem& problem;
+  const std::vector<CollisionBody>& bodies;
+  const std::vector<SelfPair>& pairs;
+  size_t count() const { return pairs.size(); }
+  double distance(size_t pair, const Eigen::Vector3d* positions) const {
+    const size_t a = static_cast<size_t>(pairs[pair].a), b = static_cast<size_t>(pairs[pair].b);
+    return (positions[a] - positions[b]).norm() - bodies[a].radius_m - bodies[b].radius_m;
+  }
+  void travels(const JointVector& dq, std::vector<double>& out) const {
+    out.resize(count());
+    for (size_t p = 0; p < pairs.size(); ++p) {
+      const CollisionBody& a = bodies[static_cast<size_t>(pairs[p].a)];
+      out[p] = body_travel_bound(problem.arm, bodies[static_cast<size_t>(pairs[p].b)], dq, a.frame);
+    }
+  }
+};
+
+void body_positions(const Problem& problem, const std::vector<CollisionBody>& bodies, const JointVector& q,
+                    ChainPoses& poses, Eigen::Vector3d* out) {
+  walk_chain_poses(problem.arm.chain, q, poses);
+  for (size_t j = 0; j < bodies.size(); ++j) out[j] = point_position(poses, bodies[j].frame, bodies[j].center_m);
 }
 
-std::optional<Clearance> motion_clearance(const Problem& problem, const std::vector<std::vector<double>>& joints) {
-  if (problem.obstacles.empty() || joints.size() < 2) return std::nullopt;
-  const std::vector<CollisionBody> bodies = collision_bodies(problem.arm, problem.collision.model);
-  if (bodies.empty()) return std::nullopt;
+struct MotionMinimum {
+  double value_m = std::numeric_limits<double>::infinity();
+  int step = 0;
+  double s = 1.0;
+  size_t pair = 0;
+};
+
+// The smallest clearance of any pair at the states 1..K (continuous false), or along the whole
+// motion: samples of a step on a grid of kDenseSamples, then a golden-section refinement around each
+// grid cell that could still undercut the best value. A pair's clearance changes by at most
+// `travel` over a step (over a fraction f of it, f travel), so between grid points s_lo < s_hi it
+// stays above (d_lo + d_hi - travel (s_hi - s_lo)) / 2: intervals that cannot undercut the best
+// are skipped. Exact bounds, so what is skipped never holds the minimum (a K = 1000 plan with 392
+// pairs: 2.1 s to 0.03 s; tests/solver/collision_test.cpp holds it to the unskipped search).
+template <class Pairs>
+MotionMinimum minimum_along_motion(const Problem& problem, const std::vector<CollisionBody>& bodies,
+                                   const std::vector<std::vector<double>>& joints, bool continuous, const Pairs& pairs) {
+  MotionMinimum best;
   ChainPoses poses;
-  Clearance best;
-  best.value_m = std::numeric_limits<double>::infinity();
   const int steps = static_cast<int>(joints.size()) - 1;
-  if (!problem.collision.continuous) {
+  const size_t count = pairs.count();
+  std::vector<Eigen::Vector3d> position((static_cast<size_t>(kDenseSamples) + 1) * bodies.size());
+  if (!continuous) {
     for (int k = 0; k < steps; ++k) {
-      for_each_distance(problem, bodies, poses, as_joint_vector(joints[static_cast<size_t>(k + 1)]),
-                        [&](size_t b, size_t o, double d) {
-                          if (d < best.value_m) best = {d, {k, 1.0, bodies[b].sphere, static_cast<int>(o)}};
-                        });
+      body_positions(problem, bodies, as_joint_vector(joints[static_cast<size_t>(k + 1)]), poses, position.data());
+      for (size_t p = 0; p < count; ++p)
+        if (const double d = pairs.distance(p, position.data()); d < best.value_m) best = {d, k, 1.0, p};
     }
     return best;
   }
-  // Samples of a step on a grid of kDenseSamples, then a golden-section refinement around each grid
-  // cell that could still undercut the best value. A body's centre moves at most `travel` over a
-  // step (the joints' changes times their lever arms; over a fraction f of it, f travel) and a
-  // clearance is 1-Lipschitz in it, so between grid points s_lo < s_hi a pair stays above
-  // (d_lo + d_hi - travel (s_hi - s_lo)) / 2: intervals that cannot undercut the best are skipped.
-  // Exact bounds, so what is skipped never holds the minimum (a K = 1000 plan with 392 pairs: 2.1 s
-  // to 0.03 s; the Panda among 10 obstacles, K = 50: most of a plan's time to a few ms;
-  // tests/solver/collision_test.cpp holds it to the unskipped search).
   struct Candidate {
     double value;
     int step, sample;
-    size_t body, obstacle;
+    size_t pair;
   };
   std::vector<Candidate> candidates;
-  const size_t obstacles = problem.obstacles.size(), pairs = bodies.size() * obstacles;
-  std::vector<double> at_steps(static_cast<size_t>(steps + 1) * pairs);
-  for (int k = 0; k <= steps; ++k)
-    for_each_distance(problem, bodies, poses, as_joint_vector(joints[static_cast<size_t>(k)]),
-                      [&](size_t body, size_t o, double d) {
-                        at_steps[static_cast<size_t>(k) * pairs + body * obstacles + o] = d;
-                        if (d < best.value_m)
-                          best = {d, {std::max(k - 1, 0), k == 0 ? 0.0 : 1.0, bodies[body].sphere, static_cast<int>(o)}};
-                      });
+  std::vector<double> at_steps(static_cast<size_t>(steps + 1) * count);
+  for (int k = 0; k <= steps; ++k) {
+    body_positions(problem, bodies, as_joint_vector(joints[static_cast<size_t>(k)]), poses, position.data());
+    for (size_t p = 0; p < count; ++p) {
+      const double d = at_steps[static_cast<size_t>(k) * count + p] = pairs.distance(p, position.data());
+      if (d < best.value_m) best = {d, std::max(k - 1, 0), k == 0 ? 0.0 : 1.0, p};
+    }
+  }
   // Per step, branch and bound on the dyadic grid of kDenseSamples: an interval of a pair whose
   // bound (d_lo + d_hi - travel * length) / 2 cannot undercut the best is dropped, else halved
   // (its midpoint's distance computed); a near interval of one grid cell becomes a candidate.
   // Grid points are walked once per step, on first use, for every body.
-  std::vector<double> travel(bodies.size());
+  std::vector<double> travel;
   std::vector<char> walked(static_cast<size_t>(kDenseSamples) + 1);
-  std::vector<Eigen::Vector3d> position((static_cast<size_t>(kDenseSamples) + 1) * bodies.size());
   struct Interval {
     size_t pair;
     int lo, hi;
@@ -344,49 +460,47 @@ std::optional<Clearance> motion_clearance(const Problem& problem, const std::vec
   for (int k = 0; k < steps; ++k) {
     const JointVector a = as_joint_vector(joints[static_cast<size_t>(k)]);
     const JointVector b = as_joint_vector(joints[static_cast<size_t>(k + 1)]);
-    for (size_t body = 0; body < bodies.size(); ++body) travel[body] = body_travel_bound(problem.arm, bodies[body], b - a);
+    pairs.travels(b - a, travel);
     std::fill(walked.begin(), walked.end(), 0);
     work.clear();
-    for (size_t pair = 0; pair < pairs; ++pair) {
-      work.push_back({pair, 0, kDenseSamples, at_steps[static_cast<size_t>(k) * pairs + pair],
-                      at_steps[static_cast<size_t>(k + 1) * pairs + pair]});
-    }
+    for (size_t p = 0; p < count; ++p)
+      work.push_back({p, 0, kDenseSamples, at_steps[static_cast<size_t>(k) * count + p], at_steps[static_cast<size_t>(k + 1) * count + p]});
     auto distance_at = [&](size_t pair, int i) {
-      const size_t body = pair / obstacles, at = static_cast<size_t>(i) * bodies.size();
+      Eigen::Vector3d* at = position.data() + static_cast<size_t>(i) * bodies.size();
       if (!walked[static_cast<size_t>(i)]) {
-        walk_chain_poses(problem.arm.chain, a + (static_cast<double>(i) / kDenseSamples) * (b - a), poses);
-        for (size_t j = 0; j < bodies.size(); ++j)
-          position[at + j] = point_position(poses, bodies[j].frame, bodies[j].center_m);
+        body_positions(problem, bodies, a + (static_cast<double>(i) / kDenseSamples) * (b - a), poses, at);
         walked[static_cast<size_t>(i)] = 1;
       }
-      return signed_distance(problem.obstacles[pair % obstacles], position[at + body]) - bodies[body].radius_m;
+      return pairs.distance(pair, at);
     };
     while (!work.empty()) {
       const Interval v = work.back();
       work.pop_back();
-      const size_t body = v.pair / obstacles, o = v.pair % obstacles;
-      const double span = travel[body] * (v.hi - v.lo) / kDenseSamples;
+      const double span = travel[v.pair] * (v.hi - v.lo) / kDenseSamples;
       if (0.5 * (v.d_lo + v.d_hi - span) >= best.value_m) continue;
       if (v.hi - v.lo == 1) {
         const bool low_first = v.d_lo <= v.d_hi;
-        candidates.push_back({low_first ? v.d_lo : v.d_hi, k, low_first ? v.lo : v.hi, body, o});
+        candidates.push_back({low_first ? v.d_lo : v.d_hi, k, low_first ? v.lo : v.hi, v.pair});
         continue;
       }
       const int mid = (v.lo + v.hi) / 2;
       const double d = distance_at(v.pair, mid);
-      if (d < best.value_m) best = {d, {k, static_cast<double>(mid) / kDenseSamples, bodies[body].sphere, static_cast<int>(o)}};
+      if (d < best.value_m) best = {d, k, static_cast<double>(mid) / kDenseSamples, v.pair};
       work.push_back({v.pair, mid, v.hi, d, v.d_hi});
       work.push_back({v.pair, v.lo, mid, v.d_lo, d});
     }
   }
   std::sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) { return x.value < y.value; });
+  std::vector<Eigen::Vector3d> refined(bodies.size());
   for (const Candidate& c : candidates) {
     const JointVector a = as_joint_vector(joints[static_cast<size_t>(c.step)]);
     const JointVector b = as_joint_vector(joints[static_cast<size_t>(c.step + 1)]);
-    if (c.value - body_travel_bound(problem.arm, bodies[c.body], b - a) / kDenseSamples >= best.value_m) continue;
-    const CollisionBody& body = bodies[c.body];
-    const Obstacle& obstacle = problem.obstacles[c.obstacle];
-    auto f = [&](double s) { return pair_clearance_at(problem, body, obstacle, a, b, s, poses); };
+    pairs.travels(b - a, travel);
+    if (c.value - travel[c.pair] / kDenseSamples >= best.value_m) continue;
+    auto f = [&](double s) {
+      body_positions(problem, bodies, a + s * (b - a), poses, refined.data());
+      return pairs.distance(c.pair, refined.data());
+    };
     double lo = std::max(0.0, (c.sample - 1.0) / kDenseSamples), hi = std::min(1.0, (c.sample + 1.0) / kDenseSamples);
     constexpr double kGolden = 0.6180339887498949;
     double x1 = hi - kGolden * (hi - lo), x2 = lo + kGolden * (hi - lo);
@@ -403,9 +517,48 @@ std::optional<Clearance> motion_clearance(const Problem& problem, const std::vec
       }
     }
     const double s = f1 < f2 ? x1 : x2, d_min = std::min(f1, f2);
-    if (d_min < best.value_m) best = {d_min, {c.step, s, body.sphere, static_cast<int>(c.obstacle)}};
+    if (d_min < best.value_m) best = {d_min, c.step, s, c.pair};
   }
   return best;
+}
+
+}  // namespace
+
+std::optional<Clearance> configuration_clearance(const Problem& problem, const std::vector<double>& q) {
+  if (problem.obstacles.empty()) return std::nullopt;
+  const std::vector<CollisionBody> bodies = collision_bodies(problem.arm, problem.collision.model);
+  if (bodies.empty()) return std::nullopt;
+  const std::vector<std::vector<double>> still = {q, q};
+  const MotionMinimum m = minimum_along_motion(problem, bodies, still, false, ObstaclePairs{problem, bodies});
+  const size_t obstacles = problem.obstacles.size();
+  return Clearance{m.value_m, {0, 0.0, bodies[m.pair / obstacles].sphere, static_cast<int>(m.pair % obstacles)}};
+}
+
+std::optional<Clearance> motion_clearance(const Problem& problem, const std::vector<std::vector<double>>& joints) {
+  if (problem.obstacles.empty() || joints.size() < 2) return std::nullopt;
+  const std::vector<CollisionBody> bodies = collision_bodies(problem.arm, problem.collision.model);
+  if (bodies.empty()) return std::nullopt;
+  const MotionMinimum m =
+      minimum_along_motion(problem, bodies, joints, problem.collision.continuous, ObstaclePairs{problem, bodies});
+  const size_t obstacles = problem.obstacles.size();
+  return Clearance{m.value_m, {m.step, m.s, bodies[m.pair / obstacles].sphere, static_cast<int>(m.pair % obstacles)}};
+}
+
+std::optional<SelfClearance> configuration_self_clearance(const Problem& problem, const std::vector<double>& q) {
+  return motion_self_clearance(problem, {q, q}, false);
+}
+
+std::optional<SelfClearance> motion_self_clearance(const Problem& problem, const std::vector<std::vector<double>>& joints) {
+  return motion_self_clearance(problem, joints, problem.collision.continuous);
+}
+
+std::optional<SelfClearance> motion_self_clearance(const Problem& problem, const std::vector<std::vector<double>>& joints,
+                                                   bool continuous) {
+  const std::vector<SelfPair> pairs = self_collision_pairs(problem);
+  if (pairs.empty() || joints.size() < 2) return std::nullopt;
+  const std::vector<CollisionBody> bodies = collision_bodies(problem.arm, problem.collision.model);
+  const MotionMinimum m = minimum_along_motion(problem, bodies, joints, continuous, SpherePairs{problem, bodies, pairs});
+  return SelfClearance{m.value_m, {m.step, m.s, pairs[m.pair].a, pairs[m.pair].b}};
 }
 
 }  // namespace armplan

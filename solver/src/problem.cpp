@@ -107,17 +107,49 @@ int nlp_steps(const PlanRequest& request) {
 }
 
 // Clearance rows of an NLP of `steps` steps before screening: steps x samples per step x bodies x obstacles.
-double clearance_row_bound(const Problem& p, int steps) {
+// Rows per step of the self pairs that could get them. make_clearance_rows keeps a pair whose
+// closest approach is within margin + its padding, with its own sample count m_p (the fewest within
+// kAutoSubstepPaddingM, at most M; M with fixed substeps) rounded up to a divisor of the grid it
+// picks, which has the fewest rows of all grids, grid M among them: so the rows are at most the sum
+// of m_p rounded up to divisors of M.
+double near_self_rows(const Problem& p, int substeps, double margin_m) {
+  const std::vector<CollisionBody> bodies = collision_bodies(p.arm, p.collision.model);
+  const bool automatic = p.collision.continuous && p.collision.substeps == 0;
+  double rows = 0.0;
+  for (const SelfPair& pair : self_collision_pairs(p)) {
+    const CollisionBody& a = bodies[static_cast<size_t>(pair.a)];
+    const CollisionBody& b = bodies[static_cast<size_t>(pair.b)];
+    int samples = p.collision.continuous ? substeps : 1;
+    if (automatic) {
+      for (samples = 1; samples < substeps; ++samples)
+        if (self_pair_padding(p.arm, a, b, p.dt_s / samples) <= kAutoSubstepPaddingM) break;
+    }
+    const double padding = p.collision.continuous ? self_pair_padding(p.arm, a, b, p.dt_s / samples) : 0.0;
+    if (self_pair_closest(p.arm, a, b) > margin_m + padding + 1e-9) continue;
+    while (substeps % samples != 0) ++samples;
+    rows += samples;
+  }
+  return rows;
+}
+
+double clearance_rows_of(const Problem& p, int steps, double margin_m) {
   const double bodies = static_cast<double>(collision_bodies(p.arm, p.collision.model).size());
-  return static_cast<double>(steps) * std::max(1, substeps_for(p)) * bodies * static_cast<double>(p.obstacles.size());
+  const int substeps = std::max(1, substeps_for(p));
+  return static_cast<double>(steps) *
+         (substeps * bodies * static_cast<double>(p.obstacles.size()) + near_self_rows(p, substeps, margin_m));
 }
 
 }  // namespace
 
+double clearance_row_bound(const PlanRequest& request) {
+  return clearance_rows_of(request.problem, nlp_steps(request), request.solver.obstacle_margin_m);
+}
+
 double plan_work(const PlanRequest& request) {
   const Problem& p = request.problem;
   const int steps = nlp_steps(request);
-  const double per_nlp = 2.0 * static_cast<double>(p.arm.joint_count()) * steps + clearance_row_bound(p, steps);
+  const double per_nlp =
+      2.0 * static_cast<double>(p.arm.joint_count()) * steps + clearance_rows_of(p, steps, request.solver.obstacle_margin_m);
   const double starts =
       request.solver.starting_strategy == StartingStrategy::multi_start ? request.solver.max_starts : 1;
   const double nlps = request.method == Method::direct ? starts : starts + request.mpc.max_steps - 1;
@@ -167,10 +199,10 @@ std::optional<PlanResult> check_request(const PlanRequest& request) {
 
   {
     // Rows of the largest NLP, before pruning: bounded so that memory stays bounded.
-    const double rows = clearance_row_bound(p, nlp_steps(request));
+    const double rows = clearance_row_bound(request);
     if (rows > kMaxClearanceRows) {
       std::ostringstream why;
-      why << "the collision constraints would need " << rows << " rows (steps x samples per step x bodies x obstacles), more than "
+      why << "the collision constraints would need " << rows << " rows (steps x samples per step x (bodies x obstacles + sphere pairs that can meet)), more than "
           << kMaxClearanceRows;
       return invalid(why.str());
     }
@@ -188,6 +220,19 @@ std::optional<PlanResult> check_request(const PlanRequest& request) {
     why << "at the start, " << (c->at.body < 0 ? std::string("the end effector") : "collision sphere " + std::to_string(c->at.body))
         << " is " << -c->value_m << " m inside obstacle " << c->at.obstacle;
     return refusal(request, PlanStatus::start_in_collision, why.str(), c->at.obstacle, c->at.body);
+  }
+  if (const std::optional<SelfClearance> c = configuration_self_clearance(p, p.start_rad); c && c->value_m < 0.0) {
+    const int la = link_of_frame(p.arm.chain, p.arm.collision_spheres[static_cast<size_t>(c->at.sphere_a)].frame);
+    const int lb = link_of_frame(p.arm.chain, p.arm.collision_spheres[static_cast<size_t>(c->at.sphere_b)].frame);
+    std::ostringstream why;
+    why << "at the start, collision spheres " << c->at.sphere_a << " (link " << la << ") and " << c->at.sphere_b
+        << " (link " << lb << ") overlap by " << -c->value_m
+        << " m: the arm is in self-collision (if these links overlap by design, ignore the pair [" << la << ", " << lb
+        << "])";
+    PlanResult r = refusal(request, PlanStatus::start_in_collision, why.str(), c->at.sphere_b, c->at.sphere_a);
+    r.violation->kind = "self_collision";
+    r.violation->amount = -c->value_m;
+    return r;
   }
   // The tool can only reach the target inside an obstacle when the target point itself is inside
   // (with the margin), or, with the arm model, when a sphere centred on the tool point would be.

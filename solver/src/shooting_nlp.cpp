@@ -100,8 +100,14 @@ void ShootingNlp::set_start(const std::vector<double>& start_rad) {
         const ClearancePair& pair = rows_.pairs[static_cast<size_t>(at[i])];
         const double required = rows_.bodies[static_cast<size_t>(pair.body)].radius_m +
                                 required_clearance(*problem_, rows_, at[i], k, g, start_clearance_);
-        row_bound_[static_cast<size_t>(k * per_step + rows_.row_offset[static_cast<size_t>(g)]) + i] =
-            constraint_lower_bound(problem_->obstacles[static_cast<size_t>(pair.obstacle)], required);
+        double& bound = row_bound_[static_cast<size_t>(k * per_step + rows_.row_offset[static_cast<size_t>(g)]) + i];
+        if (pair.is_self()) {
+          // ||p_a - p_b||^2 >= (r_a + r_b + required)^2
+          const double apart = required + rows_.bodies[static_cast<size_t>(pair.other)].radius_m;
+          bound = apart * apart;
+        } else {
+          bound = constraint_lower_bound(problem_->obstacles[static_cast<size_t>(pair.obstacle)], required);
+        }
       }
     }
   }
@@ -152,6 +158,18 @@ double ShootingNlp::orientation_weight(int k) const {
 bool ShootingNlp::is_end_effector_point(int body) const {
   const CollisionBody& b = rows_.bodies[static_cast<size_t>(body)];
   return b.frame == static_cast<int>(problem_->arm.chain.transforms.size()) && b.center_m.isZero(0.0);
+}
+
+ShootingNlp::SelfRow ShootingNlp::self_row(const ClearancePair& pair) const {
+  SelfRow row;
+  row.a = &rows_.bodies[static_cast<size_t>(pair.body)];
+  row.b = &rows_.bodies[static_cast<size_t>(pair.other)];
+  row.position_a = point_position(poses_, row.a->frame, row.a->center_m);
+  row.position_b = point_position(poses_, row.b->frame, row.b->center_m);
+  row.jacobian_a = point_jacobian(poses_, row.a->frame, row.position_a);
+  row.jacobian_b = point_jacobian(poses_, row.b->frame, row.position_b);
+  row.apart = row.position_a - row.position_b;
+  return row;
 }
 
 JointVector ShootingNlp::sample_configuration(const Ipopt::Number* x, int k, int j, double& sigma) const {
@@ -265,6 +283,14 @@ void ShootingNlp::update_kinematics(const Ipopt::Number* x) {
       Jacobian jac;
       for (size_t i = first; i < end; ++i) {
         const ClearancePair& pair = rows_.pairs[static_cast<size_t>(row_pair_[static_cast<size_t>(posed[i])])];
+        const size_t row = static_cast<size_t>(k * per_step + posed[i]);
+        if (pair.is_self()) {
+          if (!walked) walk_chain_poses(problem_->arm.chain, q, poses_), walked = true;
+          const SelfRow self = self_row(pair);
+          row_value_[row] = self.apart.squaredNorm();
+          row_gradient_[row] = 2.0 * (self.jacobian_a - self.jacobian_b).transpose() * self.apart;
+          continue;
+        }
         if (pair.body != last_body) {
           last_body = pair.body;
           if (!rows_.continuous && is_end_effector_point(pair.body)) {
@@ -278,7 +304,6 @@ void ShootingNlp::update_kinematics(const Ipopt::Number* x) {
           }
         }
         const ConstraintFunction f = constraint_function(problem_->obstacles[static_cast<size_t>(pair.obstacle)], p);
-        const size_t row = static_cast<size_t>(k * per_step + posed[i]);
         row_value_[row] = f.value;
         row_gradient_[row] = jac.transpose() * f.gradient;
       }
@@ -444,6 +469,19 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
         return rows_.pairs[static_cast<size_t>(row_pair_[static_cast<size_t>(posed[i])])];
       };
       for (size_t r = first; r < end;) {
+        if (pair_of(r).is_self()) {
+          // lambda ||p_a - p_b||^2: Hessian 2 lambda (J_a - J_b)'(J_a - J_b) + the positions' second
+          // derivatives contracted with 2 lambda (p_a - p_b), + for a and - for b (half of it in h).
+          if (!walked) walk_chain_poses(problem_->arm.chain, q, poses_), walked = true;
+          const SelfRow self = self_row(pair_of(r));
+          const Jacobian relative = self.jacobian_a - self.jacobian_b;
+          const Eigen::Vector3d w = 2.0 * lam[r] * self.apart;
+          h += lam[r] * (relative.transpose() * relative);
+          h += 0.5 * (point_hessian_contracted(poses_, self.a->frame, self.position_a, w) -
+                      point_hessian_contracted(poses_, self.b->frame, self.position_b, w));
+          ++r;
+          continue;
+        }
         const int body = pair_of(r).body;
         const bool ee_at_step = !rows_.continuous && is_end_effector_point(body);
         const CollisionBody& b = rows_.bodies[static_cast<size_t>(body)];

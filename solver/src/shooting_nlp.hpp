@@ -106,6 +106,14 @@ class ShootingNlp : public Ipopt::TNLP {
   JointVector sample_configuration(const Ipopt::Number* x, int k, int j, double& sigma) const;
   // True when body b is the end-effector point, whose rows at the steps reuse the state's kinematics.
   bool is_end_effector_point(int body) const;
+  // A self-collision row's two centres and their Jacobians at the configuration in poses_.
+  struct SelfRow {
+    const CollisionBody* a = nullptr;
+    const CollisionBody* b = nullptr;
+    Eigen::Vector3d position_a, position_b, apart;
+    Jacobian jacobian_a, jacobian_b;
+  };
+  SelfRow self_row(const ClearancePair& pair) const;
   // Calls visit(g, first, end) for each grid point g of step k with posed rows: positions
   // first..end-1 of posed_[k] (grid-major, so each grid point's rows are consecutive).
   template <class Visit>

@@ -83,6 +83,12 @@ void fill_trajectory(PlanResult& result, const Problem& problem, const std::vect
     result.min_clearance_m = c->value_m;
     result.min_clearance_at = c->at;
   }
+  result.min_self_clearance_m.reset();
+  result.min_self_clearance_at.reset();
+  if (const std::optional<SelfClearance> c = motion_self_clearance(problem, result.joints_rad)) {
+    result.min_self_clearance_m = c->value_m;
+    result.min_self_clearance_at = c->at;
+  }
   double cost = 0.0;
   for (size_t k = 0; k < controls.size(); ++k)
     cost += stage_cost(problem, result.end_effector_m[k], orientation_costs[k], controls[k]);
@@ -115,8 +121,9 @@ void for_each_clearance_sample(const Problem& problem, const ClearanceRows& rows
       for (const int p : at) {
         const ClearancePair& pair = rows.pairs[static_cast<size_t>(p)];
         const CollisionBody& b = rows.bodies[static_cast<size_t>(pair.body)];
-        const double d = signed_distance(problem.obstacles[static_cast<size_t>(pair.obstacle)],
-                                         point_position(poses, b.frame, b.center_m)) - b.radius_m;
+        const CollisionBody& other = rows.bodies[static_cast<size_t>(pair.is_self() ? pair.other : pair.body)];
+        const double d = pair_clearance(problem, rows, pair, point_position(poses, b.frame, b.center_m),
+                                        point_position(poses, other.frame, other.center_m));
         visit(k, p, g, d - required_clearance(problem, rows, p, k, g, start_clearance));
       }
     }
@@ -156,7 +163,12 @@ std::optional<ConstraintViolation> worst_violation(const Problem& problem, const
   for_each_clearance_sample(problem, rows, start_clearance, start, z, steps, [&](int k, int p, int, double slack) {
     if (!posed.empty() && !posed[static_cast<size_t>(k) * pairs + static_cast<size_t>(p)]) return;
     const ClearancePair& pair = rows.pairs[static_cast<size_t>(p)];
-    consider("obstacle", k + 1, pair.obstacle, -slack, rows.bodies[static_cast<size_t>(pair.body)].sphere);
+    const int sphere = rows.bodies[static_cast<size_t>(pair.body)].sphere;
+    if (pair.is_self()) {
+      consider("self_collision", k + 1, rows.bodies[static_cast<size_t>(pair.other)].sphere, -slack, sphere);
+    } else {
+      consider("obstacle", k + 1, pair.obstacle, -slack, sphere);
+    }
   });
   if (worst.step < 0) return std::nullopt;
   return worst;

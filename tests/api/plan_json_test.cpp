@@ -44,7 +44,9 @@ TEST(PlanJson, BoxesPlanesAndTheSeedFormulationPlan) {
   j["collision"] = {{"model", "end_effector"}, {"continuous", false}};
   r = plan_json(j.dump(), planner);
   ASSERT_EQ(r.http_status, 200) << r.body.dump();
-  EXPECT_EQ(r.body.at("collision"), (json{{"model", "end_effector"}, {"continuous", false}, {"substeps", 0}}));
+  EXPECT_EQ(r.body.at("collision"),
+            (json{{"model", "end_effector"}, {"continuous", false}, {"self_collision", true}, {"substeps", 0}}));
+  EXPECT_TRUE(r.body.at("min_self_clearance").is_null());  // the tool point has no pairs
   EXPECT_EQ(r.body.at("min_clearance_at").at("body"), "end_effector");
   EXPECT_EQ(r.body.at("min_clearance_at").at("s"), 1.0);  // at the steps only
 }

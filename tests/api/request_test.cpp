@@ -291,7 +291,13 @@ std::string panda_urdf() {
 
 json panda_urdf_request() {
   return {{"method", "direct"},
-          {"arm", {{"urdf", panda_urdf()}, {"base_link", "panda_link0"}, {"tip_link", "panda_flange"}}},
+          // The preset's ignored pairs, by link name: these links' spheres overlap in every configuration.
+          {"arm",
+           {{"urdf", panda_urdf()},
+            {"base_link", "panda_link0"},
+            {"tip_link", "panda_flange"},
+            {"self_collision_ignore",
+             json::array({json::array({"panda_link3", "panda_link5"}), json::array({"panda_link5", "panda_link7"})})}}},
           {"start", {0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785}},
           {"target", {0.45, 0.35, 0.35}}};
 }
@@ -303,6 +309,7 @@ TEST(Request, UrdfArmReadsTheChainBetweenItsLinks) {
   EXPECT_EQ(arm.joint_count(), 7);
   EXPECT_EQ(arm.collision_spheres.size(), panda_arm().collision_spheres.size());
   EXPECT_EQ(arm.joint_max_rad, panda_arm().joint_max_rad);
+  EXPECT_EQ(arm.self_collision_ignore, panda_arm().self_collision_ignore);
   // Overrides apply to the URDF's limits as to a preset's; a tool offset moves the end effector.
   json j = panda_urdf_request();
   j["arm"]["velocity_max"] = {1, 1, 1, 1, 1, 1, 1};

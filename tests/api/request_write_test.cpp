@@ -95,7 +95,7 @@ TEST(SerializeRequest, WritesEveryMember) {
   EXPECT_EQ(body.at("weights").at("R"), json({1.0, 1.0, 1.0}));
   // The preset's own spheres are implied by the preset; the default setting is spelled out.
   EXPECT_FALSE(body.at("arm").contains("collision_spheres"));
-  EXPECT_EQ(body.at("collision"), (json{{"model", "arm"}, {"continuous", true}}));
+  EXPECT_EQ(body.at("collision"), (json{{"model", "arm"}, {"continuous", true}, {"self_collision", true}}));
   EXPECT_EQ(body.at("obstacles").at(0), (json{{"type", "sphere"}, {"center", {0.55, -0.29, 0.86}}, {"radius", 0.10}}));
 }
 
@@ -114,7 +114,8 @@ TEST(SerializeRequest, ObstacleKindsAndTheCollisionSettingRoundTrip) {
   r.problem.obstacles.push_back(plane);
   r.problem.collision = {CollisionModel::end_effector, false, 9};
   const json body = serialize_plan_request(r);
-  EXPECT_EQ(body.at("collision"), (json{{"model", "end_effector"}, {"continuous", false}, {"substeps", 9}}));
+  EXPECT_EQ(body.at("collision"),
+            (json{{"model", "end_effector"}, {"continuous", false}, {"self_collision", true}, {"substeps", 9}}));
   EXPECT_EQ(body.at("obstacles").at(2).at("type"), "box");
   EXPECT_EQ(body.at("obstacles").at(2).at("orientation").at(0), box.orientation.w());
   EXPECT_FALSE(body.at("obstacles").at(2).contains("radius"));
@@ -126,6 +127,40 @@ TEST(SerializeRequest, ObstacleKindsAndTheCollisionSettingRoundTrip) {
   r.problem.collision = {CollisionModel::arm, true, 0};
   EXPECT_FALSE(serialize_plan_request(r).at("collision").contains("substeps"));
   expect_same_request(reparse(r), normalised(r));
+
+  // Self-collision off.
+  r.problem.collision.self_collision = false;
+  EXPECT_EQ(serialize_plan_request(r).at("collision").at("self_collision"), false);
+  EXPECT_FALSE(reparse(r).problem.collision.self_collision);
+}
+
+TEST(SerializeRequest, IgnoredSelfCollisionPairsAreWrittenUnlessThePresetsOwn) {
+  PlanRequest r = seed_request(Method::direct);
+  r.problem.arm = panda_arm();
+  r.problem.start_rad = {0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785};
+  EXPECT_FALSE(serialize_plan_request(r).at("arm").contains("self_collision_ignore"));
+  EXPECT_EQ(reparse(r).problem.arm.self_collision_ignore, panda_arm().self_collision_ignore);
+  // Another list is written, and reads back.
+  const std::vector<std::array<int, 2>> more = {{3, 5}, {5, 7}, {1, 7}};
+  r.problem.arm.self_collision_ignore = more;
+  EXPECT_EQ(serialize_plan_request(r).at("arm").at("self_collision_ignore"), json(more));
+  EXPECT_EQ(reparse(r).problem.arm.self_collision_ignore, more);
+  // So does an empty one: then this start, where links 3 and 5 overlap as they always do, is refused.
+  r.problem.arm.self_collision_ignore.clear();
+  const json empty = serialize_plan_request(r);
+  EXPECT_EQ(empty.at("arm").at("self_collision_ignore"), json::array());
+  const Expected<PlanRequest> refused = parse_plan_request(empty.dump());
+  ASSERT_FALSE(refused.has_value());
+  EXPECT_EQ(refused.error().code, ErrorCode::start_in_collision);
+  EXPECT_EQ(refused.error().field, "/start");
+  EXPECT_EQ(refused.error().details.at("links"), json({3, 5}));
+  // The Panda's chain as a custom arm: its list is written whenever it is not empty.
+  r.problem.arm.name = "custom";
+  r.problem.arm.self_collision_ignore = {{3, 5}, {5, 7}, {2, 6}};
+  EXPECT_EQ(serialize_plan_request(r).at("arm").at("self_collision_ignore"), json(r.problem.arm.self_collision_ignore));
+  EXPECT_EQ(reparse(r).problem.arm.self_collision_ignore, r.problem.arm.self_collision_ignore);
+  r.problem.arm.self_collision_ignore.clear();
+  EXPECT_FALSE(serialize_plan_request(r).at("arm").contains("self_collision_ignore"));
 }
 
 TEST(SerializeRequest, SpheresAreWrittenUnlessThePresetsOwn) {

@@ -66,7 +66,8 @@ TEST(Response, DirectHasExactlyTheDocumentedMembers) {
   const json body = serialize_plan(sample(Method::direct));
   EXPECT_EQ(keys(body), (std::set<std::string>{"method", "status", "steps", "dt", "controls", "joints", "end_effector",
                                                "distance_to_target", "final_distance", "min_clearance",
-                                               "min_clearance_at", "arm", "collision", "cost", "solver", "timing"}));
+                                               "min_clearance_at", "min_self_clearance", "min_self_clearance_at", "arm",
+                                               "collision", "cost", "solver", "timing"}));
   EXPECT_EQ(keys(body.at("solver")), (std::set<std::string>{"iterations", "status", "starts", "chosen_start",
                                                             "linear_solver", "linear_solver_fallbacks", "solves"}));
   EXPECT_EQ(keys(body.at("timing")), (std::set<std::string>{"solve_ms", "total_ms"}));
@@ -83,7 +84,8 @@ TEST(Response, MpcAddsReachedAndPerStepFigures) {
   const json body = serialize_plan(sample(Method::mpc));
   EXPECT_EQ(keys(body), (std::set<std::string>{"method", "status", "steps", "dt", "controls", "joints", "end_effector",
                                                "distance_to_target", "final_distance", "min_clearance",
-                                               "min_clearance_at", "arm", "collision", "cost", "reached", "solver",
+                                               "min_clearance_at", "min_self_clearance", "min_self_clearance_at", "arm",
+                                               "collision", "cost", "reached", "solver",
                                                "timing"}));
   EXPECT_EQ(keys(body.at("solver")),
             (std::set<std::string>{"iterations", "status", "step_iterations", "starts", "chosen_start", "linear_solver",
@@ -187,11 +189,32 @@ TEST(Response, SaysWhereTheClearanceIsSmallest) {
   EXPECT_EQ(point, (json{{"step", 0}, {"s", 1.0}, {"time", 0.2}, {"body", "end_effector"}, {"obstacle", 0}}));
 }
 
+TEST(Response, SaysWhereTheArmComesClosestToItself) {
+  PlanResult r = sample(Method::direct);
+  EXPECT_TRUE(serialize_plan(r).at("min_self_clearance").is_null());
+  EXPECT_TRUE(serialize_plan(r).at("min_self_clearance_at").is_null());
+  r.min_self_clearance_m = 0.0421;
+  r.min_self_clearance_at = SelfClearanceLocation{1, 0.5, 0, 3};
+  const json body = serialize_plan(r);
+  EXPECT_EQ(body.at("min_self_clearance"), 0.0421);
+  EXPECT_EQ(body.at("min_self_clearance_at"),
+            (json{{"step", 1}, {"s", 0.5}, {"time", 0.30000000000000004}, {"sphere_a", 0}, {"sphere_b", 3}}));
+  const Expected<PlanResult> back = parse_plan_response(body);
+  ASSERT_TRUE(back.has_value()) << back.error().message << " at " << back.error().field;
+  EXPECT_EQ(back->min_self_clearance_m, 0.0421);
+  ASSERT_TRUE(back->min_self_clearance_at.has_value());
+  EXPECT_EQ(back->min_self_clearance_at->sphere_b, 3);
+  // One without the other is not a response.
+  json broken = body;
+  broken["min_self_clearance_at"] = nullptr;
+  EXPECT_EQ(parse_plan_response(broken).error().field, "/min_self_clearance_at");
+}
+
 TEST(Response, EchoesTheResolvedArmAndCollisionSetting) {
   const json body = serialize_plan(sample(Method::direct));
   const json& arm = body.at("arm");
   EXPECT_EQ(keys(arm), (std::set<std::string>{"preset", "chain", "joint_min", "joint_max", "velocity_min", "velocity_max",
-                                              "collision_spheres"}));
+                                              "collision_spheres", "self_collision_ignore"}));
   const Arm puma = puma560_arm();
   EXPECT_EQ(arm.at("preset"), "puma560");
   EXPECT_EQ(arm.at("joint_min"), json(puma.joint_min_rad));
@@ -206,7 +229,8 @@ TEST(Response, EchoesTheResolvedArmAndCollisionSetting) {
   EXPECT_EQ(arm.at("collision_spheres").back(),
             (json{{"frame", last.frame}, {"center", {last.center_m.x(), last.center_m.y(), last.center_m.z()}},
                   {"radius", last.radius_m}}));
-  EXPECT_EQ(body.at("collision"), (json{{"model", "arm"}, {"continuous", true}, {"substeps", 5}}));
+  EXPECT_EQ(arm.at("self_collision_ignore"), json::array());
+  EXPECT_EQ(body.at("collision"), (json{{"model", "arm"}, {"continuous", true}, {"self_collision", true}, {"substeps", 5}}));
 
   // The chain sent back as a custom arm (with its spheres) is the same arm.
   json request = json::parse(example("seed-direct.json"));
@@ -242,7 +266,8 @@ TEST(Response, TheSeedFormulationIsEchoed) {
   r.substeps = 0;
   r.min_clearance_at = ClearanceLocation{1, 1.0, -1, 0};
   const json body = api::serialize_plan(r, p);
-  EXPECT_EQ(body.at("collision"), (json{{"model", "end_effector"}, {"continuous", false}, {"substeps", 0}}));
+  EXPECT_EQ(body.at("collision"),
+            (json{{"model", "end_effector"}, {"continuous", false}, {"self_collision", true}, {"substeps", 0}}));
   EXPECT_EQ(body.at("min_clearance_at").at("body"), "end_effector");
   EXPECT_FALSE(body.at("min_clearance_at").contains("sphere"));
   PlannedSetting setting;

@@ -1,9 +1,9 @@
 #include "common/catalogue.hpp"
 
-#include "common/plan_checks.hpp"
-
 #include <cmath>
 #include <cstdlib>
+
+#include "common/plan_checks.hpp"
 
 namespace armplan::testing {
 namespace {
@@ -94,6 +94,9 @@ Arm seven_joint_arm() {
                   rot(Axis::x, 6), tr(Axis::z, 0.15)};
   Arm arm = limits(c, 2.9, 1.0);
   for (int frame : {4, 7, 10, 12}) spheres_on_link(arm, frame, 0.05);
+  // The wrist centre's sphere (link 4) and the first of the tool's (link 7, 0.1 m out along x and
+  // on the last joint's axis) are 0.1 m apart in every configuration: they touch by design.
+  arm.self_collision_ignore = {{4, 7}};
   return arm;
 }
 
@@ -127,6 +130,22 @@ PlanRequest seed_request(Method method) {
                        {{{0.55, -0.29, 0.86}, 0.10}, {{0.60, 0.06, 0.86}, 0.10}});
   r.method = method;
   r.mpc.max_steps = 500;
+  return r;
+}
+
+PlanRequest reach_request(Method method, const Arm& arm, std::vector<double> start, const std::vector<double>& goal,
+                          bool with_orientation) {
+  PlanRequest r;
+  r.method = method;
+  r.problem.arm = arm;
+  r.problem.start_rad = std::move(start);
+  const Eigen::Matrix4d pose = reference_pose(arm.chain, goal);  // plan_checks' independent product
+  r.problem.target_m = pose.block<3, 1>(0, 3);
+  if (with_orientation) r.problem.target_orientation = Eigen::Quaterniond(Eigen::Matrix3d(pose.block<3, 3>(0, 0)));
+  r.problem.dt_s = 0.1;
+  r.problem.weights.Q = {10, 10, 10};
+  r.problem.weights.R.assign(r.problem.start_rad.size(), 0.1);
+  r.problem.weights.Q_terminal = {100, 100, 100};
   return r;
 }
 

@@ -31,6 +31,10 @@ PlanRequest seed_request(Method method);
 // configuration within its limits) past a table plane and nine spheres and boxes; dt 0.1 s, K = 50.
 PlanRequest panda_pose_request(Method method);
 
+// An arm from `start` to the end-effector position of configuration `goal` (and, with_orientation, its
+// orientation): dt 0.1 s, weights Q 10, R 0.1, Q_terminal 100; no obstacles.
+PlanRequest reach_request(Method method, const Arm& arm, std::vector<double> start, const std::vector<double>& goal,
+                          bool with_orientation);
 // For requests that stay in-process (never serialised: the contract caps time_limit_ms at 60 s):
 // under the sanitizers (ARMPLAN_TEST_SANITIZED), where the solver is 5-30x slower and a 2-core CI
 // machine runs two tests at once, an hour instead, so that a plan is judged on its merits and not

@@ -1,6 +1,8 @@
 #include "common/plan_checks.hpp"
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -57,6 +59,25 @@ Eigen::Vector3d reference_point(const KinematicChain& chain, int frame, const Ei
   return reference_position(prefix, q);
 }
 
+namespace {
+
+// Calls f(q) at every sample of the motion under the collision setting: the states 1..K, or
+// samples_per_step + 1 points of every step (joints linear in t) when continuous.
+template <class F>
+void for_each_motion_sample(const Problem& p, const std::vector<std::vector<double>>& joints, int samples_per_step, F&& f) {
+  const int samples = p.collision.continuous ? samples_per_step : 1;
+  for (size_t k = 0; k + 1 < joints.size(); ++k) {
+    for (int i = p.collision.continuous ? 0 : 1; i <= samples; ++i) {
+      const double s = static_cast<double>(i) / samples;
+      std::vector<double> q(joints[k].size());
+      for (size_t j = 0; j < q.size(); ++j) q[j] = joints[k][j] + s * (joints[k + 1][j] - joints[k][j]);
+      f(q);
+    }
+  }
+}
+
+}  // namespace
+
 std::optional<double> reference_clearance(const Problem& p, const std::vector<std::vector<double>>& joints,
                                           int samples_per_step) {
   if (p.obstacles.empty() || joints.size() < 2) return std::nullopt;
@@ -72,18 +93,52 @@ std::optional<double> reference_clearance(const Problem& p, const std::vector<st
     for (const CollisionSphere& s : p.arm.collision_spheres) bodies.push_back({s.frame, s.center_m, s.radius_m});
   }
   double best = INFINITY;
-  const int samples = p.collision.continuous ? samples_per_step : 1;
-  for (size_t k = 0; k + 1 < joints.size(); ++k) {
-    for (int i = p.collision.continuous ? 0 : 1; i <= samples; ++i) {
-      const double s = static_cast<double>(i) / samples;
-      std::vector<double> q(joints[k].size());
-      for (size_t j = 0; j < q.size(); ++j) q[j] = joints[k][j] + s * (joints[k + 1][j] - joints[k][j]);
-      for (const Body& b : bodies) {
-        const Eigen::Vector3d c = reference_point(p.arm.chain, b.frame, b.local, q);
-        for (const Obstacle& o : p.obstacles) best = std::min(best, reference_distance(o, c) - b.radius);
-      }
+  for_each_motion_sample(p, joints, samples_per_step, [&](const std::vector<double>& q) {
+    for (const Body& b : bodies) {
+      const Eigen::Vector3d c = reference_point(p.arm.chain, b.frame, b.local, q);
+      for (const Obstacle& o : p.obstacles) best = std::min(best, reference_distance(o, c) - b.radius);
+    }
+  });
+  return best;
+}
+
+std::optional<double> reference_self_clearance(const Problem& p, const std::vector<std::vector<double>>& joints,
+                                               int samples_per_step) {
+  if (!p.collision.self_collision || p.collision.model != CollisionModel::arm || joints.size() < 2) return std::nullopt;
+  const std::vector<CollisionSphere>& spheres = p.arm.collision_spheres;
+  // The link of a frame: the joint-driven transforms before it.
+  const auto link_of = [&](int frame) {
+    int link = 0;
+    for (int i = 0; i < frame; ++i) link += p.arm.chain.transforms[static_cast<size_t>(i)].joint >= 0 ? 1 : 0;
+    return link;
+  };
+  std::vector<int> link(spheres.size());
+  std::vector<int> carrying;  // links with spheres, ascending
+  for (size_t i = 0; i < spheres.size(); ++i) {
+    link[i] = link_of(spheres[i].frame);
+    carrying.push_back(link[i]);
+  }
+  std::sort(carrying.begin(), carrying.end());
+  carrying.erase(std::unique(carrying.begin(), carrying.end()), carrying.end());
+  const auto rank = [&](int l) { return std::lower_bound(carrying.begin(), carrying.end(), l) - carrying.begin(); };
+  std::vector<std::pair<size_t, size_t>> pairs;
+  for (size_t a = 0; a < spheres.size(); ++a) {
+    for (size_t b = a + 1; b < spheres.size(); ++b) {
+      if (std::abs(rank(link[a]) - rank(link[b])) < 2) continue;
+      bool ignored = false;
+      for (const std::array<int, 2>& g : p.arm.self_collision_ignore)
+        ignored = ignored || (g[0] == link[a] && g[1] == link[b]) || (g[0] == link[b] && g[1] == link[a]);
+      if (!ignored) pairs.emplace_back(a, b);
     }
   }
+  if (pairs.empty()) return std::nullopt;
+  double best = INFINITY;
+  std::vector<Eigen::Vector3d> centre(spheres.size());
+  for_each_motion_sample(p, joints, samples_per_step, [&](const std::vector<double>& q) {
+    for (size_t a = 0; a < spheres.size(); ++a) centre[a] = reference_point(p.arm.chain, spheres[a].frame, spheres[a].center_m, q);
+    for (const auto& [a, b] : pairs)
+      best = std::min(best, (centre[a] - centre[b]).norm() - spheres[a].radius_m - spheres[b].radius_m);
+  });
   return best;
 }
 
@@ -190,6 +245,18 @@ std::vector<std::string> plan_violations(const PlanRequest& request, const PlanR
     const double room = p.collision.continuous ? 1e-4 : kTol;
     if (!r.min_clearance_m || *r.min_clearance_m > *clearance + 1e-9 || *r.min_clearance_m < *clearance - room)
       bad.push_back(say("min_clearance ", r.min_clearance_m.value_or(NAN), " does not recompute (", *clearance, ")"));
+  }
+  // The same for the arm's own spheres.
+  const std::optional<double> self_clearance = reference_self_clearance(p, r.joints_rad, 128);
+  if (!self_clearance) {
+    if (r.min_self_clearance_m) bad.push_back("min_self_clearance reported without sphere pairs to check");
+  } else {
+    if (*self_clearance < -1e-7) bad.push_back(say("the arm runs into itself by ", -*self_clearance, " m"));
+    const double room = p.collision.continuous ? 1e-4 : kTol;
+    if (!r.min_self_clearance_m || *r.min_self_clearance_m > *self_clearance + 1e-9 ||
+        *r.min_self_clearance_m < *self_clearance - room)
+      bad.push_back(say("min_self_clearance ", r.min_self_clearance_m.value_or(NAN), " does not recompute (",
+                        *self_clearance, ")"));
   }
   if (request.method == Method::mpc) {
     const bool reached = r.final_distance_m < request.mpc.stop_distance_m &&

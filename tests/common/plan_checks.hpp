@@ -29,6 +29,14 @@ Eigen::Vector3d reference_point(const KinematicChain& chain, int frame, const Ei
 std::optional<double> reference_clearance(const Problem& problem, const std::vector<std::vector<double>>& joints,
                                           int samples_per_step);
 
+// The smallest distance between the surfaces of two of the arm's collision spheres that must keep
+// apart (CollisionSettings::self_collision with the arm model: spheres on links two or more apart,
+// counting only links that carry spheres, whose pair of links is not ignored), sampled the same way;
+// nullopt when no pair is checked. The pair rule and the distances are written here, apart from the
+// solver's.
+std::optional<double> reference_self_clearance(const Problem& problem, const std::vector<std::vector<double>>& joints,
+                                               int samples_per_step);
+
 // Two trajectories equal bit for bit (determinism checks).
 bool bitwise_equal(const std::vector<std::vector<double>>& a, const std::vector<std::vector<double>>& b);
 

@@ -1,6 +1,7 @@
 add_executable(solver_tests
   kinematics_test.cpp
   collision_test.cpp
+  self_collision_test.cpp
   catalogue_test.cpp
   planner_test.cpp
   property_test.cpp

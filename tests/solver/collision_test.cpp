@@ -10,6 +10,7 @@
 #include "armplan/solver/planner.hpp"
 #include "common/catalogue.hpp"
 #include "common/plan_checks.hpp"
+#include "nlp_probe.hpp"
 #include "shooting_nlp.hpp"
 
 namespace armplan {
@@ -148,56 +149,6 @@ TEST(SpeedBound, NoSampledMotionIsFaster) {
   }
 }
 
-// The NLP's Jacobian and Lagrangian Hessian (obj_factor f + lambda'g) at a seeded random point,
-// assembled dense, and the Lagrangian's gradient anywhere: what the finite-difference tests compare.
-struct NlpProbe {
-  NlpProbe(detail::ShootingNlp& probed, unsigned seed, double factor) : nlp(probed), obj_factor(factor) {
-    Ipopt::TNLP::IndexStyleEnum style;
-    nlp.get_nlp_info(nv, m, nnz_j, nnz_h, style);
-    std::mt19937_64 rng(seed);
-    std::uniform_real_distribution<double> u(-0.8, 0.8);
-    x.resize(static_cast<size_t>(nv));
-    lambda.resize(static_cast<size_t>(m));
-    for (double& v : x) v = u(rng);
-    for (double& v : lambda) v = u(rng);
-    jr.resize(static_cast<size_t>(nnz_j)), jc.resize(static_cast<size_t>(nnz_j));
-    std::vector<Ipopt::Index> hr(static_cast<size_t>(nnz_h)), hc(static_cast<size_t>(nnz_h));
-    std::vector<double> jv(static_cast<size_t>(nnz_j)), hv(static_cast<size_t>(nnz_h));
-    nlp.eval_jac_g(nv, x.data(), true, m, nnz_j, jr.data(), jc.data(), nullptr);
-    nlp.eval_jac_g(nv, x.data(), true, m, nnz_j, nullptr, nullptr, jv.data());
-    nlp.eval_h(nv, x.data(), true, obj_factor, m, lambda.data(), true, nnz_h, hr.data(), hc.data(), nullptr);
-    nlp.eval_h(nv, x.data(), true, obj_factor, m, lambda.data(), true, nnz_h, nullptr, nullptr, hv.data());
-    jac = Eigen::MatrixXd::Zero(m, nv);
-    hess = Eigen::MatrixXd::Zero(nv, nv);
-    for (size_t e = 0; e < jv.size(); ++e) jac(jr[e], jc[e]) += jv[e];
-    for (size_t e = 0; e < hv.size(); ++e) {
-      lower_triangle = lower_triangle && hr[e] >= hc[e];
-      hess(hr[e], hc[e]) += hv[e];
-      if (hr[e] != hc[e]) hess(hc[e], hr[e]) += hv[e];
-    }
-  }
-  Eigen::VectorXd lagrangian_gradient(const std::vector<double>& at) const {
-    std::vector<double> grad(static_cast<size_t>(nv)), values(static_cast<size_t>(nnz_j));
-    nlp.eval_grad_f(nv, at.data(), true, grad.data());
-    nlp.eval_jac_g(nv, at.data(), true, m, nnz_j, nullptr, nullptr, values.data());
-    Eigen::VectorXd out = obj_factor * Eigen::Map<Eigen::VectorXd>(grad.data(), nv);
-    for (size_t e = 0; e < values.size(); ++e) out[jc[e]] += lambda[static_cast<size_t>(jr[e])] * values[e];
-    return out;
-  }
-  Eigen::VectorXd constraints(const std::vector<double>& at) const {
-    std::vector<double> g(static_cast<size_t>(m));
-    nlp.eval_g(nv, at.data(), true, m, g.data());
-    return Eigen::Map<Eigen::VectorXd>(g.data(), m);
-  }
-  detail::ShootingNlp& nlp;
-  double obj_factor;
-  Ipopt::Index nv = 0, m = 0, nnz_j = 0, nnz_h = 0;
-  std::vector<double> x, lambda;
-  std::vector<Ipopt::Index> jr, jc;
-  Eigen::MatrixXd jac, hess;
-  bool lower_triangle = true;
-};
-
 // Every Jacobian and Hessian entry of the NLP against central differences of its own values, for
 // the whole arm along the motion and at the steps, with every obstacle kind.
 TEST(ShootingNlp, DerivativesAgreeWithFiniteDifferences) {
@@ -223,8 +174,7 @@ TEST(ShootingNlp, DerivativesAgreeWithFiniteDifferences) {
         nlp.configure(r.problem, steps, {Eigen::Vector3d(10, 10, 10), 0.0}, 1e-6, posed);
         ASSERT_LT(nlp.row_count(), every_row);
       }
-      const NlpProbe probe(nlp, 3, 0.7);
-      const Ipopt::Index nv = probe.nv;
+      const testing::NlpProbe probe(nlp, 3, 0.7);
       ASSERT_GT(probe.m, steps * 3) << "clearance rows expected";
       const std::vector<int>& samples = nlp.clearance_rows().pair_samples;
       if (substeps == 0 && continuous && model == CollisionModel::arm) {
@@ -232,18 +182,8 @@ TEST(ShootingNlp, DerivativesAgreeWithFiniteDifferences) {
             << "the automatic choice should mix sample counts here";
       }
       ASSERT_TRUE(probe.lower_triangle);
-      constexpr double kStep = 1e-6;
-      for (int v = 0; v < nv; ++v) {
-        std::vector<double> up = probe.x, down = probe.x;
-        up[static_cast<size_t>(v)] += kStep;
-        down[static_cast<size_t>(v)] -= kStep;
-        const Eigen::VectorXd dg = (probe.constraints(up) - probe.constraints(down)) / (2 * kStep);
-        EXPECT_LT((probe.jac.col(v) - dg).lpNorm<Eigen::Infinity>(), 1e-6 * std::max(1.0, dg.lpNorm<Eigen::Infinity>()))
-            << "Jacobian column " << v << " continuous " << continuous;
-        const Eigen::VectorXd dh = (probe.lagrangian_gradient(up) - probe.lagrangian_gradient(down)) / (2 * kStep);
-        EXPECT_LT((probe.hess.col(v) - dh).lpNorm<Eigen::Infinity>(), 2e-5 * std::max(1.0, dh.lpNorm<Eigen::Infinity>()))
-            << "Hessian column " << v << " continuous " << continuous << " screened " << screened;
-      }
+      probe.expect_derivatives_match_finite_differences(std::string("continuous ") + (continuous ? "1" : "0") +
+                                                        " screened " + (screened ? "1" : "0"));
     }
   }
   }
@@ -269,7 +209,7 @@ TEST(ShootingNlp, PoseTargetDerivativesAgreeWithFiniteDifferences) {
     detail::ShootingNlp nlp;
     const int steps = 3;
     nlp.configure(r.problem, steps, {Eigen::Vector3d(10, 20, 30), terminal_orientation}, 1e-6);
-    const NlpProbe probe(nlp, 9, 0.7);
+    const testing::NlpProbe probe(nlp, 9, 0.7);
     const Ipopt::Index nv = probe.nv;
     const std::vector<double>& x = probe.x;
     auto objective = [&](const std::vector<double>& at) {

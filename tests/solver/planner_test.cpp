@@ -294,17 +294,7 @@ TEST(Planner, PoseTargetsAreReachedInPositionAndOrientation) {
   for (const Case& c : cases) {
     for (const Method method : {Method::direct, Method::mpc}) {
       SCOPED_TRACE(c.arm.name + (method == Method::direct ? " direct" : " mpc"));
-      PlanRequest r;
-      r.method = method;
-      r.problem.arm = c.arm;
-      r.problem.start_rad = c.start;
-      const Eigen::Matrix4d goal = testing::reference_pose(c.arm.chain, c.goal);
-      r.problem.target_m = goal.block<3, 1>(0, 3);
-      r.problem.target_orientation = Eigen::Quaterniond(Eigen::Matrix3d(goal.block<3, 3>(0, 0)));
-      r.problem.dt_s = 0.1;
-      r.problem.weights.Q = {10, 10, 10};
-      r.problem.weights.R.assign(c.start.size(), 0.1);
-      r.problem.weights.Q_terminal = {100, 100, 100};
+      PlanRequest r = testing::reach_request(method, c.arm, c.start, c.goal, true);
       r.problem.weights.orientation = 1.0;
       r.problem.weights.orientation_terminal = 100.0;
       r.direct.terminal_time_s = 4.0;
@@ -392,12 +382,17 @@ TEST(PlanWork, CountsStartsStepsAndRows) {
   PlanRequest big = direct;
   big.problem.dt_s = 0.01;
   big.direct.terminal_time_s = 9.99;  // K = 1000
-  for (int i = 0; i < 20; ++i) big.problem.obstacles.push_back(direct.problem.obstacles.front());
+  big.solver.max_starts = 8;
+  for (int i = 0; i < 25; ++i) big.problem.obstacles.push_back(direct.problem.obstacles.front());
   ASSERT_FALSE(check_request(big) && check_request(big)->status == PlanStatus::invalid_problem);
   EXPECT_GT(plan_work(big), 50.0 * plan_work(direct));
-  EXPECT_GT(plan_work(big), 1e6);  // heavy for the server's default
-  EXPECT_LT(plan_work(direct), 1e6);
-  EXPECT_LT(plan_work(mpc), 1e6);
+  EXPECT_GT(plan_work(big), 2e6);  // heavy for the server's default
+  EXPECT_LT(plan_work(direct), 2e6);
+  EXPECT_LT(plan_work(mpc), 2e6);
+  // Self-collision rows count: the seed's arm has sphere pairs the reach bound cannot rule out.
+  PlanRequest no_self = mpc;
+  no_self.problem.collision.self_collision = false;
+  EXPECT_LT(plan_work(no_self), plan_work(mpc));
 }
 
 }  // namespace

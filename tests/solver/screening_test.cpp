@@ -51,6 +51,10 @@ TEST(Screening, TheSeedPlanIsThePlanOfEveryRowWithFewerRows) {
   for (const Method method : {Method::direct, Method::mpc}) {
     PlanRequest r = testing::with_test_time_limit(testing::seed_request(method));
     r.solver.max_starts = 1;
+    // The seed's arm cannot reach itself within its joint limits, but the reach bound keeps 18 of its
+    // sphere pairs: posed everywhere, their idle rows lead Ipopt's path to another optimum, and the
+    // two plans would not be comparable. Obstacle rows are what this compares.
+    r.problem.collision.self_collision = false;
     PlanRequest every = r;
     every.solver.screen_clearance_rows = false;
     Planner planner;

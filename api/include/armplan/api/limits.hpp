@@ -25,6 +25,7 @@ inline constexpr double kMaxVelocityRadS = 100.0;    // |velocity limits|
 inline constexpr double kMaxAccelerationRadS2 = 10000.0;  // acceleration_max in (0, this]
 inline constexpr double kMaxLengthM = 100.0;         // |coordinates|, |link lengths|, |chain translations|
 inline constexpr std::size_t kMaxCollisionSpheres = 64;  // arm.collision_spheres items; radius in [0, kMaxRadiusM]
+inline constexpr std::size_t kMaxSelfCollisionIgnore = 256;  // arm.self_collision_ignore items (link pairs)
 inline constexpr std::size_t kMaxUrdfBytes = 524288;      // arm.urdf (512 KiB), within the body's 1 MiB
 
 // Scene.

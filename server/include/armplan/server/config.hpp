@@ -14,7 +14,7 @@ struct ServerConfig {
   int queue = 64;               // plans waiting for a worker before 429
   // The fair queue (worker_pool.hpp): plans whose armplan::plan_work exceeds heavy_work are heavy;
   // they never run on the reserved workers and at most heavy_queue of them wait.
-  double heavy_work = 1e6;
+  double heavy_work = 2e6;
   int reserved_workers = -1;    // -1: 1 when workers >= 2, else 0
   int heavy_queue = -1;         // -1: workers - reserved_workers
   long max_body_bytes = 1 << 20;

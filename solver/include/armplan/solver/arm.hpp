@@ -27,8 +27,18 @@ struct Arm {
   // Optional (empty: none): |a_k - a_{k-1}| <= acceleration_max * dt per joint between consecutive
   // controls, with the arm at rest before the first (MPC: from the control applied last).
   std::vector<double> acceleration_max_rad_s2;
+  // Self-collision: spheres on links at least two apart keep apart (adjacent links meet at their
+  // joint by design), except on these pairs of links, which overlap by design too (a spherical
+  // wrist's housings, say). Link l holds the frames after the chain's l-th joint-driven transform
+  // and before the next (link_of_frame); 0 is the base. Entries 0..joint-driven transforms.
+  std::vector<std::array<int, 2>> self_collision_ignore;
   int joint_count() const { return chain.joint_count; }
 };
+
+// The link frame `frame` belongs to: how many joint-driven transforms its first `frame` hold.
+int link_of_frame(const KinematicChain& chain, int frame);
+// Number of links beyond the base: the chain's joint-driven transforms.
+int moving_link_count(const KinematicChain& chain);
 
 // PUMA 560 reduced to its first three joints, the seed's Eq. 1:
 // T(q) = Tz(L1) Rz(q1) Ty(-L2) Ry(-q2) Tz(L3) Tx(L4) Ty(L5) Ry(-q3) Tz(L6).
@@ -57,7 +67,8 @@ std::vector<CollisionSphere> puma560_collision_spheres(const std::array<double, 
 // Empty when the arm is consistent (chain valid, limit vectors of size n, finite, min <= max,
 // velocity_min <= 0 <= velocity_max so that standing still is possible, acceleration_max empty or
 // n finite values > 0, collision spheres on
-// existing frames with finite centres and radii >= 0); otherwise what is wrong.
+// existing frames with finite centres and radii >= 0, ignored self-collision pairs naming links
+// 0..moving_link_count); otherwise what is wrong.
 std::string validate_arm(const Arm& arm);
 
 }  // namespace armplan

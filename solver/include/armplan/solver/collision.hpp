@@ -115,4 +115,36 @@ std::optional<Clearance> motion_clearance(const Problem& problem, const std::vec
 // Clearance of one configuration: the smallest over bodies and obstacles (for the start check).
 std::optional<Clearance> configuration_clearance(const Problem& problem, const std::vector<double>& q);
 
+// Self-collision. The pairs of the arm's collision spheres checked against each other: with
+// CollisionSettings::self_collision and CollisionModel::arm, spheres on links at least two apart
+// (link_of_frame; links without spheres between two links make them adjacent) whose links are not in
+// Arm::self_collision_ignore. The guarantee between samples is the one above seen from a's frame:
+// there a is a still sphere obstacle of radius r_a and b a body moved only by the transforms
+// between the two frames (joints before a's frame move both rigidly), so b's speed and turn rate
+// count those joints alone (self_pair_speed_bound) and both bounds apply unchanged.
+struct SelfPair {
+  int a = 0, b = 0;  // sphere indices; a's frame <= b's
+};
+std::vector<SelfPair> self_collision_pairs(const Problem& problem);
+double self_pair_speed_bound(const Arm& arm, const CollisionBody& a, const CollisionBody& b);
+// Clearance beyond the margin a sample of the pair keeps, samples tau_s apart (sample_padding's).
+double self_pair_padding(const Arm& arm, const CollisionBody& a, const CollisionBody& b, double tau_s);
+// The first sample after a start whose pair clearance is d0_m (first_sample_clearance's).
+double self_pair_first_sample_clearance(const Arm& arm, const CollisionBody& a, const CollisionBody& b,
+                                        double tau_s, double margin_m, double d0_m);
+// A lower bound (m) of the pair's clearance at every configuration (b stays within reach of the
+// frame before the first joint between them, which is rigid with a), for pruning.
+double self_pair_closest(const Arm& arm, const CollisionBody& a, const CollisionBody& b);
+
+struct SelfClearance {
+  double value_m = 0.0;
+  SelfClearanceLocation at;
+};
+// The smallest pair clearance of the executed motion, like motion_clearance (at the states 1..K,
+// or along the motion when continuous, exact to 0.1 mm); nullopt when no pair is checked.
+std::optional<SelfClearance> motion_self_clearance(const Problem& problem, const std::vector<std::vector<double>>& joints);
+std::optional<SelfClearance> motion_self_clearance(const Problem& problem, const std::vector<std::vector<double>>& joints,
+                                                   bool continuous);
+std::optional<SelfClearance> configuration_self_clearance(const Problem& problem, const std::vector<double>& q);
+
 }  // namespace armplan

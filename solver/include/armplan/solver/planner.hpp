@@ -35,6 +35,11 @@ std::optional<PlanResult> check_request(const PlanRequest& request);
 // Precondition: check_request(request) found nothing invalid.
 double plan_work(const PlanRequest& request);
 
+// Clearance rows of the largest NLP the request may build, before screening: steps x (samples per
+// step x bodies x obstacles + the samples of each self-collision pair whose spheres can meet). The
+// request is refused beyond kMaxClearanceRows. Precondition: a consistent arm (validate_arm).
+double clearance_row_bound(const PlanRequest& request);
+
 // Empty when armplan_ldl can be used in this process (libhsl.so loaded, once, thread-safely),
 // otherwise why not; plans asking for it then use MUMPS.
 const std::string& armplan_ldl_unavailable_reason();

@@ -39,6 +39,9 @@ struct CollisionSettings {
   // (body, obstacle) pair; 0 lets each pair take the fewest that keep its padding
   // <= kAutoSubstepPaddingM (see collision.hpp and solver/src/clearance_rows.hpp).
   int substeps = 0;
+  // CollisionModel::arm only: the arm's spheres on links at least two apart keep apart too (the
+  // margin included, under the same continuous guarantee), except Arm::self_collision_ignore.
+  bool self_collision = true;
 };
 
 // Diagonals of the weight matrices of Eqs. 10-12.

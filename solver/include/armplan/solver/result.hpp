@@ -36,11 +36,12 @@ bool is_plan(PlanStatus status);
 
 // The most violated constraint of an iterate, for infeasible and failed solves.
 struct ConstraintViolation {
-  std::string kind;  // "dynamics" | "obstacle" | "joint_limit" | "velocity_limit" | "acceleration_limit"
+  // "dynamics" | "obstacle" | "self_collision" | "joint_limit" | "velocity_limit" | "acceleration_limit"
+  std::string kind;
   int step = -1;     // state index k (1..K) for state constraints, control index for velocities
-  int index = -1;    // joint index, or obstacle index for "obstacle"
-  double amount = 0.0;  // rad, rad/s or m (for obstacles: how far the required clearance is missed)
-  int body = -1;        // "obstacle": collision sphere index (-1: the end effector)
+  int index = -1;    // joint index; obstacle index for "obstacle"; the second sphere for "self_collision"
+  double amount = 0.0;  // rad, rad/s or m (for clearances: how far the required clearance is missed)
+  int body = -1;        // "obstacle", "self_collision": collision sphere index (-1: the end effector)
 };
 
 // Where the motion comes closest to an obstacle.
@@ -49,6 +50,13 @@ struct ClearanceLocation {
   double s = 1.0;      // fraction of that step, in [0, 1]
   int body = -1;       // collision sphere index; -1 for the end effector (CollisionModel::end_effector)
   int obstacle = 0;    // obstacle index; the time is (step + s) * dt_s
+};
+
+// Where the motion brings two of the arm's spheres (on links at least two apart) closest.
+struct SelfClearanceLocation {
+  int step = 0;
+  double s = 1.0;
+  int sphere_a = 0, sphere_b = 0;  // collision sphere indices, sphere_a on the lower link
 };
 
 // One initial guess of the multi-start strategy and how its solve ended.
@@ -83,6 +91,11 @@ struct PlanResult {
   // continuous (exact to 0.1 mm); none without obstacles or steps.
   std::optional<double> min_clearance_m;
   std::optional<ClearanceLocation> min_clearance_at;
+  // Self-collision (CollisionSettings::self_collision with the arm model): the smallest distance
+  // (m) between the surfaces of two spheres checked against each other, under the same setting
+  // (exact to 0.1 mm along the motion); none when no pair is checked.
+  std::optional<double> min_self_clearance_m;
+  std::optional<SelfClearanceLocation> min_self_clearance_at;
   int substeps = 0;  // samples per step of the continuous constraints (0: at the steps only)
   int clearance_rows = 0;  // clearance constraint rows of the (last) NLP solved, after pruning
   // Sizes of the last NLP solved: variables, constraint rows, and the nonzeros of the lower
