@@ -360,7 +360,11 @@ constexpr int kDenseSamples = 64;
 // distance(pair, positions) takes the bodies' centres at one configuration; travels(dq, out) bounds how far
 // each pair's clearance can change over a step whose joints change by dq (a clearance is
 // 1-Lipschitz in the centres, so this is at most how far a centre moves relative to the other).
+// lower_bound(pair, d_lo, d_hi, length, travel, turn) bounds the pair's clearance from below over
+// a fraction `length` of a step whose ends have clearances d_lo and d_hi (travel, turn: the step's
+// bounds for the pair). slack_m: how far the reported minimum may lie above the true one.
 struct ObstaclePairs {
+  static constexpr double slack_m = 0.0;
   const Problem& problem;
   const std::vector<CollisionBody>& bodies;
   size_t count() const { return bodies.size() * problem.obstacles.size(); }
@@ -368,16 +372,24 @@ struct ObstaclePairs {
     const size_t body = pair / problem.obstacles.size();
     return signed_distance(problem.obstacles[pair % problem.obstacles.size()], positions[body]) - bodies[body].radius_m;
   }
-  void travels(const JointVector& dq, std::vector<double>& out) const {
+  void travels(const JointVector& dq, std::vector<double>& out, std::vector<double>& /*turn*/) const {
     out.resize(count());
     for (size_t body = 0; body < bodies.size(); ++body) {
       const double t = body_travel_bound(problem.arm, bodies[body], dq);
       for (size_t o = 0; o < problem.obstacles.size(); ++o) out[body * problem.obstacles.size() + o] = t;
     }
   }
+  static double lower_bound(size_t, double d_lo, double d_hi, double length, double travel, double) {
+    return 0.5 * (d_lo + d_hi - travel * length);
+  }
 };
 
+// Some pairs keep one distance whatever the joints between them do (both centres on those joints'
+// axes: the Panda's shoulder top and elbow): the first-order bound never rules an interval of such a
+// pair out, and each of its grid cells would be refined. The second-order bound, within slack_m
+// (0.01 mm, inside the 0.1 mm the minimum is reported to), does.
 struct SpherePairs {
+  static constexpr double slack_m = kSelfClearanceSlackM;
   const Problem& problem;
   const std::vector<CollisionBody>& bodies;
   const std::vector<SelfPair>& pairs;
@@ -386,12 +398,31 @@ struct SpherePairs {
     const size_t a = static_cast<size_t>(pairs[pair].a), b = static_cast<size_t>(pairs[pair].b);
     return (positions[a] - positions[b]).norm() - bodies[a].radius_m - bodies[b].radius_m;
   }
-  void travels(const JointVector& dq, std::vector<double>& out) const {
+  void travels(const JointVector& dq, std::vector<double>& out, std::vector<double>& turn) const {
     out.resize(count());
+    turn.resize(count());
     for (size_t p = 0; p < pairs.size(); ++p) {
       const CollisionBody& a = bodies[static_cast<size_t>(pairs[p].a)];
-      out[p] = body_travel_bound(problem.arm, bodies[static_cast<size_t>(pairs[p].b)], dq, a.frame);
+      const CollisionBody& b = bodies[static_cast<size_t>(pairs[p].b)];
+      out[p] = body_travel_bound(problem.arm, b, dq, a.frame);
+      turn[p] = 0.0;
+      for (int i = a.frame; i < b.frame; ++i) {
+        const ElementaryTransform& t = problem.arm.chain.transforms[static_cast<size_t>(i)];
+        if (t.kind == ElementaryTransform::Kind::rotation && t.joint >= 0) turn[p] += std::abs(dq[t.joint]);
+      }
     }
+  }
+  // In a's frame b's centre moves at most travel and turns at most turn per step, so the distance
+  // between the centres, D >= D_min > 0 over the interval, has |D''| <= turn travel + travel^2 / D_min
+  // (the curvature bound of collision.hpp's second-order padding) and lies above the chord less
+  // K length^2 / 8.
+  double lower_bound(size_t pair, double d_lo, double d_hi, double length, double travel, double turn) const {
+    const double first_order = 0.5 * (d_lo + d_hi - travel * length);
+    const double radii = bodies[static_cast<size_t>(pairs[pair].a)].radius_m + bodies[static_cast<size_t>(pairs[pair].b)].radius_m;
+    const double nearest = radii + std::min(d_lo, d_hi) - 0.5 * travel * length;
+    if (!(nearest > 0.0)) return first_order;
+    const double curvature = turn * travel + travel * travel / nearest;
+    return std::max(first_order, std::min(d_lo, d_hi) - curvature * length * length / 8.0);
   }
 };
 
@@ -449,7 +480,7 @@ MotionMinimum minimum_along_motion(const Problem& problem, const std::vector<Col
   // bound (d_lo + d_hi - travel * length) / 2 cannot undercut the best is dropped, else halved
   // (its midpoint's distance computed); a near interval of one grid cell becomes a candidate.
   // Grid points are walked once per step, on first use, for every body.
-  std::vector<double> travel;
+  std::vector<double> travel, turn;
   std::vector<char> walked(static_cast<size_t>(kDenseSamples) + 1);
   struct Interval {
     size_t pair;
@@ -460,7 +491,7 @@ MotionMinimum minimum_along_motion(const Problem& problem, const std::vector<Col
   for (int k = 0; k < steps; ++k) {
     const JointVector a = as_joint_vector(joints[static_cast<size_t>(k)]);
     const JointVector b = as_joint_vector(joints[static_cast<size_t>(k + 1)]);
-    pairs.travels(b - a, travel);
+    pairs.travels(b - a, travel, turn);
     std::fill(walked.begin(), walked.end(), 0);
     work.clear();
     for (size_t p = 0; p < count; ++p)
@@ -476,8 +507,9 @@ MotionMinimum minimum_along_motion(const Problem& problem, const std::vector<Col
     while (!work.empty()) {
       const Interval v = work.back();
       work.pop_back();
-      const double span = travel[v.pair] * (v.hi - v.lo) / kDenseSamples;
-      if (0.5 * (v.d_lo + v.d_hi - span) >= best.value_m) continue;
+      const double length = static_cast<double>(v.hi - v.lo) / kDenseSamples;
+      if (pairs.lower_bound(v.pair, v.d_lo, v.d_hi, length, travel[v.pair], turn[v.pair]) >= best.value_m - Pairs::slack_m)
+        continue;
       if (v.hi - v.lo == 1) {
         const bool low_first = v.d_lo <= v.d_hi;
         candidates.push_back({low_first ? v.d_lo : v.d_hi, k, low_first ? v.lo : v.hi, v.pair});
@@ -495,8 +527,8 @@ MotionMinimum minimum_along_motion(const Problem& problem, const std::vector<Col
   for (const Candidate& c : candidates) {
     const JointVector a = as_joint_vector(joints[static_cast<size_t>(c.step)]);
     const JointVector b = as_joint_vector(joints[static_cast<size_t>(c.step + 1)]);
-    pairs.travels(b - a, travel);
-    if (c.value - travel[c.pair] / kDenseSamples >= best.value_m) continue;
+    pairs.travels(b - a, travel, turn);
+    if (c.value - travel[c.pair] / kDenseSamples >= best.value_m - Pairs::slack_m) continue;
     auto f = [&](double s) {
       body_positions(problem, bodies, a + s * (b - a), poses, refined.data());
       return pairs.distance(c.pair, refined.data());

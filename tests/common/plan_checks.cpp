@@ -7,6 +7,8 @@
 #include <cstring>
 #include <sstream>
 
+#include "armplan/solver/collision.hpp"
+
 namespace armplan::testing {
 namespace {
 
@@ -253,7 +255,7 @@ std::vector<std::string> plan_violations(const PlanRequest& request, const PlanR
   } else {
     if (*self_clearance < -1e-7) bad.push_back(say("the arm runs into itself by ", -*self_clearance, " m"));
     const double room = p.collision.continuous ? 1e-4 : kTol;
-    if (!r.min_self_clearance_m || *r.min_self_clearance_m > *self_clearance + 1e-9 ||
+    if (!r.min_self_clearance_m || *r.min_self_clearance_m > *self_clearance + kSelfClearanceSlackM + 1e-9 ||
         *r.min_self_clearance_m < *self_clearance - room)
       bad.push_back(say("min_self_clearance ", r.min_self_clearance_m.value_or(NAN), " does not recompute (",
                         *self_clearance, ")"));

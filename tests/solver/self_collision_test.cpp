@@ -162,7 +162,7 @@ TEST(MotionSelfClearance, IsTheMinimumOfTheMotion) {
     const std::optional<double> reference = testing::reference_self_clearance(p, joints, 2000);
     ASSERT_EQ(c.has_value(), reference.has_value()) << p.arm.name;
     if (!c) continue;
-    EXPECT_LE(c->value_m, *reference + 1e-9) << "trial " << trial;
+    EXPECT_LE(c->value_m, *reference + kSelfClearanceSlackM + 1e-9) << "trial " << trial;
     EXPECT_GE(c->value_m, *reference - (p.collision.continuous ? (jump > 0.5 ? 3e-3 : 1e-4) : 1e-12)) << "trial " << trial;
     // The location recomputes to the value.
     const SelfPair at{c->at.sphere_a, c->at.sphere_b};

@@ -141,7 +141,9 @@ struct SelfClearance {
   SelfClearanceLocation at;
 };
 // The smallest pair clearance of the executed motion, like motion_clearance (at the states 1..K,
-// or along the motion when continuous, exact to 0.1 mm); nullopt when no pair is checked.
+// or along the motion when continuous, exact to 0.1 mm: at most kSelfClearanceSlackM above the
+// true minimum, which its search may stop short of); nullopt when no pair is checked.
+inline constexpr double kSelfClearanceSlackM = 1e-5;
 std::optional<SelfClearance> motion_self_clearance(const Problem& problem, const std::vector<std::vector<double>>& joints);
 std::optional<SelfClearance> motion_self_clearance(const Problem& problem, const std::vector<std::vector<double>>& joints,
                                                    bool continuous);
