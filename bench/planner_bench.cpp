@@ -122,6 +122,17 @@ BENCHMARK(BM_DirectPanda)->Name("direct/panda_pose_10_obstacles")->Arg(1)->Arg(4
 void BM_MpcPanda(benchmark::State& state) { bench::run_mpc(state, testing::panda_pose_request(Method::mpc)); }
 BENCHMARK(BM_MpcPanda)->Name("mpc/panda_pose_10_obstacles")->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// Where self-collision binds: random motions of the Panda (0) and the UR5e (1) that cross the arm
+// through itself unchecked (tests/common/catalogue.cpp, self_crossing_request), direct with the
+// default four starts, self-collision on (1) and off (0, the motion through itself).
+void BM_DirectSelfCrossing(benchmark::State& state) {
+  PlanRequest r = testing::self_crossing_request(Method::direct, static_cast<int>(state.range(0)));
+  r.problem.collision.self_collision = state.range(1) != 0;
+  bench::run_direct(state, r);
+}
+BENCHMARK(BM_DirectSelfCrossing)->Name("direct/self_crossing")->ArgsProduct({{0, 1}, {1, 0}})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_Kinematics(benchmark::State& state) {
   const Arm arm = puma560_arm();
   JointVector q(3);

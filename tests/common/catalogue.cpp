@@ -149,6 +149,15 @@ PlanRequest reach_request(Method method, const Arm& arm, std::vector<double> sta
   return r;
 }
 
+PlanRequest self_crossing_request(Method method, int which) {
+  PlanRequest r = which == 0 ? reach_request(method, panda_arm(), {0.574011, 0.828323, 0.214498, -2.53953, -0.657417, 3.3121, 1.09019},
+                                             {-0.0471231, -0.786168, 2.01412, -2.8174, 1.31281, 1.55398, -0.305942}, false)
+                             : reach_request(method, ur5e_arm(), {1.86171, -0.234367, -0.297878, 5.38598, 2.06497, -0.552296},
+                                             {4.50349, 2.28799, 4.69445, 3.72932, -3.87725, -4.38795}, false);
+  r.direct.terminal_time_s = 3.0;
+  return r;
+}
+
 PlanRequest panda_pose_request(Method method) {
   PlanRequest r;
   r.method = method;

@@ -35,6 +35,10 @@ PlanRequest panda_pose_request(Method method);
 // orientation): dt 0.1 s, weights Q 10, R 0.1, Q_terminal 100; no obstacles.
 PlanRequest reach_request(Method method, const Arm& arm, std::vector<double> start, const std::vector<double>& goal,
                           bool with_orientation);
+// Motions that run the arm into itself when its spheres are not kept apart (random start and goal
+// configurations, found that way): 0 the Panda, 1 the UR5e; T = 3 s, no obstacles.
+inline constexpr int kSelfCrossingRequests = 2;
+PlanRequest self_crossing_request(Method method, int which);
 // For requests that stay in-process (never serialised: the contract caps time_limit_ms at 60 s):
 // under the sanitizers (ARMPLAN_TEST_SANITIZED), where the solver is 5-30x slower and a 2-core CI
 // machine runs two tests at once, an hour instead, so that a plan is judged on its merits and not

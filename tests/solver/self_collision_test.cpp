@@ -237,22 +237,10 @@ TEST(SelfCollisionPresets, IgnoreListsAreThePairsThatAlwaysOverlap) {
 // start and goal configurations): with self-collision on, both methods keep every checked pair
 // apart along the motion (plan_violations recomputes min_self_clearance densely) and still arrive.
 TEST(Planner, SelfCollisionKeepsTheArmOffItselfInBothMethods) {
-  struct Case {
-    Arm arm;
-    std::vector<double> start, goal;
-  };
-  const std::vector<Case> cases = {
-      {panda_arm(),
-       {0.574011, 0.828323, 0.214498, -2.53953, -0.657417, 3.3121, 1.09019},
-       {-0.0471231, -0.786168, 2.01412, -2.8174, 1.31281, 1.55398, -0.305942}},
-      {ur5e_arm(),
-       {1.86171, -0.234367, -0.297878, 5.38598, 2.06497, -0.552296},
-       {4.50349, 2.28799, 4.69445, 3.72932, -3.87725, -4.38795}}};
-  for (const Case& c : cases) {
+  for (int which = 0; which < testing::kSelfCrossingRequests; ++which) {
     for (const Method method : {Method::direct, Method::mpc}) {
-      SCOPED_TRACE(c.arm.name + (method == Method::direct ? " direct" : " mpc"));
-      PlanRequest r = testing::reach_request(method, c.arm, c.start, c.goal, false);
-      r.direct.terminal_time_s = 3.0;
+      PlanRequest r = testing::self_crossing_request(method, which);
+      SCOPED_TRACE(r.problem.arm.name + (method == Method::direct ? " direct" : " mpc"));
       r = testing::with_test_time_limit(r);
       PlanRequest unchecked = r;
       unchecked.problem.collision.self_collision = false;
