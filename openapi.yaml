@@ -745,9 +745,10 @@ components:
               - $ref: '#/components/schemas/LinkSphere'
         urdf:
           description: |
-            A URDF robot, as its XML text (at most 512 KiB), parsed with urdfdom. Revolute and continuous
-            joints between base_link and tip_link are the arm's joints, in chain order; fixed joints fold
-            in; prismatic, floating, planar and mimic joints are refused. A continuous joint without
+            A URDF robot, as its XML text (at most 512 KiB), parsed with urdfdom. Revolute, continuous and
+            prismatic joints between base_link and tip_link are the arm's joints, in chain order (a
+            prismatic joint's limits in m and m/s); fixed joints fold in; floating, planar and mimic
+            joints are refused. A continuous joint without
             limits gets +-2 pi rad and 1 rad/s. Collision geometry of the links that move becomes
             spheres: spheres as written, cylinders and boxes covered conservatively; a mesh is refused
             unless collision_spheres name its link. A refusal names the URDF element in details.element.
@@ -833,6 +834,10 @@ components:
         - $ref: '#/components/schemas/Translation'
         - $ref: '#/components/schemas/Rotation'
     Translation:
+      description: |
+        Moves along `axis` by value + sign * q[joint] (a prismatic joint: q, its limits and its velocity
+        limits in m and m/s), or by value alone without `joint`. A joint drives translations or
+        rotations, not both.
       type: object
       additionalProperties: false
       required: [type, axis, value]
@@ -846,6 +851,15 @@ components:
           type: number
           minimum: -100
           maximum: 100
+        joint:
+          description: Index of the prismatic joint driving this translation; absent for a constant one.
+          type: integer
+          minimum: 0
+          maximum: 6
+        sign:
+          type: number
+          enum: [1, -1]
+          default: 1
     Rotation:
       description: Turns about `axis` by offset + sign * q[joint] (by offset alone without `joint`).
       type: object

@@ -24,7 +24,9 @@ json chain_json(const KinematicChain& chain) {
   json out = json::array();
   for (const ElementaryTransform& t : chain.transforms) {
     if (t.kind == ElementaryTransform::Kind::translation) {
-      out.push_back({{"type", "translation"}, {"axis", axis_name(t.axis)}, {"value", t.value_m}});
+      json r = {{"type", "translation"}, {"axis", axis_name(t.axis)}, {"value", t.value_m}};
+      if (t.joint >= 0) r["joint"] = t.joint, r["sign"] = t.sign;  // a prismatic joint
+      out.push_back(std::move(r));
     } else {
       json r = {{"type", "rotation"}, {"axis", axis_name(t.axis)}, {"offset", t.offset_rad}};
       if (t.joint >= 0) r["joint"] = t.joint;  // absent = a constant rotation
@@ -56,27 +58,28 @@ KinematicChain read_chain(const json& value, const std::string& ptr) {
     require_object(item, p);
     ElementaryTransform t;
     const bool rotation = read_enum(required_member(item, p, "type"), child(p, "type"), {"translation", "rotation"}) == 1;
-    // Members depend on the kind (the schema's oneOf): a translation has no joint, a rotation no value.
+    // Members depend on the kind (the schema's oneOf): a rotation has an offset, a translation a
+    // value; either may be driven by a joint (revolute, prismatic) with a sign.
     if (rotation) {
       require_members(item, p, {"type", "axis", "offset", "joint", "sign"});
     } else {
-      require_members(item, p, {"type", "axis", "value"});
+      require_members(item, p, {"type", "axis", "value", "joint", "sign"});
     }
     t.kind = rotation ? ElementaryTransform::Kind::rotation : ElementaryTransform::Kind::translation;
     t.axis = static_cast<Axis>(read_enum(required_member(item, p, "axis"), child(p, "axis"), {"x", "y", "z"}));
     if (!rotation) {
       t.value_m = read_number(required_member(item, p, "value"), child(p, "value"), length);
-    } else {
-      if (const json* v = find_member(item, "offset")) t.offset_rad = read_number(*v, child(p, "offset"), angle);
-      if (const json* v = find_member(item, "joint")) {
-        t.joint = read_integer(*v, child(p, "joint"), 0, lim::kMaxJoints - 1);
-        max_joint = std::max(max_joint, t.joint);
-      }
-      if (const json* v = find_member(item, "sign")) {
-        t.sign = read_number(*v, child(p, "sign"), closed(-1.0, 1.0));
-        if (t.sign != 1.0 && t.sign != -1.0) {
-          fail(child(p, "sign"), "enum", "must be 1 or -1, got " + number_text(t.sign), {{"allowed", {1, -1}}});
-        }
+    } else if (const json* v = find_member(item, "offset")) {
+      t.offset_rad = read_number(*v, child(p, "offset"), angle);
+    }
+    if (const json* v = find_member(item, "joint")) {
+      t.joint = read_integer(*v, child(p, "joint"), 0, lim::kMaxJoints - 1);
+      max_joint = std::max(max_joint, t.joint);
+    }
+    if (const json* v = find_member(item, "sign")) {
+      t.sign = read_number(*v, child(p, "sign"), closed(-1.0, 1.0));
+      if (t.sign != 1.0 && t.sign != -1.0) {
+        fail(child(p, "sign"), "enum", "must be 1 or -1, got " + number_text(t.sign), {{"allowed", {1, -1}}});
       }
     }
     chain.transforms.push_back(t);

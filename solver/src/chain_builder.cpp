@@ -57,11 +57,16 @@ void append_rotation(KinematicChain& chain, const Eigen::Matrix3d& r) {
   append_constant_rotation(chain, Axis::x, roll);
 }
 
-void append_joint_rotation(KinematicChain& chain, const Eigen::Vector3d& axis, int joint) {
+namespace {
+
+// A joint's rotation or translation about / along any axis: one signed elementary transform along
+// +-x, +-y or +-z, else that transform along z between the constant rotation taking z to the axis
+// and its inverse.
+void append_joint_transform(KinematicChain& chain, const Eigen::Vector3d& axis, int joint, ElementaryTransform::Kind kind) {
   const Eigen::Vector3d a = axis.normalized();
   chain.joint_count = std::max(chain.joint_count, joint + 1);
   ElementaryTransform t;
-  t.kind = ElementaryTransform::Kind::rotation;
+  t.kind = kind;
   t.joint = joint;
   const Axis axes[3] = {Axis::x, Axis::y, Axis::z};
   for (int k = 0; k < 3; ++k) {
@@ -85,6 +90,16 @@ void append_joint_rotation(KinematicChain& chain, const Eigen::Vector3d& axis, i
   append_constant_rotation(chain, Axis::z, -phi);
 }
 
+}  // namespace
+
+void append_joint_rotation(KinematicChain& chain, const Eigen::Vector3d& axis, int joint) {
+  append_joint_transform(chain, axis, joint, ElementaryTransform::Kind::rotation);
+}
+
+void append_joint_translation(KinematicChain& chain, const Eigen::Vector3d& axis, int joint) {
+  append_joint_transform(chain, axis, joint, ElementaryTransform::Kind::translation);
+}
+
 FramePose frame_pose(const KinematicChain& chain, const JointVector& q, int frame) {
   FramePose pose{Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()};
   const int last = std::clamp(frame, 0, static_cast<int>(chain.transforms.size()));
@@ -92,7 +107,7 @@ FramePose frame_pose(const KinematicChain& chain, const JointVector& q, int fram
     const ElementaryTransform& t = chain.transforms[static_cast<size_t>(i)];
     const int a = t.axis == Axis::x ? 0 : t.axis == Axis::y ? 1 : 2;
     if (t.kind == ElementaryTransform::Kind::translation) {
-      pose.origin_m += pose.rotation.col(a) * t.value_m;
+      pose.origin_m += pose.rotation.col(a) * (t.value_m + (t.joint >= 0 ? t.sign * q[t.joint] : 0.0));
     } else {
       const double angle = t.offset_rad + (t.joint >= 0 ? t.sign * q[t.joint] : 0.0);
       pose.rotation = pose.rotation * Eigen::AngleAxisd(angle, Eigen::Vector3d::Unit(a)).toRotationMatrix();

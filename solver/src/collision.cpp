@@ -21,6 +21,14 @@ double max_speed(const Arm& arm, int joint) {
   return std::max(std::abs(arm.velocity_min_rad_s[j]), std::abs(arm.velocity_max_rad_s[j]));
 }
 
+// The longest a translation can be within the joint limits (a prismatic joint's: its constant part
+// and the farthest the joint reaches).
+double translation_extent(const Arm& arm, const ElementaryTransform& t) {
+  if (t.joint < 0) return std::abs(t.value_m);
+  const size_t j = static_cast<size_t>(t.joint);
+  return std::abs(t.value_m) + std::max(std::abs(arm.joint_min_rad[j]), std::abs(arm.joint_max_rad[j]));
+}
+
 }  // namespace
 
 std::vector<CollisionBody> collision_bodies(const Arm& arm, CollisionModel model) {
@@ -111,7 +119,9 @@ namespace {
 // axis (0 for a body on the axis: a column turning about itself does not move); beyond it `lever`
 // bounds the distance from each rotation's origin to the centre (its distance from the nearest
 // rotation's origin, plus the translations between them).
-// Only the transforms from `from_transform` on count: the motion relative to that frame.
+// A prismatic joint moves the centre at its own rate (lever 1), and bounds the lever of the rotations
+// before it by its extent. Only the transforms from `from_transform` on count: the motion relative to
+// that frame.
 template <typename Rate>
 double lever_weighted_sum(const Arm& arm, const CollisionBody& body, Rate&& rate, int from_transform = 0) {
   Eigen::Vector3d local = body.center_m;  // the centre in frame i + 1, while the chain is rigid
@@ -120,7 +130,11 @@ double lever_weighted_sum(const Arm& arm, const CollisionBody& body, Rate&& rate
   for (int i = body.frame - 1; i >= from_transform; --i) {
     const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(i)];
     const int a = t.axis == Axis::x ? 0 : t.axis == Axis::y ? 1 : 2;
-    if (t.kind == ElementaryTransform::Kind::translation) {
+    if (t.kind == ElementaryTransform::Kind::translation && t.joint >= 0) {
+      sum += rate(t.joint);
+      lever = (rigid ? local.norm() : lever) + translation_extent(arm, t);
+      rigid = false;
+    } else if (t.kind == ElementaryTransform::Kind::translation) {
       if (rigid) {
         local[a] += t.value_m;
       } else {
@@ -164,9 +178,10 @@ ReachFrom reach_from(const Arm& arm, const CollisionBody& body, int from_transfo
   }
   if (first_moving < 0) return {-1, 0.0};
   double reach = body.center_m.norm();
-  for (int i = first_moving + 1; i < body.frame; ++i) {
+  // From the first moving transform on (a prismatic one moves the body from its frame's origin).
+  for (int i = first_moving; i < body.frame; ++i) {
     const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(i)];
-    if (t.kind == ElementaryTransform::Kind::translation) reach += std::abs(t.value_m);
+    if (t.kind == ElementaryTransform::Kind::translation) reach += translation_extent(arm, t);
   }
   return {first_moving, reach};
 }

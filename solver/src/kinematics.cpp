@@ -8,14 +8,23 @@
 namespace armplan {
 namespace {
 
-// A joint-driven rotation as seen in the world frame: every derivative of the end-effector
-// position is a cross product with these (the chain is revolute-only in its joints).
+// A joint-driven rotation or translation as seen in the world frame: every derivative of the
+// end-effector position is built from these.
 struct JointAxis {
   Eigen::Vector3d axis_world;
   Eigen::Vector3d origin_world;
   int joint;
   double sign;
+  bool prismatic;
 };
+
+// What a joint's transform does to a point p per unit of q (sign aside): a rotation moves it by
+// w x (p - o), a translation by w. Both the Jacobian column and, turned by an earlier rotation, the
+// second derivatives are made of it.
+template <class Axis_>
+Eigen::Vector3d lever_of(const Axis_& ax, const Eigen::Vector3d& p) {
+  return ax.prismatic ? Eigen::Vector3d(ax.axis_world) : Eigen::Vector3d(ax.axis_world.cross(p - ax.origin_world));
+}
 
 struct ChainPose {
   Eigen::Vector3d position;
@@ -60,18 +69,15 @@ ChainPose walk_chain(const KinematicChain& chain, const JointVector& q, bool rec
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   for (const ElementaryTransform& t : chain.transforms) {
     const int a = axis_index(t.axis);
-    if (t.kind == ElementaryTransform::Kind::translation) {
-      origin += rotation.col(a) * t.value_m;
+    const bool translation = t.kind == ElementaryTransform::Kind::translation;
+    if (t.joint >= 0 && record_axes && pose.axis_count < static_cast<int>(pose.axes.size())) {
+      pose.axes[static_cast<size_t>(pose.axis_count++)] = {rotation.col(a), origin, t.joint, t.sign, translation};
+    }
+    if (translation) {
+      origin += rotation.col(a) * (t.joint >= 0 ? t.value_m + t.sign * q[t.joint] : t.value_m);
       continue;
     }
-    double angle = t.offset_rad;
-    if (t.joint >= 0) {
-      angle += t.sign * q[t.joint];
-      if (record_axes && pose.axis_count < static_cast<int>(pose.axes.size())) {
-        pose.axes[static_cast<size_t>(pose.axis_count++)] = {rotation.col(a), origin, t.joint, t.sign};
-      }
-    }
-    rotate_about(rotation, a, angle);
+    rotate_about(rotation, a, t.joint >= 0 ? t.offset_rad + t.sign * q[t.joint] : t.offset_rad);
   }
   pose.position = origin;
   return pose;
@@ -83,7 +89,7 @@ std::string validate_chain(const KinematicChain& chain) {
   if (chain.joint_count < 1 || chain.joint_count > kMaxJoints) {
     return detail::sentence("joint count ", chain.joint_count, " is outside 1..", kMaxJoints);
   }
-  std::array<int, kMaxJoints> uses{};
+  std::array<int, kMaxJoints> uses{}, translations{};
   int driven = 0;
   for (size_t i = 0; i < chain.transforms.size(); ++i) {
     const ElementaryTransform& t = chain.transforms[i];
@@ -94,23 +100,30 @@ std::string validate_chain(const KinematicChain& chain) {
       return detail::sentence("transform ", i, " names joint ", t.joint, " of a ", chain.joint_count, "-joint chain");
     }
     if (t.joint >= 0) {
-      if (t.kind != ElementaryTransform::Kind::rotation) {
-        return detail::sentence("transform ", i, " is a translation driven by a joint; joints must be revolute");
-      }
       if (t.sign != 1.0 && t.sign != -1.0) {
         return detail::sentence("transform ", i, " has sign ", t.sign, "; it must be +1 or -1");
       }
       ++uses[static_cast<size_t>(t.joint)];
+      translations[static_cast<size_t>(t.joint)] += t.kind == ElementaryTransform::Kind::translation ? 1 : 0;
       ++driven;
     }
   }
-  if (driven > 4 * kMaxJoints) return "more than 4 rotations per joint on average";
+  if (driven > 4 * kMaxJoints) return "more than 4 joint-driven transforms per joint on average";
   for (int j = 0; j < chain.joint_count; ++j) {
-    if (uses[static_cast<size_t>(j)] == 0) {
-      return detail::sentence("joint ", j, " drives no rotation");
+    const size_t u = static_cast<size_t>(j);
+    if (uses[u] == 0) return detail::sentence("joint ", j, " drives no transform");
+    // q is an angle or a length, not both.
+    if (translations[u] != 0 && translations[u] != uses[u]) {
+      return detail::sentence("joint ", j, " drives both rotations and translations");
     }
   }
   return {};
+}
+
+bool is_prismatic(const KinematicChain& chain, int joint) {
+  for (const ElementaryTransform& t : chain.transforms)
+    if (t.joint == joint) return t.kind == ElementaryTransform::Kind::translation;
+  return false;
 }
 
 Eigen::Vector3d end_effector_position(const KinematicChain& chain, const JointVector& q) {
@@ -124,13 +137,15 @@ KinematicsWithDerivatives end_effector_derivatives(const KinematicChain& chain, 
   out.jacobian = Jacobian::Zero(3, chain.joint_count);
   for (int a = 0; a < pose.axis_count; ++a) {
     const JointAxis& ax = pose.axes[static_cast<size_t>(a)];
-    out.jacobian.col(ax.joint) += ax.sign * ax.axis_world.cross(pose.position - ax.origin_world);
+    out.jacobian.col(ax.joint) += ax.sign * lever_of(ax, pose.position);
   }
   return out;
 }
 
 // For rotations t before u in the chain, d2p / dphi_t dphi_u = w_t x (w_u x (p - o_u)):
 // turning t rotates w_u, p and o_u together, and the Jacobi identity folds the two terms into one.
+// For a translation u after rotation t, w_t x w_u (t turns the axis); a translation t moves p and
+// every later o_u alike, and turns nothing, so its terms vanish.
 std::array<JointMatrix, 3> end_effector_hessians(const KinematicChain& chain, const JointVector& q) {
   const ChainPose pose = walk_chain(chain, q, true);
   const int n = chain.joint_count;
@@ -138,9 +153,10 @@ std::array<JointMatrix, 3> end_effector_hessians(const KinematicChain& chain, co
   for (auto& m : h) m = JointMatrix::Zero(n, n);
   for (int u = 0; u < pose.axis_count; ++u) {
     const JointAxis& later = pose.axes[static_cast<size_t>(u)];
-    const Eigen::Vector3d lever = later.axis_world.cross(pose.position - later.origin_world);
+    const Eigen::Vector3d lever = lever_of(later, pose.position);
     for (int t = 0; t <= u; ++t) {
       const JointAxis& earlier = pose.axes[static_cast<size_t>(t)];
+      if (earlier.prismatic) continue;
       const Eigen::Vector3d d2 = earlier.sign * later.sign * earlier.axis_world.cross(lever);
       for (int m = 0; m < 3; ++m) {
         h[static_cast<size_t>(m)](earlier.joint, later.joint) += d2[m];
@@ -158,9 +174,10 @@ JointMatrix end_effector_hessian_contracted(const KinematicChain& chain, const J
   JointMatrix h = JointMatrix::Zero(n, n);
   for (int u = 0; u < pose.axis_count; ++u) {
     const JointAxis& later = pose.axes[static_cast<size_t>(u)];
-    const Eigen::Vector3d lever = later.axis_world.cross(pose.position - later.origin_world);
+    const Eigen::Vector3d lever = lever_of(later, pose.position);
     for (int t = 0; t <= u; ++t) {
       const JointAxis& earlier = pose.axes[static_cast<size_t>(t)];
+      if (earlier.prismatic) continue;
       const double v = earlier.sign * later.sign * w.dot(earlier.axis_world.cross(lever));
       h(earlier.joint, later.joint) += v;
       if (t != u) h(later.joint, earlier.joint) += v;
@@ -184,15 +201,12 @@ void walk_chain_poses(const KinematicChain& chain, const JointVector& q, ChainPo
   for (size_t i = 0; i < chain.transforms.size(); ++i) {
     const ElementaryTransform& t = chain.transforms[i];
     const int a = axis_index(t.axis);
-    if (t.kind == ElementaryTransform::Kind::translation) {
-      origin += rotation.col(a) * t.value_m;
+    const bool translation = t.kind == ElementaryTransform::Kind::translation;
+    if (t.joint >= 0) out.axes.push_back({rotation.col(a), origin, t.joint, t.sign, translation});
+    if (translation) {
+      origin += rotation.col(a) * (t.joint >= 0 ? t.value_m + t.sign * q[t.joint] : t.value_m);
     } else {
-      double angle = t.offset_rad;
-      if (t.joint >= 0) {
-        angle += t.sign * q[t.joint];
-        out.axes.push_back({rotation.col(a), origin, t.joint, t.sign});
-      }
-      rotate_about(rotation, a, angle);
+      rotate_about(rotation, a, t.joint >= 0 ? t.offset_rad + t.sign * q[t.joint] : t.offset_rad);
     }
     out.rotation[i + 1] = rotation;
     out.origin[i + 1] = origin;
@@ -210,7 +224,7 @@ Jacobian point_jacobian(const ChainPoses& poses, int frame, const Eigen::Vector3
   const int count = poses.axes_before[static_cast<size_t>(frame)];
   for (int a = 0; a < count; ++a) {
     const JointAxisPose& ax = poses.axes[static_cast<size_t>(a)];
-    jac.col(ax.joint) += ax.sign * ax.axis_world.cross(p_world - ax.origin_world);
+    jac.col(ax.joint) += ax.sign * lever_of(ax, p_world);
   }
   return jac;
 }
@@ -222,11 +236,12 @@ JointMatrix point_hessian_contracted(const ChainPoses& poses, int frame, const E
   const int count = poses.axes_before[static_cast<size_t>(frame)];
   for (int u = 0; u < count; ++u) {
     const JointAxisPose& later = poses.axes[static_cast<size_t>(u)];
-    const Eigen::Vector3d lever = later.axis_world.cross(p_world - later.origin_world);
+    const Eigen::Vector3d lever = lever_of(later, p_world);
     // w . (w_t x lever) = lever . (w x w_t): one cross product per pair less.
     const Eigen::Vector3d w_cross_lever = lever.cross(w);
     for (int t = 0; t <= u; ++t) {
       const JointAxisPose& earlier = poses.axes[static_cast<size_t>(t)];
+      if (earlier.prismatic) continue;
       const double v = earlier.sign * later.sign * earlier.axis_world.dot(w_cross_lever);
       h(earlier.joint, later.joint) += v;
       if (t != u) h(later.joint, earlier.joint) += v;
@@ -254,15 +269,18 @@ OrientationCost orientation_cost(const ChainPoses& poses, const Eigen::Matrix3d&
   const int count = poses.axes_before.back();
   for (int a = 0; a < count; ++a) {
     const JointAxisPose& ax = poses.axes[static_cast<size_t>(a)];
+    if (ax.prismatic) continue;  // a translation turns nothing
     out.gradient[ax.joint] -= ax.sign * ax.axis_world.dot(v);
   }
   if (!with_hessian) return out;
   out.hessian = JointMatrix::Zero(n, n);
   for (int b = 0; b < count; ++b) {
     const JointAxisPose& later = poses.axes[static_cast<size_t>(b)];
+    if (later.prismatic) continue;
     const Eigen::Vector3d m_wb = m * later.axis_world;
     for (int a = 0; a <= b; ++a) {
       const JointAxisPose& earlier = poses.axes[static_cast<size_t>(a)];
+      if (earlier.prismatic) continue;
       const double h = -earlier.sign * later.sign *
                        (earlier.axis_world.dot(m_wb) - earlier.axis_world.dot(later.axis_world) * trace);
       out.hessian(earlier.joint, later.joint) += h;

@@ -201,7 +201,9 @@ UrdfArm arm_from_urdf(const UrdfChainSpec& spec) {
     switch (joint->type) {
       case urdf::Joint::FIXED: break;
       case urdf::Joint::REVOLUTE:
-      case urdf::Joint::CONTINUOUS: {
+      case urdf::Joint::CONTINUOUS:
+      case urdf::Joint::PRISMATIC: {
+        const bool prismatic = joint->type == urdf::Joint::PRISMATIC;
         if (joint->mimic) {
           return failure(where, "is a mimic joint (of \"" + joint->mimic->joint_name +
                                     "\"); mimic joints are not supported: plan for the joints they follow");
@@ -213,19 +215,27 @@ UrdfArm arm_from_urdf(const UrdfChainSpec& spec) {
           return failure(where, detail::sentence("is joint ", j + 1, " of the chain; at most ", kMaxJoints,
                                                  " joints are supported"));
         }
-        append_joint_rotation(chain, axis, j);
+        if (prismatic) {
+          append_joint_translation(chain, axis, j);
+        } else {
+          append_joint_rotation(chain, axis, j);
+        }
         out.joint_names.push_back(joint->name);
         double lo = -kContinuousJointRangeRad, hi = kContinuousJointRangeRad, v = kUrdfDefaultVelocityRadS;
         if (joint->limits) {
-          if (joint->type == urdf::Joint::REVOLUTE) lo = joint->limits->lower, hi = joint->limits->upper;
+          if (joint->type != urdf::Joint::CONTINUOUS) lo = joint->limits->lower, hi = joint->limits->upper;
           if (joint->limits->velocity > 0.0) v = joint->limits->velocity;
         }
-        if (!std::isfinite(lo) || !std::isfinite(hi) || std::abs(lo) > kMaxUrdfAngleRad ||
-            std::abs(hi) > kMaxUrdfAngleRad || lo > hi) {
-          return failure(where, detail::sentence("has limits lower ", lo, ", upper ", hi, "; they must satisfy -",
-                                                 kMaxUrdfAngleRad, " <= lower <= upper <= ", kMaxUrdfAngleRad, " rad"));
+        // A prismatic joint's q is a length (m, m/s), bounded like every URDF length.
+        const double bound = prismatic ? kMaxUrdfLengthM : kMaxUrdfAngleRad;
+        const char* unit = prismatic ? " m" : " rad";
+        if (!std::isfinite(lo) || !std::isfinite(hi) || std::abs(lo) > bound || std::abs(hi) > bound || lo > hi) {
+          return failure(where, detail::sentence("has limits lower ", lo, ", upper ", hi, "; they must satisfy -", bound,
+                                                 " <= lower <= upper <= ", bound, unit));
         }
-        if (!std::isfinite(v) || v > 100.0) return failure(where, detail::sentence("has velocity limit ", v, "; at most 100 rad/s"));
+        if (!std::isfinite(v) || v > 100.0) {
+          return failure(where, detail::sentence("has velocity limit ", v, "; at most 100", unit, "/s"));
+        }
         arm.joint_min_rad.push_back(lo);
         arm.joint_max_rad.push_back(hi);
         arm.velocity_min_rad_s.push_back(-v);
@@ -233,17 +243,15 @@ UrdfArm arm_from_urdf(const UrdfChainSpec& spec) {
         moved = true;
         break;
       }
-      case urdf::Joint::PRISMATIC:
-        return failure(where, "is prismatic; only revolute, continuous and fixed joints are supported");
       default:
-        return failure(where, "is floating, planar or of unknown type; only revolute, continuous and fixed joints are supported");
+        return failure(where, "is floating, planar or of unknown type; only revolute, continuous, prismatic and fixed joints are supported");
     }
     frame_of[path[i]->name] = static_cast<int>(chain.transforms.size());
     moves[path[i]->name] = moved;
     out.link_frames.push_back({path[i]->name, static_cast<int>(chain.transforms.size())});
   }
   if (chain.joint_count == 0) {
-    return failure("tip_link", "the chain from \"" + spec.base_link + "\" to \"" + spec.tip_link + "\" has no revolute or continuous joint");
+    return failure("tip_link", "the chain from \"" + spec.base_link + "\" to \"" + spec.tip_link + "\" has no revolute, continuous or prismatic joint");
   }
   if (!spec.tool_offset_m.allFinite() || spec.tool_offset_m.lpNorm<Eigen::Infinity>() > kMaxUrdfLengthM) {
     return failure("tool_offset", "must be finite and within 100 m");

@@ -334,14 +334,14 @@ TEST(Request, UrdfRefusalsNameTheMemberAndTheElement) {
       {"unknown base_link", [](json& j) { j["arm"]["base_link"] = "table"; }, "/arm/base_link", "urdf", "table"},
       {"tip above base", [](json& j) { j["arm"]["base_link"] = "panda_link5"; j["arm"]["tip_link"] = "panda_link2"; },
        "/arm/tip_link", "urdf", "not below"},
-      {"prismatic",
+      {"floating",
        [](json& j) {
          std::string x = j["arm"]["urdf"];
          const std::string from = "name=\"panda_joint3\" type=\"revolute\"";
-         x.replace(x.find(from), from.size(), "name=\"panda_joint3\" type=\"prismatic\"");
+         x.replace(x.find(from), from.size(), "name=\"panda_joint3\" type=\"floating\"");
          j["arm"]["urdf"] = x;
        },
-       "/arm/urdf", "urdf", "joint \"panda_joint3\" is prismatic"},
+       "/arm/urdf", "urdf", "joint \"panda_joint3\" is floating"},
       {"spheres by frame", [](json& j) { j["arm"]["collision_spheres"] = {{{"frame", 2}, {"center", {0, 0, 0}}, {"radius", 0.1}}}; },
        "/arm/collision_spheres/0/frame", "link, not frame", "link"},
       {"spheres off the chain", [](json& j) { j["arm"]["collision_spheres"] = {{{"link", "gripper"}, {"center", {0, 0, 0}}, {"radius", 0.1}}}; },

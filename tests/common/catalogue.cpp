@@ -100,6 +100,28 @@ Arm seven_joint_arm() {
   return arm;
 }
 
+Arm prismatic_arm() {
+  auto slide = [](Axis axis, int joint) {
+    ElementaryTransform t = tr(axis, 0.0);
+    t.joint = joint;
+    return t;
+  };
+  KinematicChain c;
+  c.joint_count = 4;
+  c.transforms = {rot(Axis::z, 0), tr(Axis::z, 0.4), slide(Axis::z, 1), tr(Axis::x, 0.25),
+                  rot(Axis::y, 2), tr(Axis::x, 0.3), slide(Axis::x, 3), tr(Axis::x, 0.1)};
+  Arm arm = limits(c, 2.9, 1.0);
+  arm.joint_min_rad[1] = 0.0, arm.joint_max_rad[1] = 0.4;   // the lift, m
+  arm.joint_min_rad[3] = 0.0, arm.joint_max_rad[3] = 0.2;   // the telescope, m
+  arm.joint_min_rad[2] = -1.5, arm.joint_max_rad[2] = 1.5;
+  for (const size_t j : {size_t{1}, size_t{3}}) arm.velocity_min_rad_s[j] = -0.3, arm.velocity_max_rad_s[j] = 0.3;  // m/s
+  arm.collision_spheres = {{2, Eigen::Vector3d(0, 0, -0.2), 0.06}, {2, Eigen::Vector3d::Zero(), 0.06},     // column
+                           {4, Eigen::Vector3d(-0.125, 0, 0), 0.05}, {4, Eigen::Vector3d::Zero(), 0.05},  // carriage
+                           {6, Eigen::Vector3d(-0.15, 0, 0), 0.04}, {6, Eigen::Vector3d::Zero(), 0.04},   // forearm
+                           {8, Eigen::Vector3d(-0.1, 0, 0), 0.03}, {8, Eigen::Vector3d::Zero(), 0.03}};   // telescope
+  return arm;
+}
+
 Arm one_joint_arm() {
   KinematicChain c;
   c.joint_count = 1;
@@ -235,6 +257,18 @@ std::vector<CatalogueEntry> problem_catalogue() {
     r.mpc.max_steps = 400;
     r.solver.time_limit_ms = kCatalogueTimeLimitMs;
     c.push_back({"seven_joints", r, false, true, 0.09});
+  }
+  {
+    // Two prismatic joints (a lift and a telescope) between revolute ones, past a sphere.
+    PlanRequest r;
+    r.problem.arm = prismatic_arm();
+    r.problem.start_rad = {0.0, 0.05, 0.3, 0.0};
+    r.problem.target_m = reference_position(r.problem.arm.chain, {0.9, 0.3, -0.2, 0.15});
+    r.problem.obstacles = {{{0.5613, 0.3090, 0.5205}, 0.08}};  // below the straight line, 2 cm from the plans
+    r.direct.terminal_time_s = 5.0;
+    r.mpc.max_steps = 400;
+    r.solver.time_limit_ms = kCatalogueTimeLimitMs;
+    c.push_back({"prismatic_joints", r, true, true, 0.05});
   }
   {
     // Keeping the whole arm clear costs this 3 s horizon most of its way (0.50 m short; 0.22 m at

@@ -67,6 +67,9 @@ JointVector random_configuration(const Arm& arm, std::mt19937_64& rng);
 Arm planar_two_link_arm();
 // A 7-joint chain with alternating axes, to exercise the largest joint count.
 Arm seven_joint_arm();
+// Four joints: base yaw, a prismatic lift (0..0.4 m), an elbow about y and a prismatic telescope
+// (0..0.2 m), with 8 spheres.
+Arm prismatic_arm();
 // One joint about z turning a 0.5 m link at height 0.5 m: the smallest arm there is.
 Arm one_joint_arm();
 

@@ -153,7 +153,8 @@ Eigen::Matrix4d reference_pose(const KinematicChain& chain, const std::vector<do
   for (const ElementaryTransform& t : chain.transforms) {
     Eigen::Matrix4d f = Eigen::Matrix4d::Identity();
     if (t.kind == ElementaryTransform::Kind::translation) {
-      f.block<3, 1>(0, 3) = axis_vector(t.axis) * t.value_m;
+      const double length = t.value_m + (t.joint >= 0 ? t.sign * q[static_cast<size_t>(t.joint)] : 0.0);
+      f.block<3, 1>(0, 3) = axis_vector(t.axis) * length;
     } else {
       const double angle = t.offset_rad + (t.joint >= 0 ? t.sign * q[static_cast<size_t>(t.joint)] : 0.0);
       f.block<3, 3>(0, 0) = Eigen::AngleAxisd(angle, axis_vector(t.axis)).toRotationMatrix();

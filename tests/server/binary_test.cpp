@@ -43,6 +43,18 @@ struct Child {
   }
 };
 
+// Kills a server the test did not stop (an assertion ended it early), so that nothing waits on it:
+// neither ctest on its output pipe nor the test's requests on their read timeouts.
+struct KillUnlessReaped {
+  pid_t pid;
+  ~KillUnlessReaped() {
+    if (pid > 0 && ::waitpid(pid, nullptr, WNOHANG) == 0) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+    }
+  }
+};
+
 Child start_server(const std::vector<std::string>& args) {
   int pipe_fds[2];
   EXPECT_EQ(::pipe(pipe_fds), 0);
@@ -114,8 +126,12 @@ TEST(ServerBinary, ServesAndDrainsOnSigterm) {
   }
   ASSERT_GT(port, 0) << "no listening line";
   // The seed's formulation: draining is under test, and three whole-arm rollouts under TSan take
-  // longer than the 30 s drain timeout.
-  const json request = example("seed-formulation-mpc.json");
+  // longer than the 30 s drain timeout. At dt 0.1 s (841 steps, ~170 ms in a release build) so that
+  // "two solving, one queued" lasts long enough for the polls below to see it: at the example's
+  // 0.2 s (~36 ms) they sometimes missed it and waited out their two minutes.
+  json request = example("seed-formulation-mpc.json");
+  request["dt"] = 0.1;
+  request["mpc"]["max_steps"] = 2000;
   std::vector<std::future<httplib::Result>> answers;
   for (int i = 0; i < 3; ++i) {
     answers.push_back(std::async(std::launch::async, [&, i] {
@@ -124,6 +140,7 @@ TEST(ServerBinary, ServesAndDrainsOnSigterm) {
       return http.Post("/v1/plan", {{"X-Request-Id", "drain-" + std::to_string(i)}}, request.dump(), "application/json");
     }));
   }
+  const KillUnlessReaped guard{c.pid};  // after `answers`: destroyed, and the server killed, first
   // SIGTERM once all three are in the server's hands (two solving, one queued): under the
   // sanitizers the workers' start-up can keep the listener from accepting for longer than any
   // fixed sleep, and a request still in the accept backlog is not "in flight".

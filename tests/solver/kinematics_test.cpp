@@ -16,7 +16,8 @@ constexpr double kPi = 3.14159265358979323846;
 
 std::vector<Arm> arms_under_test() {
   return {puma560_arm(), testing::planar_two_link_arm(), testing::seven_joint_arm(),
-          puma560_arm({0.5, 0.1, 0.3, 0.05, 0.02, 0.25}), puma560_6_arm(), ur5e_arm(), panda_arm()};
+          puma560_arm({0.5, 0.1, 0.3, 0.05, 0.02, 0.25}), puma560_6_arm(), ur5e_arm(), panda_arm(),
+          testing::prismatic_arm()};
 }
 
 TEST(Kinematics, SeedStartMatchesTheIssue) {
@@ -140,11 +141,15 @@ TEST(Kinematics, ValidateChainNamesTheProblem) {
   chain.transforms[1].joint = 5;
   EXPECT_NE(validate_chain(chain).find("joint 5"), std::string::npos);
   chain = puma560_chain();
-  chain.transforms[0].joint = 0;  // a translation driven by a joint
-  EXPECT_NE(validate_chain(chain).find("revolute"), std::string::npos);
+  chain.transforms[0].joint = 0;  // joint 0 then drives a translation and a rotation
+  EXPECT_NE(validate_chain(chain).find("joint 0 drives both rotations and translations"), std::string::npos);
+  chain.transforms[1].joint = -1;  // and now only the translation: a prismatic joint
+  EXPECT_EQ(validate_chain(chain), "");
+  EXPECT_TRUE(is_prismatic(chain, 0));
+  EXPECT_FALSE(is_prismatic(chain, 1));
   chain = puma560_chain();
   chain.transforms[3].joint = -1;  // joint 1 then drives nothing
-  EXPECT_NE(validate_chain(chain).find("joint 1 drives no rotation"), std::string::npos);
+  EXPECT_NE(validate_chain(chain).find("joint 1 drives no transform"), std::string::npos);
   chain = puma560_chain();
   chain.joint_count = 8;
   EXPECT_NE(validate_chain(chain), "");

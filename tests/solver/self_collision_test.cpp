@@ -85,6 +85,7 @@ TEST(ShootingNlp, SelfCollisionRowDerivativesAgreeWithFiniteDifferences) {
     Problem p = arm_problem(panda_arm());
     p.start_rad = {0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785};
     p.target_m = {0.45, 0.35, 0.35};
+    p.target_orientation = Eigen::Quaterniond(0.2, 0.9, -0.3, 0.25).normalized();
     p.collision.continuous = continuous;
     detail::ShootingNlp nlp;
     nlp.configure(p, 3, {Eigen::Vector3d(10, 10, 10), 0.0}, 1e-6);
@@ -92,6 +93,27 @@ TEST(ShootingNlp, SelfCollisionRowDerivativesAgreeWithFiniteDifferences) {
     const auto self_rows = std::count_if(pairs.begin(), pairs.end(), [](const auto& c) { return c.is_self(); });
     ASSERT_GT(self_rows, 20) << "the Panda's spheres on far links should get rows";
     const testing::NlpProbe probe(nlp, 11, 0.7);
+    ASSERT_TRUE(probe.lower_triangle);
+    probe.expect_derivatives_match_finite_differences(continuous ? "continuous" : "at the steps");
+  }
+}
+
+// The same with prismatic joints (a lift and a telescope), a pose target and an obstacle: the
+// translations' columns and their mixed second derivatives with the rotations.
+TEST(ShootingNlp, PrismaticJointDerivativesAgreeWithFiniteDifferences) {
+  for (const bool continuous : {true, false}) {
+    Problem p = arm_problem(testing::prismatic_arm());
+    p.start_rad = {0.3, 0.1, 0.2, 0.05};
+    p.target_m = {0.3, 0.4, 0.7};
+    p.target_orientation = Eigen::Quaterniond(0.9, 0.1, -0.3, 0.2).normalized();
+    p.obstacles = {{{0.45, 0.2, 0.6}, 0.1}};
+    p.collision.continuous = continuous;
+    detail::ShootingNlp nlp;
+    nlp.configure(p, 3, {Eigen::Vector3d(10, 10, 10), 5.0}, 1e-6);
+    const auto& pairs = nlp.clearance_rows().pairs;
+    ASSERT_TRUE(std::any_of(pairs.begin(), pairs.end(), [](const auto& c) { return c.is_self(); }));
+    ASSERT_TRUE(std::any_of(pairs.begin(), pairs.end(), [](const auto& c) { return !c.is_self(); }));
+    const testing::NlpProbe probe(nlp, 13, 0.7);
     ASSERT_TRUE(probe.lower_triangle);
     probe.expect_derivatives_match_finite_differences(continuous ? "continuous" : "at the steps");
   }

@@ -50,6 +50,14 @@ Eigen::Isometry3d turn(const Eigen::Vector3d& axis, double q) {
   return t;
 }
 
+std::string with(const std::string& from, const std::string& what, const std::string& by) {
+  std::string s = from;
+  const size_t at = s.find(what);
+  EXPECT_NE(at, std::string::npos) << what;
+  if (at != std::string::npos) s.replace(at, what.size(), by);
+  return s;
+}
+
 UrdfChainSpec spec_of(const std::string& xml, const char* base = "world", const char* tip = "tool") {
   UrdfChainSpec s;
   s.xml = xml;
@@ -119,6 +127,54 @@ TEST(Urdf, SkewChainDerivativesMatchCentralDifferences) {
   }
 }
 
+// A prismatic joint on a skew axis (j2 made a slide): a translation by q along the axis in the
+// joint's frame, its limits in metres, and exact derivatives through it.
+TEST(Urdf, PrismaticJointsSlideAlongTheirAxis) {
+  const std::string xml = with(with(kSkewArm, "name=\"j2\" type=\"revolute\"", "name=\"j2\" type=\"prismatic\""),
+                               "<limit lower=\"-1.5\" upper=\"1.5\" velocity=\"2\"", "<limit lower=\"0\" upper=\"0.3\" velocity=\"0.25\"");
+  const UrdfArm got = arm_from_urdf(spec_of(xml));
+  ASSERT_TRUE(got.arm) << got.element << ": " << got.message;
+  const Arm& arm = *got.arm;
+  ASSERT_EQ(arm.joint_count(), 3);
+  EXPECT_TRUE(is_prismatic(arm.chain, 1));
+  EXPECT_FALSE(is_prismatic(arm.chain, 0));
+  EXPECT_EQ(arm.joint_min_rad[1], 0.0);
+  EXPECT_EQ(arm.joint_max_rad[1], 0.3);
+  EXPECT_EQ(arm.velocity_max_rad_s[1], 0.25);
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-1.4, 1.4);
+  const double h = 1e-6;
+  for (int trial = 0; trial < 30; ++trial) {
+    JointVector q(3);
+    q << u(rng), 0.15 + 0.1 * u(rng), u(rng);
+    Eigen::Isometry3d slide = Eigen::Isometry3d::Identity();
+    slide.translate(q[1] * Eigen::Vector3d(0.3, -0.5, 0.8).normalized());
+    const Eigen::Isometry3d l1 = origin(0.1, -0.2, 0.3, 0.1, 0.2, 0.3) * origin(0, 0, 0.2, 0, 0, 0.5) *
+                                 turn({0, 0, 1}, q[0]);
+    const Eigen::Isometry3d l2 = l1 * origin(0, 0.05, 0.2, 1.2, -0.4, 0.7) * slide;
+    const Eigen::Isometry3d tool = l2 * origin(0.3, 0, 0, 0, 0, -0.3) * origin(0.05, 0, 0, 0, 0.3, 0) *
+                                   turn({0, -1, 0}, q[2]) * origin(0, 0, 0.12, 0, 0, 0);
+    EXPECT_LT((end_effector_position(arm.chain, q) - tool.translation()).norm(), 1e-12);
+    const KinematicsWithDerivatives kin = end_effector_derivatives(arm.chain, q);
+    const auto hess = end_effector_hessians(arm.chain, q);
+    for (int j = 0; j < 3; ++j) {
+      JointVector qp = q, qm = q;
+      qp[j] += h;
+      qm[j] -= h;
+      const Eigen::Vector3d fd = (end_effector_position(arm.chain, qp) - end_effector_position(arm.chain, qm)) / (2 * h);
+      EXPECT_LT((kin.jacobian.col(j) - fd).norm(), 1e-8);
+      const Jacobian fdj =
+          (end_effector_derivatives(arm.chain, qp).jacobian - end_effector_derivatives(arm.chain, qm).jacobian) / (2 * h);
+      for (int m = 0; m < 3; ++m)
+        for (int l = 0; l < 3; ++l) EXPECT_NEAR(hess[static_cast<size_t>(m)](l, j), fdj(m, l), 1e-7);
+    }
+  }
+  // Limits in metres are bounded like lengths.
+  const UrdfArm far = arm_from_urdf(spec_of(with(xml, "lower=\"0\" upper=\"0.3\"", "lower=\"0\" upper=\"300\"")));
+  EXPECT_FALSE(far.arm);
+  EXPECT_NE(far.message.find(" m"), std::string::npos) << far.message;
+}
+
 // Sampled points of each link's shape lie inside the spheres made for it.
 TEST(Urdf, CylinderAndBoxCoveringsContainTheShapes) {
   const UrdfArm got = arm_from_urdf(spec_of(kSkewArm));
@@ -149,13 +205,6 @@ TEST(Urdf, CylinderAndBoxCoveringsContainTheShapes) {
   EXPECT_TRUE(covered(frame_of("l3"), Eigen::Vector3d(0, 0, 0.04)));
 }
 
-std::string with(const std::string& from, const std::string& what, const std::string& by) {
-  std::string s = from;
-  const size_t at = s.find(what);
-  EXPECT_NE(at, std::string::npos) << what;
-  if (at != std::string::npos) s.replace(at, what.size(), by);
-  return s;
-}
 
 struct Refusal {
   const char* name;
@@ -175,7 +224,6 @@ TEST(Urdf, RefusalsNameTheElementAndTheRule) {
       {"missing tip", spec_of(xml, "world", "hand"), "tip_link", "hand"},
       {"tip above base", spec_of(xml, "l3", "l1"), "tip_link", "not below"},
       {"no joint", spec_of(xml, "world", "base"), "tip_link", "no revolute"},
-      {"prismatic", spec_of(with(xml, "name=\"j2\" type=\"revolute\"", "name=\"j2\" type=\"prismatic\"")), "joint \"j2\"", "prismatic"},
       {"floating", spec_of(with(xml, "name=\"mount\" type=\"fixed\"", "name=\"mount\" type=\"floating\"")), "joint \"mount\"", "floating"},
       {"mimic", spec_of(with(xml, "<axis xyz=\"0 -1 0\"/>", "<axis xyz=\"0 -1 0\"/><mimic joint=\"j1\" multiplier=\"2\"/>")), "joint \"j3\"", "mimic"},
       {"zero axis", spec_of(with(xml, "<axis xyz=\"0 0 2\"/>", "<axis xyz=\"0 0 0\"/>")), "joint \"j1\"", "axis"},

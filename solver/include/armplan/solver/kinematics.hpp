@@ -15,14 +15,15 @@ inline constexpr int kMaxJoints = 7;
 
 enum class Axis { x, y, z };
 
-// One factor of the chain. A translation moves by `value_m` along `axis`; a rotation turns about
-// `axis` by `offset_rad + sign * q[joint]` (or by `offset_rad` alone when `joint` is -1).
-// Joints drive rotations only (the arms we plan for are revolute).
+// One factor of the chain. A translation moves along `axis` by `value_m + sign * q[joint]` (a
+// prismatic joint, q in metres) or by `value_m` alone when `joint` is -1; a rotation turns about
+// `axis` by `offset_rad + sign * q[joint]` (a revolute joint, q in radians) or by `offset_rad` alone.
+// A joint drives transforms of one kind only.
 struct ElementaryTransform {
   enum class Kind { translation, rotation };
   Kind kind = Kind::translation;
   Axis axis = Axis::z;
-  double value_m = 0.0;     // translation length; unused for rotations
+  double value_m = 0.0;     // constant part of a translation; unused for rotations
   double offset_rad = 0.0;  // constant part of a rotation angle
   int joint = -1;           // index into q, or -1 for a constant factor
   double sign = 1.0;        // +1 or -1; multiplies q[joint]
@@ -37,9 +38,12 @@ using JointVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxJoints, 1>;
 using Jacobian = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxJoints>;
 using JointMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxJoints, kMaxJoints>;
 
-// Empty string when `chain` is usable: 1..kMaxJoints joints, every joint drives at least one rotation,
-// joint indices in range, signs +-1, finite values. Otherwise a sentence naming what is wrong.
+// Empty string when `chain` is usable: 1..kMaxJoints joints, every joint drives at least one
+// transform and all of one kind (rotations: revolute; translations: prismatic), joint indices in
+// range, signs +-1, finite values. Otherwise a sentence naming what is wrong.
 std::string validate_chain(const KinematicChain& chain);
+// Whether joint j drives translations (a prismatic joint, q in metres). Precondition: a valid chain.
+bool is_prismatic(const KinematicChain& chain, int joint);
 
 // End-effector position T(q). Precondition: validate_chain(chain) is empty and q.size() == joint_count.
 Eigen::Vector3d end_effector_position(const KinematicChain& chain, const JointVector& q);
@@ -75,6 +79,9 @@ void append_rotation(KinematicChain& chain, const Eigen::Matrix3d& r);
 // the frame before it turned by q about the axis. Precondition: 0 <= joint < kMaxJoints;
 // chain.joint_count is raised to joint + 1 when smaller.
 void append_joint_rotation(KinematicChain& chain, const Eigen::Vector3d& axis, int joint);
+// A translation by q[joint] (metres) along `axis`, built the same way (one signed elementary
+// translation along +-x, +-y or +-z, else conjugated by the constant rotation taking z to the axis).
+void append_joint_translation(KinematicChain& chain, const Eigen::Vector3d& axis, int joint);
 
 // The pose of frame `frame` (0 the base ... transforms.size()) at q: rotation and origin.
 struct FramePose {
@@ -88,10 +95,11 @@ FramePose frame_pose(const KinematicChain& chain, const JointVector& q, int fram
 // transforms.size() the end-effector frame). One walk of the chain at q serves every point.
 
 struct JointAxisPose {
-  Eigen::Vector3d axis_world;    // unit axis of a joint-driven rotation
+  Eigen::Vector3d axis_world;    // unit axis of a joint-driven rotation or translation
   Eigen::Vector3d origin_world;  // a point on it
   int joint = 0;
   double sign = 1.0;
+  bool prismatic = false;        // a translation: moves what follows along the axis, turns nothing
 };
 
 struct ChainPoses {

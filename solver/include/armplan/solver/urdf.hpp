@@ -4,14 +4,16 @@
 // of its links' collision geometry.
 //
 // What is read, and how:
-// - Joints on the path base_link -> tip_link: revolute and continuous joints become joints of the
-//   chain, in that order; fixed joints fold into the transforms; prismatic, floating and planar
+// - Joints on the path base_link -> tip_link: revolute, continuous and prismatic joints become
+//   joints of the chain, in that order; fixed joints fold into the transforms; floating and planar
 //   joints and mimic joints are refused. A joint's origin (xyz, then the rotation of its
 //   quaternion, which is what rpy means: Rz(yaw) Ry(pitch) Rx(roll)) and axis (any direction, not
 //   normalised by the parser) go through append_translation / append_rotation /
-//   append_joint_rotation, so the frame after a joint is its child link's frame.
+//   append_joint_rotation (append_joint_translation for a prismatic joint), so the frame after a
+//   joint is its child link's frame.
 // - Limits: a revolute joint's lower/upper (|bound| <= kMaxUrdfAngleRad, lower <= upper) and its
-//   velocity (> 0, else kUrdfDefaultVelocityRadS); a continuous joint without limits gets
+//   velocity (> 0, else kUrdfDefaultVelocityRadS); a prismatic joint's the same in metres and m/s
+//   (|bound| <= kMaxUrdfLengthM); a continuous joint without limits gets
 //   +-kContinuousJointRangeRad and kUrdfDefaultVelocityRadS.
 // - Collision geometry of every link that moves: the path's links after the first movable joint,
 //   and the links fixed to them off the path (through their fixed joints); links fixed to base_link
