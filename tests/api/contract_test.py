@@ -259,6 +259,45 @@ def plan_verifier(source):
     return verify
 
 
+def self_clearance_checker(source):
+    """An independent check of a plan's self-collision (issue 14), or None without numpy or the shared
+    tools: the pair rule (spheres on links two or more apart, counting links that carry spheres, minus
+    the echoed ignore list) written here, the forward kinematics shared/tools/collision_check.py's, 200
+    samples a step. Returns the problems of a plan: a pair that overlaps, or a min_self_clearance that
+    does not recompute."""
+    tools = os.path.join(source, "..", "shared", "tools")
+    try:
+        import numpy as np
+        sys.path.insert(0, tools)
+        import collision_check
+    except ImportError:
+        return None
+
+    def check_plan(plan):
+        arm, setting = plan["arm"], plan["collision"]
+        chain, spheres = arm["chain"], arm["collision_spheres"]
+        link = [sum(1 for e in chain[:s["frame"]] if e.get("joint") is not None) for s in spheres]
+        rank = {l: i for i, l in enumerate(sorted(set(link)))}
+        ignored = {tuple(sorted(p)) for p in arm["self_collision_ignore"]}
+        pairs = [(a, b) for a in range(len(spheres)) for b in range(a + 1, len(spheres))
+                 if abs(rank[link[a]] - rank[link[b]]) >= 2 and tuple(sorted((link[a], link[b]))) not in ignored]
+        if not (setting["self_collision"] and setting["model"] == "arm" and pairs):
+            return [] if plan["min_self_clearance"] is None else ["min_self_clearance without pairs to check"]
+        Q, _ = collision_check.motion_samples(plan["joints"], setting["continuous"], 200)
+        F = collision_check.frames(chain, Q)
+        centre = [F[s["frame"]][:, :3, :3] @ np.asarray(s["center"], float) + F[s["frame"]][:, :3, 3] for s in spheres]
+        least = min(float(np.min(np.linalg.norm(centre[a] - centre[b], axis=1))) - spheres[a]["radius"] - spheres[b]["radius"]
+                    for a, b in pairs)
+        problems = []
+        if least < -1e-7:
+            problems.append(f"two of the arm's spheres overlap by {-least:.6f} m")
+        reported = plan["min_self_clearance"]
+        if reported is None or reported > least + 2e-5 or reported < least - 1e-4:
+            problems.append(f"min_self_clearance {reported} does not recompute ({least:.6f})")
+        return problems
+    return check_plan
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--source-dir", required=True)
@@ -319,6 +358,7 @@ def main():
         planned = [(n, r) for n, r in planned if not n.startswith("ur5e")]
     planned += [(name, req) for name, req in collision_scenarios(source)]
     verifier = plan_verifier(source)
+    self_checker = self_clearance_checker(source)
     for name, req in planned:
         if os.environ.get("ARMPLAN_TEST_SANITIZED"):
             # The solver is ~30x slower under the sanitizers: give it the contract's largest limit.
@@ -334,6 +374,9 @@ def main():
             if verifier:
                 problems = verifier(req, plan)
                 check(not problems, f"shared/tools/verify_plan.py: the plan of {name} holds: {problems}")
+            if self_checker:
+                problems = self_checker(plan)
+                check(not problems, f"the plan of {name} keeps the arm off itself: {problems}")
 
     # Real failures of the solver: not_converged, time_limit_exceeded (direct and mpc, with trajectory).
     failing = [
