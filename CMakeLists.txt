@@ -55,6 +55,7 @@ add_subdirectory(solver)
 add_subdirectory(solver/kkt)
 add_subdirectory(api)
 add_subdirectory(clients/cpp)
+add_subdirectory(clients/plot)
 add_subdirectory(clients/cli)
 add_subdirectory(server)
 

@@ -1038,8 +1038,8 @@ components:
       type: object
       additionalProperties: false
       required: [method, status, steps, dt, controls, joints, end_effector, distance_to_target, final_distance,
-                 min_clearance, min_clearance_at, min_self_clearance, min_self_clearance_at, arm, collision, cost,
-                 solver, timing]
+                 min_clearance, min_clearance_at, min_self_clearance, min_self_clearance_at, arm, obstacles,
+                 collision, cost, solver, timing]
       properties:
         request_id:
           description: Service only; the request's id (also the X-Request-Id header).
@@ -1101,6 +1101,14 @@ components:
             - $ref: '#/components/schemas/SelfClearanceLocation'
         arm:
           $ref: '#/components/schemas/PlannedArm'
+        obstacles:
+          description: |
+            The request's obstacles as planned with, in the request's format with every member written
+            (a box's orientation and a plane's normal scaled to norm 1), so that a response alone is
+            enough to draw or check the plan.
+          type: array
+          items:
+            $ref: '#/components/schemas/Obstacle'
         collision:
           $ref: '#/components/schemas/PlannedCollision'
         cost:

@@ -45,6 +45,20 @@ json collision_spheres_json(const std::vector<CollisionSphere>& spheres) {
   return out;
 }
 
+json obstacle_json(const Obstacle& o) {
+  switch (o.kind) {
+    case Obstacle::Kind::box: {
+      const Eigen::Quaterniond& q = o.orientation;
+      return {{"type", "box"}, {"center", vector3(o.center_m)}, {"size", vector3(o.size_m)},
+              {"orientation", {q.w(), q.x(), q.y(), q.z()}}};
+    }
+    case Obstacle::Kind::plane:
+      return {{"type", "plane"}, {"point", vector3(o.center_m)}, {"normal", vector3(o.normal)}};
+    case Obstacle::Kind::sphere: break;
+  }
+  return {{"type", "sphere"}, {"center", vector3(o.center_m)}, {"radius", o.radius_m}};
+}
+
 KinematicChain read_chain(const json& value, const std::string& ptr) {
   const Range length = closed(-lim::kMaxLengthM, lim::kMaxLengthM);
   const Range angle = closed(-lim::kMaxAngleRad, lim::kMaxAngleRad);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "armplan/solver/arm.hpp"
+#include "armplan/solver/problem.hpp"
 
 namespace armplan::api::detail {
 
@@ -19,6 +20,9 @@ const char* axis_name(Axis axis);
 // [{"type": "translation", "axis", "value"} | {"type": "rotation", "axis", "offset", "joint"?, "sign"}]:
 // `joint` absent for a constant rotation.
 json chain_json(const KinematicChain& chain);
+// An obstacle in the request's format: {"type": "sphere", "center", "radius"}, {"type": "box",
+// "center", "size", "orientation"} or {"type": "plane", "point", "normal"}.
+json obstacle_json(const Obstacle& o);
 // [{"frame", "center", "radius"}].
 json collision_spheres_json(const std::vector<CollisionSphere>& spheres);
 
@@ -27,6 +31,9 @@ json collision_spheres_json(const std::vector<CollisionSphere>& spheres);
 KinematicChain read_chain(const json& value, const std::string& pointer);
 // At most kMaxCollisionSpheres spheres on frames 0..frames (the chain's transform count).
 std::vector<CollisionSphere> read_collision_spheres(const json& value, const std::string& pointer, std::size_t frames);
+
+// The request's /obstacles (absent: none), every rule of the request's reader (request.cpp).
+std::vector<Obstacle> read_obstacle_list(const json* value);
 
 bool same_spheres(const std::vector<CollisionSphere>& a, const std::vector<CollisionSphere>& b);
 

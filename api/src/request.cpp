@@ -615,6 +615,10 @@ Expected<ServiceRequest> parse_service_request(std::string_view body) noexcept {
   });
 }
 
+namespace detail {
+std::vector<Obstacle> read_obstacle_list(const json* value) { return read_obstacles(value); }
+}  // namespace detail
+
 Expected<PlanRequest> parse_plan_request(std::string_view body) noexcept {
   return guarded<PlanRequest>([&] { return checked(read_request(parse_document(body))); });
 }

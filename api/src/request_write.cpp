@@ -80,20 +80,6 @@ json arm_json(const Arm& arm) {
   return out;
 }
 
-json obstacle_json(const Obstacle& o) {
-  switch (o.kind) {
-    case Obstacle::Kind::box: {
-      const Eigen::Quaterniond& q = o.orientation;
-      return {{"type", "box"}, {"center", vector3(o.center_m)}, {"size", vector3(o.size_m)},
-              {"orientation", {q.w(), q.x(), q.y(), q.z()}}};
-    }
-    case Obstacle::Kind::plane:
-      return {{"type", "plane"}, {"point", vector3(o.center_m)}, {"normal", vector3(o.normal)}};
-    case Obstacle::Kind::sphere: break;
-  }
-  return {{"type", "sphere"}, {"center", vector3(o.center_m)}, {"radius", o.radius_m}};
-}
-
 }  // namespace
 
 nlohmann::json serialize_plan_request(const PlanRequest& r) {

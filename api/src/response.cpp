@@ -233,6 +233,9 @@ nlohmann::json serialize_plan(const PlanResult& r, const Problem& problem) {
                                      ? self_clearance_location_json(*r.min_self_clearance_at, r.dt_s)
                                      : json(nullptr);
   out["arm"] = resolved_arm_json(problem.arm);
+  json obstacles = json::array();
+  for (const Obstacle& o : problem.obstacles) obstacles.push_back(obstacle_json(o));
+  out["obstacles"] = std::move(obstacles);
   out["collision"] = {{"model", model_name(problem.collision.model)},
                       {"continuous", problem.collision.continuous},
                       {"self_collision", problem.collision.self_collision},
@@ -277,12 +280,12 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSett
       require_members(body, "", {"method", "status", "steps", "dt", "controls", "joints", "end_effector",
                                  "distance_to_target", "final_distance", "orientation_error", "final_orientation_error",
                                  "min_clearance", "min_clearance_at", "min_self_clearance", "min_self_clearance_at", "arm",
-                                 "collision", "cost", "reached", "solver", "timing"});
+                                 "obstacles", "collision", "cost", "reached", "solver", "timing"});
     } else {
       require_members(body, "", {"method", "status", "steps", "dt", "controls", "joints", "end_effector",
                                  "distance_to_target", "final_distance", "orientation_error", "final_orientation_error",
                                  "min_clearance", "min_clearance_at", "min_self_clearance", "min_self_clearance_at", "arm",
-                                 "collision", "cost", "solver", "timing"});
+                                 "obstacles", "collision", "cost", "solver", "timing"});
     }
     r.status = read_status(required_member(body, "", "status"), "/status");
     if (!is_plan(r.status)) fail("/status", "enum", "is not the status of a plan");
@@ -329,9 +332,11 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSett
       fail("/arm/chain", "chain", "has " + std::to_string(arm.joint_count()) + " joints, the trajectory " + std::to_string(n));
     }
     const CollisionSettings collision = read_resolved_collision(body, r.substeps);
+    std::vector<Obstacle> obstacles = read_obstacle_list(&required_member(body, "", "obstacles"));
     if (setting != nullptr) {
       setting->arm = arm;
       setting->collision = collision;
+      setting->obstacles = std::move(obstacles);
     }
     r.cost = read_finite(required_member(body, "", "cost"), "/cost");
     if (mpc) r.reached = read_bool(required_member(body, "", "reached"), "/reached");
@@ -395,6 +400,16 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSett
   } catch (const std::exception& e) {
     return make_error(ErrorCode::internal_error, std::string("unexpected failure reading a response: ") + e.what());
   }
+}
+
+Expected<PlanResult> parse_plan_response_text(std::string_view text, PlannedSetting* setting) {
+  json body = json::parse(text.begin(), text.end(), nullptr, false);
+  if (body.is_discarded()) return make_error(ErrorCode::invalid_json, "the response is not valid JSON");
+  if (body.is_object()) {
+    body.erase("request_id");
+    if (auto t = body.find("timing"); t != body.end() && t->is_object()) t->erase("queue_ms");
+  }
+  return parse_plan_response(body, setting);
 }
 
 ApiError error_from_result(const PlanResult& r, const PlanRequest& request) {

@@ -2,6 +2,7 @@
 //
 //   armplan plan [--pretty] [--server URL] [FILE|-]   plan one request, print the response JSON
 //   armplan compare [--server URL] FILE...            plan several requests, print a table
+//   armplan plot -o DIR RESPONSE...                   draw plans as SVG figures
 //
 // Output discipline (scripts rely on it): stdout carries only the response; every failure prints
 // its error body as ONE JSON line, the last line on stderr, and exits with the api/ table's code.
@@ -15,6 +16,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <iterator>
@@ -26,6 +28,7 @@
 
 #include "armplan/api/api.hpp"
 #include "armplan/client/client.hpp"
+#include "armplan/plot/figures.hpp"
 #include "armplan/solver/collision.hpp"
 #include "armplan/solver/heap.hpp"
 
@@ -46,6 +49,7 @@ constexpr const char* kUsage =
     "                             response JSON on stdout\n"
     "  compare [--server URL] FILE...\n"
     "                             plan each request file and print a table of the outcomes\n"
+    "  plot -o DIR RESPONSE...    draw the plans in the response files as SVG figures in DIR\n"
     "\n"
     "options:\n"
     "  --server URL               send the requests to the armplan-server at URL (e.g.\n"
@@ -76,6 +80,17 @@ constexpr const char* kCompareUsage =
     "Ipopt iterations, solve time (ms).\n"
     "exit code: 0 when every request planned, otherwise the highest exit code of the failures.\n";
 
+constexpr const char* kPlotUsage =
+    "usage: armplan plot -o DIR RESPONSE...\n"
+    "\n"
+    "Draws the plans in one or more response files (the 200 bodies of armplan plan or POST /v1/plan,\n"
+    "e.g. the direct and the MPC plan of one request) as SVG figures in DIR, each plan in its own\n"
+    "colour: path.svg (the arm and the end-effector path among the obstacles, three views),\n"
+    "distance.svg, joints.svg and velocities.svg (with their limits), clearance.svg (along the\n"
+    "motion, when there are obstacles or self-collision pairs) and mpc_steps.svg (MPC plans). Prints\n"
+    "the files written, one per line. The plans must be of arms with the same number of joints.\n"
+    "exit codes: 0 drawn, 2 a file is not a plan response (or usage), 3 DIR cannot be written.\n";
+
 // Prints the error body as the last line on stderr; returns the exit code.
 int report(const ApiError& error) {
   std::cerr << armplan::api::dump_json(armplan::api::error_body(error)) << '\n';
@@ -87,8 +102,9 @@ int usage_error(const std::string& what, const char* usage) {
   return report(armplan::api::make_error(ErrorCode::invalid_request, what, {}, {{"rule", "usage"}}));
 }
 
-// The whole input, bounded like the server's body; files and stdin alike.
-Expected<std::string> read_input(const std::string& path) {
+// The whole input, bounded like the server's body (a response may be larger); files and stdin alike.
+Expected<std::string> read_input(const std::string& path,
+                                 std::size_t limit = armplan::api::limits::kMaxBodyBytes) {
   std::ifstream file;
   std::istream* in = &std::cin;
   if (path != "-") {
@@ -100,7 +116,6 @@ Expected<std::string> read_input(const std::string& path) {
     }
     in = &file;
   }
-  constexpr std::size_t limit = armplan::api::limits::kMaxBodyBytes;
   std::string body(limit + 1, '\0');
   in->read(body.data(), static_cast<std::streamsize>(body.size()));
   body.resize(static_cast<std::size_t>(in->gcount()));
@@ -351,6 +366,75 @@ int run_compare(const std::vector<std::string>& args) {
   return exit;
 }
 
+// ---------------------------------------------------------------------------------------------
+// plot
+
+// A response of K = 1000 steps of 7 joints is ~0.5 MiB; this bounds what one file may hold.
+constexpr std::size_t kMaxResponseBytes = 64u << 20;
+
+int run_plot(const std::vector<std::string>& args) {
+  std::string dir;
+  std::vector<std::string> files;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "-h" || a == "--help") {
+      std::cout << kPlotUsage;
+      return 0;
+    }
+    if (a == "-o" || a == "--output") {
+      if (i + 1 >= args.size()) return usage_error(a + " needs a directory", kPlotUsage);
+      dir = args[++i];
+    } else if (a.size() > 1 && a[0] == '-') {
+      return usage_error("unknown option " + a + " for plot", kPlotUsage);
+    } else {
+      files.push_back(a);
+    }
+  }
+  if (dir.empty()) return usage_error("plot needs -o DIR", kPlotUsage);
+  if (files.empty()) return usage_error("plot needs at least one RESPONSE file", kPlotUsage);
+  std::vector<armplan::plot::PlottedPlan> plans;
+  for (const std::string& file : files) {
+    const Expected<std::string> text = read_input(file, kMaxResponseBytes);
+    if (!text) return report(text.error());
+    if (text->size() > kMaxResponseBytes) {
+      return report(armplan::api::make_error(ErrorCode::invalid_request, file + " is larger than a response may be", {},
+                                             {{"rule", "maxLength"}, {"path", file}, {"limit_bytes", kMaxResponseBytes}}));
+    }
+    armplan::plot::PlottedPlan p;
+    Expected<armplan::PlanResult> result = armplan::api::parse_plan_response_text(*text, &p.setting);
+    if (!result) {
+      ApiError e = result.error();
+      e.message = file + " is not a plan response: " + e.message;
+      e.details["path"] = file;
+      return report(e);
+    }
+    p.result = std::move(*result);
+    p.label = std::filesystem::path(file).stem().string() + " (" + armplan::to_string(p.result.method) + ")";
+    if (!plans.empty() && p.setting.arm.joint_count() != plans.front().setting.arm.joint_count()) {
+      return report(armplan::api::make_error(
+          ErrorCode::invalid_request,
+          file + " plans an arm of " + std::to_string(p.setting.arm.joint_count()) + " joints, " + files.front() + " one of " +
+              std::to_string(plans.front().setting.arm.joint_count()) + ": plot plans of one arm together",
+          {}, {{"rule", "same arm"}, {"path", file}}));
+    }
+    plans.push_back(std::move(p));
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  for (const armplan::plot::Figure& f : armplan::plot::plan_figures(plans)) {
+    const std::filesystem::path path = std::filesystem::path(dir) / f.file_name;
+    std::ofstream out(path, std::ios::binary);
+    out << f.svg;
+    out.close();
+    if (!out) {
+      return report(armplan::api::make_error(ErrorCode::internal_error, "cannot write " + path.string(), {},
+                                             {{"rule", "writable"}, {"path", path.string()}}));
+    }
+    std::cout << path.string() << '\n';
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -369,5 +453,6 @@ int main(int argc, char** argv) {
   }
   if (command == "plan") return run_plan(rest);
   if (command == "compare") return run_compare(rest);
+  if (command == "plot") return run_plot(rest);
   return usage_error("unknown command " + command, kUsage);
 }

@@ -67,7 +67,7 @@ TEST(Response, DirectHasExactlyTheDocumentedMembers) {
   EXPECT_EQ(keys(body), (std::set<std::string>{"method", "status", "steps", "dt", "controls", "joints", "end_effector",
                                                "distance_to_target", "final_distance", "min_clearance",
                                                "min_clearance_at", "min_self_clearance", "min_self_clearance_at", "arm",
-                                               "collision", "cost", "solver", "timing"}));
+                                               "obstacles", "collision", "cost", "solver", "timing"}));
   EXPECT_EQ(keys(body.at("solver")), (std::set<std::string>{"iterations", "status", "starts", "chosen_start",
                                                             "linear_solver", "linear_solver_fallbacks", "solves"}));
   EXPECT_EQ(keys(body.at("timing")), (std::set<std::string>{"solve_ms", "total_ms"}));
@@ -85,7 +85,7 @@ TEST(Response, MpcAddsReachedAndPerStepFigures) {
   EXPECT_EQ(keys(body), (std::set<std::string>{"method", "status", "steps", "dt", "controls", "joints", "end_effector",
                                                "distance_to_target", "final_distance", "min_clearance",
                                                "min_clearance_at", "min_self_clearance", "min_self_clearance_at", "arm",
-                                               "collision", "cost", "reached", "solver",
+                                               "obstacles", "collision", "cost", "reached", "solver",
                                                "timing"}));
   EXPECT_EQ(keys(body.at("solver")),
             (std::set<std::string>{"iterations", "status", "step_iterations", "starts", "chosen_start", "linear_solver",
@@ -253,9 +253,13 @@ TEST(Response, EchoesTheResolvedArmAndCollisionSetting) {
   EXPECT_EQ(setting.collision.model, CollisionModel::arm);
   EXPECT_TRUE(setting.collision.continuous);
   EXPECT_EQ(setting.collision.substeps, 5);
+  ASSERT_EQ(setting.obstacles.size(), 2U);
+  EXPECT_EQ(setting.obstacles[1].center_m, Eigen::Vector3d(0.60, 0.06, 0.86));
+  EXPECT_EQ(body.at("obstacles").at(0), (json{{"type", "sphere"}, {"center", {0.55, -0.29, 0.86}}, {"radius", 0.10}}));
   Problem again;
   again.arm = setting.arm;
   again.collision = setting.collision;
+  again.obstacles = setting.obstacles;
   EXPECT_EQ(api::serialize_plan(*parsed, again), body);
 }
 

@@ -207,6 +207,48 @@ TEST_F(Cli, PlansAFile) {
   EXPECT_TRUE(status == "optimal" || status == "acceptable") << status;
 }
 
+// armplan plot: the direct and MPC plans of the seed (an MPC response as the service sends it, with
+// its request_id) drawn into a folder; what is drawn is tested in tests/plot.
+TEST_F(Cli, PlotWritesTheFiguresOfResponses) {
+  const Outcome direct = run("plan " + quote(example("seed-direct.json").string()));
+  ASSERT_EQ(direct.exit_code, 0) << direct.err;
+  write_text(file("direct.json"), direct.out);
+  json mpc = expect_plan(run("plan " + quote(example("seed-mpc.json").string())));
+  mpc["request_id"] = "from-the-service";
+  write_text(file("mpc.json"), mpc.dump());
+  const Outcome r = run("plot -o " + quote(file("figures").string()) + " " + quote(file("direct.json").string()) + " " +
+                        quote(file("mpc.json").string()));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  for (const char* name : {"path.svg", "distance.svg", "joints.svg", "velocities.svg", "clearance.svg", "mpc_steps.svg"}) {
+    const fs::path svg = file("figures") / name;
+    EXPECT_NE(r.out.find(svg.string()), std::string::npos) << name << " not listed: " << r.out;
+    const std::string text = read_text(svg);
+    EXPECT_EQ(text.rfind("<?xml", 0), 0U) << name;
+    EXPECT_NE(text.find("data-plan=\"mpc (mpc)\""), std::string::npos) << name << ": labels are the files' names and methods";
+  }
+}
+
+TEST_F(Cli, PlotRefusesWhatIsNotAPlanResponse) {
+  const json request = seed("direct");
+  const fs::path not_a_response = request_file("request.json", request);  // a request is not a response
+  json e = expect_failure(run("plot -o " + quote(file("f").string()) + " " + quote(not_a_response.string())), 2, "invalid_request");
+  EXPECT_NE(e.value("message", "").find("is not a plan response"), std::string::npos) << e.dump();
+  write_text(file("text.json"), "not json");
+  expect_failure(run("plot -o " + quote(file("f").string()) + " " + quote(file("text.json").string())), 2, "invalid_json");
+  expect_failure(run("plot " + quote(not_a_response.string())), 2, "invalid_request");  // no -o
+  // Plans of arms with different joint counts do not share joint panels.
+  const Outcome seed_plan = run("plan " + quote(example("seed-direct.json").string()));
+  write_text(file("seed.json"), seed_plan.out);
+  const Outcome panda = run("plan " + quote(example("panda-direct.json").string()));
+  ASSERT_EQ(panda.exit_code, 0) << panda.err;
+  write_text(file("panda.json"), panda.out);
+  e = expect_failure(run("plot -o " + quote(file("f").string()) + " " + quote(file("seed.json").string()) + " " +
+                         quote(file("panda.json").string())),
+                     2, "invalid_request");
+  EXPECT_EQ(e.at("details").value("rule", ""), "same arm");
+}
+
 TEST_F(Cli, ReadsStdin) {
   const fs::path request = example("seed-direct.json");
   const json from_file = expect_plan(run("plan " + quote(request.string())));

@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <string_view>
 
 #include "armplan/api/error.hpp"
 #include "armplan/solver/planner.hpp"
@@ -19,11 +20,15 @@ nlohmann::json serialize_plan(const PlanResult& result, const Problem& problem);
 struct PlannedSetting {
   Arm arm;                       // name = the body's arm.preset
   CollisionSettings collision;   // substeps: the number used (PlanResult::substeps), 0 when not continuous
+  std::vector<Obstacle> obstacles;  // the request's, as planned with
 };
 
 // The inverse of serialize_plan, for clients and tests: fills what the 200 body carries (not message,
 // violation or failed_step), and `setting` when given. Refuses any other shape.
 Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSetting* setting = nullptr);
+// The same from the body's text, as a file or the service holds it: a service body's request_id and
+// timing.queue_ms are accepted (and dropped). Text that is not JSON is invalid_json.
+Expected<PlanResult> parse_plan_response_text(std::string_view text, PlannedSetting* setting = nullptr);
 
 // The error code of a status; nullopt for the statuses that are plans.
 std::optional<ErrorCode> error_code_for(PlanStatus status);
