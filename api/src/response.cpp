@@ -328,6 +328,17 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSett
     }
     if (!self_at.is_null()) r.min_self_clearance_at = read_self_clearance_location(self_at, r.steps);
     const Arm arm = read_resolved_arm(body);
+    if (r.min_self_clearance_at) {
+      const int spheres = static_cast<int>(arm.collision_spheres.size());
+      const SelfClearanceLocation& where = *r.min_self_clearance_at;
+      for (const auto& [member, index] : {std::pair<const char*, int>{"sphere_a", where.sphere_a}, {"sphere_b", where.sphere_b}}) {
+        if (index >= spheres) {
+          fail(std::string("/min_self_clearance_at/") + member, "maximum",
+               "names collision sphere " + std::to_string(index) + " of an arm with " + std::to_string(spheres));
+        }
+      }
+      if (where.sphere_a == where.sphere_b) fail("/min_self_clearance_at/sphere_b", "pair", "must differ from sphere_a");
+    }
     if (arm.joint_count() != static_cast<int>(n)) {
       fail("/arm/chain", "chain", "has " + std::to_string(arm.joint_count()) + " joints, the trajectory " + std::to_string(n));
     }

@@ -156,7 +156,8 @@ double lever_weighted_sum(const Arm& arm, const CollisionBody& body, Rate&& rate
 }
 
 // How far the body's centre can move while the joints move linearly by dq (any dq, within the
-// limits or not).
+// limits or not, for a revolute arm; a prismatic joint's lever counts its farthest extension within
+// its limits, so with prismatic joints the joints must stay within them).
 double body_travel_bound(const Arm& arm, const CollisionBody& body, const JointVector& dq, int from_transform = 0) {
   return lever_weighted_sum(arm, body, [&](int joint) { return std::abs(dq[joint]); }, from_transform);
 }
@@ -261,20 +262,37 @@ double body_turn_rate_bound(const Arm& arm, const CollisionBody& body) { return 
 
 namespace {
 
+// Sum of rate(joint) over the prismatic joints among the transforms from `from_transform` to the
+// body's frame: the Coriolis part of the body's acceleration (collision.hpp, second order).
+template <typename Rate>
+double prismatic_rate_from(const Arm& arm, const CollisionBody& body, int from_transform, Rate&& rate) {
+  double sum = 0.0;
+  for (int i = from_transform; i < body.frame; ++i) {
+    const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(i)];
+    if (t.kind == ElementaryTransform::Kind::translation && t.joint >= 0) sum += rate(t.joint);
+  }
+  return sum;
+}
+
+}  // namespace
+
+namespace {
+
 // A body's speed and turn-rate bounds, which depend on the arm only: computed once per body where
 // many obstacles or spacings are tried.
 struct BodyBounds {
-  double speed, turn_rate;
+  double speed, turn_rate, prismatic_speed;
 };
 
 BodyBounds bounds_of(const Arm& arm, const CollisionBody& body) {
-  return {body_speed_bound(arm, body), body_turn_rate_bound(arm, body)};
+  return {body_speed_bound(arm, body), body_turn_rate_bound(arm, body),
+          prismatic_rate_from(arm, body, 0, [&](int joint) { return max_speed(arm, joint); })};
 }
 
 // K of the second-order bound (collision.hpp), or infinity where the first-order bound must do.
 double curvature_bound(const BodyBounds& b, const CollisionBody& body, const Obstacle& obstacle, double tau_s) {
   const double v = b.speed;
-  const double acceleration = b.turn_rate * v;
+  const double acceleration = b.turn_rate * (v + b.prismatic_speed);
   if (obstacle.kind == Obstacle::Kind::plane) return acceleration;
   const double nearest = (obstacle.kind == Obstacle::Kind::sphere ? obstacle.radius_m : 0.0) + body.radius_m - v * tau_s / 2.0;
   if (!(nearest > 0.0)) return std::numeric_limits<double>::infinity();
@@ -314,7 +332,8 @@ double first_sample_with(const BodyBounds& b, const CollisionBody& body, const O
 // Self pairs. In a's frame, a is a still sphere obstacle and b a body moved by the transforms
 // between them only: its speed and turn rate count those joints alone, and the bounds above apply.
 BodyBounds relative_bounds(const Arm& arm, const CollisionBody& a, const CollisionBody& b) {
-  return {self_pair_speed_bound(arm, a, b), turn_rate_from(arm, b, a.frame)};
+  return {self_pair_speed_bound(arm, a, b), turn_rate_from(arm, b, a.frame),
+          prismatic_rate_from(arm, b, a.frame, [&](int joint) { return max_speed(arm, joint); })};
 }
 
 Obstacle as_obstacle(const CollisionBody& a) {
@@ -413,24 +432,29 @@ struct SpherePairs {
     const size_t a = static_cast<size_t>(pairs[pair].a), b = static_cast<size_t>(pairs[pair].b);
     return (positions[a] - positions[b]).norm() - bodies[a].radius_m - bodies[b].radius_m;
   }
+  // turn: the rotations' |dq| between the two frames, times (travel + the prismatic joints' |dq|
+  // there) over travel, so that turn * travel is collision.hpp's acceleration bound w (v + p).
   void travels(const JointVector& dq, std::vector<double>& out, std::vector<double>& turn) const {
     out.resize(count());
     turn.resize(count());
+    const auto rate = [&](int joint) { return std::abs(dq[joint]); };
     for (size_t p = 0; p < pairs.size(); ++p) {
       const CollisionBody& a = bodies[static_cast<size_t>(pairs[p].a)];
       const CollisionBody& b = bodies[static_cast<size_t>(pairs[p].b)];
       out[p] = body_travel_bound(problem.arm, b, dq, a.frame);
-      turn[p] = 0.0;
+      double turning = 0.0;
       for (int i = a.frame; i < b.frame; ++i) {
         const ElementaryTransform& t = problem.arm.chain.transforms[static_cast<size_t>(i)];
-        if (t.kind == ElementaryTransform::Kind::rotation && t.joint >= 0) turn[p] += std::abs(dq[t.joint]);
+        if (t.kind == ElementaryTransform::Kind::rotation && t.joint >= 0) turning += rate(t.joint);
       }
+      const double sliding = prismatic_rate_from(problem.arm, b, a.frame, rate);
+      turn[p] = out[p] > 0.0 ? turning * (out[p] + sliding) / out[p] : 0.0;
     }
   }
-  // In a's frame b's centre moves at most travel and turns at most turn per step, so the distance
-  // between the centres, D >= D_min > 0 over the interval, has |D''| <= turn travel + travel^2 / D_min
-  // (the curvature bound of collision.hpp's second-order padding) and lies above the chord less
-  // K length^2 / 8.
+  // In a's frame b's centre moves at most travel per step and accelerates at most turn * travel, so
+  // the distance between the centres, D >= D_min > 0 over the interval, has
+  // |D''| <= turn travel + travel^2 / D_min (the curvature bound of collision.hpp's second-order
+  // padding) and lies above the chord less K length^2 / 8.
   double lower_bound(size_t pair, double d_lo, double d_hi, double length, double travel, double turn) const {
     const double first_order = 0.5 * (d_lo + d_hi - travel * length);
     const double radii = bodies[static_cast<size_t>(pairs[pair].a)].radius_m + bodies[static_cast<size_t>(pairs[pair].b)].radius_m;

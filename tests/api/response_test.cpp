@@ -208,6 +208,11 @@ TEST(Response, SaysWhereTheArmComesClosestToItself) {
   json broken = body;
   broken["min_self_clearance_at"] = nullptr;
   EXPECT_EQ(parse_plan_response(broken).error().field, "/min_self_clearance_at");
+  broken = body;
+  broken["min_self_clearance_at"]["sphere_b"] = 14;  // the PUMA's spheres are 0..13
+  EXPECT_EQ(parse_plan_response(broken).error().field, "/min_self_clearance_at/sphere_b");
+  broken["min_self_clearance_at"]["sphere_b"] = 0;  // sphere_a
+  EXPECT_EQ(parse_plan_response(broken).error().field, "/min_self_clearance_at/sphere_b");
 }
 
 TEST(Response, EchoesTheResolvedArmAndCollisionSetting) {

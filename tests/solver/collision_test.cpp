@@ -411,6 +411,75 @@ TEST(Padding, SamplesThatKeepItKeepTheMotionClear) {
   EXPECT_GT(checked, 1000);
 }
 
+// A telescope on a turntable: the prismatic joint's axis turns while it slides, and the Coriolis
+// term (2 w u) is part of the end effector's acceleration. The motion q = (0.2 t, 0.25 - 0.5 t)
+// over dt = 0.5 s lifts the tip off the x axis by 6.25 mm mid-step and back; a plane that both
+// samples keep at their padding must still hold there, so the padding must cover that dip.
+TEST(Padding, CoversTheCoriolisTermOfPrismaticJoints) {
+  Arm arm;
+  arm.name = "custom";
+  ElementaryTransform turn, slide;
+  turn.kind = ElementaryTransform::Kind::rotation, turn.axis = Axis::z, turn.joint = 0;
+  slide.kind = ElementaryTransform::Kind::translation, slide.axis = Axis::x, slide.joint = 1;
+  arm.chain.transforms = {turn, slide};
+  arm.chain.joint_count = 2;
+  arm.joint_min_rad = {-3.0, 0.0}, arm.joint_max_rad = {3.0, 0.5};
+  arm.velocity_min_rad_s = {-0.2, -0.5}, arm.velocity_max_rad_s = {0.2, 0.5};
+  ASSERT_EQ(validate_arm(arm), "");
+  Obstacle plane;
+  plane.kind = Obstacle::Kind::plane;
+  plane.normal = -Eigen::Vector3d::UnitY();
+  const CollisionBody tip = collision_bodies(arm, CollisionModel::end_effector).front();
+  double dip = 0.0;
+  for (int i = 0; i <= 1000; ++i) {
+    const double t = 0.5 * i / 1000.0;
+    dip = std::max(dip, (0.25 - 0.5 * t) * std::sin(0.2 * t));
+  }
+  EXPECT_GT(dip, 6e-3);
+  EXPECT_GE(sample_padding(arm, tip, plane, 0.5), dip);
+}
+
+// The padding's promise on random motions of the catalogue's prismatic arm (a lift and a telescope
+// between revolute joints) at its velocity limits, as for the PUMA above.
+TEST(Padding, SamplesThatKeepItKeepPrismaticMotionsClear) {
+  std::mt19937_64 rng(19);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Arm arm = testing::prismatic_arm();
+  const std::vector<CollisionBody> bodies = collision_bodies(arm, CollisionModel::arm);
+  ChainPoses poses;
+  int checked = 0;
+  for (int trial = 0; trial < 4000; ++trial) {
+    const JointVector q0 = random_q(arm, rng);
+    JointVector velocity(arm.joint_count());
+    for (int j = 0; j < velocity.size(); ++j)
+      velocity[j] = (rng() % 2 ? arm.velocity_max_rad_s : arm.velocity_min_rad_s)[static_cast<size_t>(j)];
+    const CollisionBody& body = bodies[static_cast<size_t>(rng() % bodies.size())];
+    Obstacle o = obstacle_kinds()[static_cast<size_t>(rng() % 3)];
+    walk_chain_poses(arm.chain, q0, poses);
+    o.center_m = point_position(poses, body.frame, body.center_m) + 0.3 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const int substeps = 1 + static_cast<int>(rng() % 6);
+    const double dt = 0.5, tau = dt / substeps, margin = 1e-6;
+    const auto clearance_at = [&](double t) {
+      const JointVector q = q0 + t * velocity;
+      // Within the limits only (the prismatic levers count their farthest extension there).
+      for (int j = 0; j < q.size(); ++j)
+        if (q[j] < arm.joint_min_rad[static_cast<size_t>(j)] || q[j] > arm.joint_max_rad[static_cast<size_t>(j)]) return double{NAN};
+      walk_chain_poses(arm.chain, q, poses);
+      return signed_distance(o, point_position(poses, body.frame, body.center_m)) - body.radius_m;
+    };
+    if (std::isnan(clearance_at(dt))) continue;
+    const double d0 = clearance_at(0.0);
+    if (d0 < 0.0) continue;
+    bool samples_hold = clearance_at(tau) >= first_sample_clearance(arm, body, o, tau, margin, d0);
+    for (int j = 2; j <= substeps && samples_hold; ++j)
+      samples_hold = clearance_at(j * tau) >= margin + sample_padding(arm, body, o, tau);
+    if (!samples_hold) continue;
+    ++checked;
+    for (int i = 0; i <= 2000; ++i) ASSERT_GE(clearance_at(dt * i / 2000.0), margin - 1e-12) << "trial " << trial;
+  }
+  EXPECT_GT(checked, 150);
+}
+
 // The reported clearance of a motion skips pairs and steps that cannot hold its minimum: tried on
 // random motions (large joint changes, beyond any velocity limit, and small ones) among many
 // obstacles of every kind, against an independent dense sampling.

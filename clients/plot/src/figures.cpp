@@ -36,7 +36,8 @@ struct Range {
   Range padded(double fraction = 0.05) const {
     if (!(lo <= hi)) return {0.0, 1.0};
     const double span = hi - lo;
-    const double pad = span > 0.0 ? fraction * span : std::max(0.5, 0.1 * std::abs(lo));
+    // A span of a few ulps (a constant series, rounded) is widened like a constant one.
+    const double pad = span > 1e-9 * std::max(1.0, std::abs(lo)) ? fraction * span : std::max(0.5, 0.1 * std::abs(lo));
     return {lo - pad, hi + pad};
   }
 };
@@ -68,7 +69,14 @@ std::vector<double> ticks(const Range& r, int count) {
       break;
     }
   std::vector<double> out;
-  for (double t = std::ceil(r.lo / step) * step; t <= r.hi + 1e-9 * step; t += step) out.push_back(std::abs(t) < 1e-12 * step ? 0.0 : t);
+  if (!(step > 0.0) || !std::isfinite(step)) return out;
+  const double first = std::ceil(r.lo / step);
+  // Indexed, and at most a few dozen: a step below the values' resolution cannot loop forever.
+  for (int i = 0; i < 50; ++i) {
+    const double t = (first + i) * step;
+    if (t > r.hi + 1e-9 * step) break;
+    out.push_back(std::abs(t) < 1e-12 * step ? 0.0 : t);
+  }
   return out;
 }
 
@@ -100,19 +108,21 @@ void begin_panel(Svg& svg, const Panel& p, const std::string& name, const std::s
   svg.text(p.left - 46, p.top + p.height / 2, y_label, kFontPx, "middle", -90.0);
 }
 
-void legend(Svg& svg, const Panel& p, const std::vector<PlottedPlan>& plans, const std::vector<std::string>& extra = {}) {
+void legend(Svg& svg, const Panel& p, const std::vector<PlottedPlan>& plans, const std::vector<size_t>& shown,
+            const std::vector<std::string>& extra = {}) {
   // Sized to its longest line (about 0.55 em a character), in the panel's top right corner, on white.
   size_t longest = 0;
-  for (const PlottedPlan& plan : plans) longest = std::max(longest, plan.label.size() + 5);
+  for (const size_t i : shown) longest = std::max(longest, plans[i].label.size() + 5);
   for (const std::string& e : extra) longest = std::max(longest, e.size());
   const double width = 12.0 + 0.55 * kFontPx * static_cast<double>(longest);
   const double left = p.left + p.width - width - 6.0;
-  const double height = 16.0 * static_cast<double>(plans.size() + extra.size()) + 6.0;
+  const double height = 16.0 * static_cast<double>(shown.size() + extra.size()) + 6.0;
   svg.rect(left - 4, p.top + 4, width + 6, height, "fill:#ffffff;fill-opacity:0.85;stroke:#bdbdbd;stroke-width:0.5");
   double y = p.top + 18;
-  for (size_t i = 0; i < plans.size(); ++i, y += 16) {
+  for (const size_t i : shown) {
     svg.line(left, y - 4, left + 22, y - 4, "stroke:" + colour(i) + ";stroke-width:2.5");
     svg.text(left + 28, y, plans[i].label, kFontPx);
+    y += 16;
   }
   for (const std::string& e : extra) {
     svg.text(left, y, e, kFontPx);
@@ -332,12 +342,17 @@ void time_panel(Svg& svg, const Panel& frame_panel, const std::string& name, con
     const Eigen::Vector2d a = p.px(p.x.lo, l), b = p.px(p.x.hi, l);
     svg.line(a.x(), a.y(), b.x(), b.y(), "stroke:#424242;stroke-width:1.2;stroke-dasharray:6,4", {{"class", "limit"}, {"data-value", exact(l)}});
   }
+  // Colours follow the plans' order in every figure; a plan without points here (a direct plan in the
+  // MPC figure) is left out, of the legend too.
+  std::vector<size_t> shown;
   for (size_t i = 0; i < per_plan.size(); ++i) {
+    if (per_plan[i].points.empty()) continue;
+    shown.push_back(i);
     std::vector<Eigen::Vector2d> px;
     for (const Eigen::Vector2d& d : per_plan[i].points) px.push_back(p.px(d.x(), d.y()));
     svg.polyline(px, "stroke:" + colour(i) + ";stroke-width:2", series(kind, plans[i].label, name));
   }
-  if (with_legend) legend(svg, p, plans, limits.empty() ? std::vector<std::string>{} : std::vector<std::string>{limit_label});
+  if (with_legend) legend(svg, p, plans, shown, limits.empty() ? std::vector<std::string>{} : std::vector<std::string>{limit_label});
   svg.end_group();
 }
 
@@ -355,7 +370,11 @@ Figure distance_figure(const std::vector<PlottedPlan>& plans) {
 }
 
 // One panel per joint: its angle (or velocity) in every plan, with its limits.
-Figure joint_figure(const std::vector<PlottedPlan>& plans, bool velocities) {
+Figure joint_figure(const std::vector<PlottedPlan>& all, bool velocities) {
+  // Plans of arms with another joint count than the first plan's have no place in its panels.
+  std::vector<PlottedPlan> plans;
+  for (const PlottedPlan& p : all)
+    if (p.setting.arm.joint_count() == all.front().setting.arm.joint_count()) plans.push_back(p);
   const Arm& arm = plans.front().setting.arm;
   const int n = arm.joint_count();
   constexpr double kRow = 150.0;
@@ -451,14 +470,13 @@ std::optional<Figure> clearance_figure(const std::vector<PlottedPlan>& plans) {
   return Figure{"clearance.svg", svg.str()};
 }
 
-std::optional<Figure> mpc_figure(const std::vector<PlottedPlan>& plans) {
-  std::vector<PlottedPlan> mpc;
-  for (const PlottedPlan& p : plans)
-    if (p.result.method == Method::mpc) mpc.push_back(p);
-  if (mpc.empty()) return std::nullopt;
+std::optional<Figure> mpc_figure(const std::vector<PlottedPlan>& mpc) {
+  if (std::none_of(mpc.begin(), mpc.end(), [](const PlottedPlan& p) { return p.result.method == Method::mpc; })) return std::nullopt;
+  // Direct plans get no series (and no legend line), so that every plan keeps its colour.
   std::vector<Series> ms(mpc.size()), iterations(mpc.size());
   for (size_t i = 0; i < mpc.size(); ++i) {
     const PlanResult& r = mpc[i].result;
+    if (r.method != Method::mpc) continue;
     for (size_t k = 0; k < r.step_solve_ms.size(); ++k) ms[i].points.emplace_back(time_of(r, static_cast<int>(k)), r.step_solve_ms[k]);
     for (size_t k = 0; k < r.step_iterations.size(); ++k)
       iterations[i].points.emplace_back(time_of(r, static_cast<int>(k)), static_cast<double>(r.step_iterations[k]));

@@ -10,7 +10,9 @@
 //   a and b, d(t) >= max(d_a - v_b (t - t_a), d_b - v_b (t_b - t)) >= (d_a + d_b - v_b tau) / 2:
 //   samples with d >= m + v_b tau / 2 give d(t) >= m.
 // - Second order: with constant joint velocities the centre accelerates at most
-//   A_b = w_b v_b (w_b: the sum of the joint speeds that turn it, body_turn_rate_bound), and outside
+//   A_b = w_b (v_b + p_b) (w_b: the sum of the joint speeds that turn it, body_turn_rate_bound; p_b:
+//   the sum of the speeds of the prismatic joints that move it, whose axes turn with the rotations
+//   before them, the Coriolis term: 0 for a revolute arm), and outside
 //   a convex obstacle the distance's Hessian is at most 1/D, D the centre's distance (spheres: from
 //   the centre; boxes: from the box; planes: 0). The first-order bound keeps the centre at
 //   D >= r_o + r_b - v_b tau / 2 between samples that keep d >= 0, so d'' <= K = A_b + v_b^2 / that.

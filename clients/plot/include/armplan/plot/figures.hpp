@@ -37,7 +37,7 @@ struct Figure {
 inline constexpr int kClearanceSamplesPerStep = 8;
 
 // Precondition: every plan has steps + 1 joints and end-effector points and the same joint count
-// as its arm. The MPC figure is made only when a plan is MPC; the clearance figure only when a plan
+// as its arm; the joint figures show the plans whose arms have the first plan's joint count. The MPC figure is made only when a plan is MPC; the clearance figure only when a plan
 // has obstacles or self-collision pairs.
 std::vector<Figure> plan_figures(const std::vector<PlottedPlan>& plans);
 
