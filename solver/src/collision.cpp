@@ -406,8 +406,9 @@ struct ObstaclePairs {
     const size_t body = pair / problem.obstacles.size();
     return signed_distance(problem.obstacles[pair % problem.obstacles.size()], positions[body]) - bodies[body].radius_m;
   }
-  void travels(const JointVector& dq, std::vector<double>& out, std::vector<double>& /*turn*/) const {
+  void travels(const JointVector& dq, std::vector<double>& out, std::vector<double>& turn) const {
     out.resize(count());
+    turn.assign(count(), 0.0);  // unused by the first-order bound, but indexed alike
     for (size_t body = 0; body < bodies.size(); ++body) {
       const double t = body_travel_bound(problem.arm, bodies[body], dq);
       for (size_t o = 0; o < problem.obstacles.size(); ++o) out[body * problem.obstacles.size() + o] = t;
