@@ -6,8 +6,9 @@ info:
   description: |
     `POST /v1/plan`: a problem (arm, start, target, obstacles) and the method's settings in, a
     joint-velocity plan out. Units are SI and radians throughout. Around it, `GET /v1/presets` (the arm
-    presets), `GET /openapi.yaml` (this document, as compiled into the server), and the operational
-    endpoints `GET /healthz`, `GET /readyz` and `GET /metrics`. The `armplan` command-line program
+    presets), `GET /openapi.yaml` (this document, as compiled into the server), the browser viewer
+    (`GET /` and its files under `/viewer/`), and the operational endpoints `GET /healthz`,
+    `GET /readyz` and `GET /metrics`. The `armplan` command-line program
     prints the same plan (`Plan`) and error (`ErrorBody`) bodies, without the service's `request_id`
     and `timing.queue_ms`.
 
@@ -266,6 +267,75 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/PresetList'
+        default:
+          $ref: '#/components/responses/Error'
+  /:
+    get:
+      operationId: viewer
+      summary: The browser viewer, a page to edit a request, plan it and watch the plan in 3D.
+      description: |
+        Compiled into the server with its files (`/viewer/...`); it fetches nothing from elsewhere and
+        uses only `GET /v1/presets`, `POST /v1/plan` and its own files. Open the server's address in a
+        browser with WebGL.
+      responses:
+        '200':
+          description: The page (HTML).
+          content:
+            text/html:
+              schema:
+                type: string
+        default:
+          $ref: '#/components/responses/Error'
+  /viewer/{file}:
+    get:
+      operationId: viewerFile
+      summary: A file of the browser viewer (its script, its style, the list of example requests).
+      parameters:
+        - name: file
+          in: path
+          required: true
+          schema:
+            type: string
+            enum: [viewer.js, viewer.css, examples.json]
+      responses:
+        '200':
+          description: The file. `examples.json` is the array of the example requests' names (strings).
+          content:
+            text/javascript:
+              schema:
+                type: string
+            text/css:
+              schema:
+                type: string
+            application/json:
+              schema:
+                type: array
+                items:
+                  type: string
+        '404':
+          $ref: '#/components/responses/NotFound'
+        default:
+          $ref: '#/components/responses/Error'
+  /viewer/examples/{name}.json:
+    get:
+      operationId: viewerExample
+      summary: One of the example requests the viewer offers (the repository's examples/ folder).
+      parameters:
+        - name: name
+          in: path
+          required: true
+          description: A name from `GET /viewer/examples.json`.
+          schema:
+            type: string
+      responses:
+        '200':
+          description: The example, a request for `POST /v1/plan`.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PlanRequest'
+        '404':
+          $ref: '#/components/responses/NotFound'
         default:
           $ref: '#/components/responses/Error'
   /openapi.yaml:

@@ -22,15 +22,17 @@ FROM debian:12 AS build
 # The build packages of scripts/setup (tests and benchmarks are not built in the image, so neither
 # GoogleTest nor Google Benchmark is needed; git and curl are not used by the build). liblapack-dev
 # and libblas-dev: Debian's ipopt.pc links -llapack -lblas, whose .so links coinor-libipopt-dev does
-# not bring (docker/check-steps found that on a plain bookworm root).
+# not bring (docker/check-steps found that on a plain bookworm root). nodejs and npm: the viewer's
+# npm packages (three.js, esbuild; server/web/package-lock.json), bundled into armplan-server.
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      build-essential cmake pkg-config \
+      build-essential cmake pkg-config nodejs npm \
       coinor-libipopt-dev liblapack-dev libblas-dev liburdfdom-dev libtinyxml-dev \
       libeigen3-dev nlohmann-json3-dev libspdlog-dev libcpp-httplib-dev libtcmalloc-minimal4 \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
+RUN npm ci --prefix server/web --no-audit --no-fund --loglevel=error
 # Parallel compile jobs; empty means every core of the builder (docker/check-steps passes 1).
 ARG JOBS=
 # The project's install rules (component "runtime") lay out bin/armplan-server, bin/armplan-worker,

@@ -7,6 +7,7 @@
 #include "armplan/api/service_bodies.hpp"
 #include "armplan/server/log.hpp"
 #include "http_connection.hpp"
+#include "web_assets.hpp"
 
 #include <httplib.h>
 #include <spdlog/spdlog.h>
@@ -70,9 +71,12 @@ bool is_json_content_type(const std::string& value) {
   return media == "application/json";
 }
 
+// The route a path belongs to, as /metrics labels it: every viewer file is one route, so that
+// the labels stay few whatever paths clients ask for.
 const char* route_of(const std::string& path) {
-  for (const char* known : {"/v1/plan", "/v1/presets", "/openapi.yaml", "/healthz", "/readyz", "/metrics"})
+  for (const char* known : {"/v1/plan", "/v1/presets", "/openapi.yaml", "/healthz", "/readyz", "/metrics", "/"})
     if (path == known) return known;
+  if (path.rfind("/viewer/", 0) == 0) return "/viewer/";
   return "other";
 }
 
@@ -334,6 +338,23 @@ void PlanServer::install_routes() {
     res.set_content(embedded_openapi_yaml(), "application/yaml");
   });
   s.Get("/healthz", [](const httplib::Request&, httplib::Response& res) { send_json(res, 200, api::health_text()); });
+  // The browser viewer: the page at / and its files under /viewer/, all compiled in.
+  auto serve_viewer_file = [](const httplib::Request& req, httplib::Response& res) {
+    const WebAsset* asset = find_web_asset(req.path);
+    if (!asset) {
+      send_error(res, api::ErrorCode::not_found, "no such viewer file: " + req.path, {});
+      return;
+    }
+    res.status = 200;
+    res.set_content(asset->body.data(), asset->body.size(), std::string(asset->content_type).c_str());
+    // Revalidated on every load, so that a page never outlives the server it was built with.
+    res.set_header("Cache-Control", "no-cache");
+    res.set_header("X-Content-Type-Options", "nosniff");
+    res.set_header("Content-Security-Policy",
+                   "default-src 'self'; img-src 'self' data: blob:; style-src 'self' 'unsafe-inline'; frame-ancestors 'none'");
+  };
+  s.Get("/", serve_viewer_file);
+  s.Get("/viewer/.*", serve_viewer_file);
   s.Get("/readyz", [this](const httplib::Request&, httplib::Response& res) {
     const int alive = pool_->alive();
     const bool ready = !draining_.load() && alive > 0;

@@ -67,10 +67,22 @@ def note(what):
 
 
 # ------------------------------------------------------------------ the document's view of a response
+def path_template(doc, path):
+    """The key of openapi.yaml's `paths` that a request path falls under (templates match one
+    segment's text each, as OpenAPI's path templating says), or None."""
+    if path in doc["paths"]:
+        return path
+    for template in doc["paths"]:
+        parts = re.split(r"(\{[^}]+\})", template)
+        if len(parts) > 1 and re.fullmatch("".join("[^/]+" if p.startswith("{") else re.escape(p) for p in parts), path):
+            return template
+    return None
+
+
 def documented(doc, path, method, status):
     """(key, Response Object) that openapi.yaml gives for this answer, or (None, None)."""
     responses = doc["components"]["responses"]
-    item = doc["paths"].get(path)
+    item = doc["paths"].get(path_template(doc, path))
     if item is None:
         return "NotFound", deref(doc, responses["NotFound"])
     op = item.get(method.lower())
@@ -95,7 +107,7 @@ def conforms(doc, what, path, method, r, status=None, code=None, field=None):
     key, resp = documented(doc, path, method, r.status)
     if not check(resp is not None, f"{what}: HTTP {r.status} is documented for {method} {path}"):
         return None
-    COVERED.add((path, method.lower(), key))
+    COVERED.add((path_template(doc, path) or path, method.lower(), key))
     media, params = media_of(r.header("Content-Type"))
     content = resp.get("content", {})
     match = None
@@ -314,6 +326,31 @@ def gauge(server, name):
 
 
 # ------------------------------------------------------------------ the checks
+def check_viewer(doc, source, server):
+    """The browser viewer's page and files are served as documented (tests/web drives the page)."""
+    r = request(server.port, "GET", "/")
+    page = conforms(doc, "GET /", "/", "GET", r, status=200)
+    check(isinstance(page, str) and "/viewer/viewer.js" in page, "GET / is the page that loads /viewer/viewer.js")
+    check("default-src 'self'" in (r.header("Content-Security-Policy") or ""), "the page may load nothing from elsewhere (CSP)")
+    enum = doc["paths"]["/viewer/{file}"]["get"]["parameters"][0]["schema"]["enum"]
+    for name in enum:
+        conforms(doc, f"GET /viewer/{name}", f"/viewer/{name}", "GET", request(server.port, "GET", f"/viewer/{name}"), status=200)
+    names = conforms(doc, "GET /viewer/examples.json", "/viewer/examples.json", "GET",
+                     request(server.port, "GET", "/viewer/examples.json"), status=200)
+    on_disk = sorted(f[:-5] for f in os.listdir(os.path.join(source, "examples")) if f.endswith(".json"))
+    check(names == on_disk, f"the viewer offers the repository's examples: {names} vs {on_disk}")
+    for name in names or []:
+        body = conforms(doc, f"GET /viewer/examples/{name}.json", f"/viewer/examples/{name}.json", "GET",
+                        request(server.port, "GET", f"/viewer/examples/{name}.json"), status=200)
+        with open(os.path.join(source, "examples", f"{name}.json")) as f:
+            check(body == json.load(f), f"/viewer/examples/{name}.json is examples/{name}.json")
+    conforms(doc, "GET /viewer/nothing.js", "/viewer/nothing.js", "GET", request(server.port, "GET", "/viewer/nothing.js"),
+             status=404, code="not_found")
+    conforms(doc, "GET /viewer/examples/nothing.json", "/viewer/examples/nothing.json", "GET",
+             request(server.port, "GET", "/viewer/examples/nothing.json"), status=404, code="not_found")
+    conforms(doc, "POST /", "/", "POST", request(server.port, "POST", "/", b"{}"), status=405, code="method_not_allowed")
+
+
 def check_static(doc, source, server):
     r = request(server.port, "GET", "/openapi.yaml")
     conforms(doc, "GET /openapi.yaml", "/openapi.yaml", "GET", r, status=200)
@@ -381,7 +418,7 @@ def check_refusals(doc, source, server):
     conforms(doc, "application/json with a charset parameter", "/v1/plan", "POST", r, status=400,
              code="invalid_request")
     # 404 and 405 (no request id).
-    for method, path in [("GET", "/v2/plan"), ("POST", "/nope"), ("GET", "/"), ("DELETE", "/v1/plans")]:
+    for method, path in [("GET", "/v2/plan"), ("POST", "/nope"), ("GET", "/index.html"), ("DELETE", "/v1/plans")]:
         r = request(server.port, method, path)
         body = conforms(doc, f"404 {method} {path}", path, method, r, status=404, code="not_found")
         check(body is not None and "request_id" not in body and r.header("X-Request-Id") is None,
@@ -738,7 +775,8 @@ def main():
         presets = check_static(doc, source, server)
         get_metrics(doc, server, "GET /metrics (fresh)")
         note(f"- static endpoints ({time.monotonic() - t0:.1f} s)")
-        for name, fn in [("refusals", lambda: check_refusals(doc, source, server)),
+        for name, fn in [("viewer", lambda: check_viewer(doc, source, server)),
+                         ("refusals", lambda: check_refusals(doc, source, server)),
                          ("HTTP layer", lambda: check_http_layer(doc, source, server)),
                          ("plans and solver errors", lambda: check_plans(doc, source, server, presets)),
                          ("queue timeout and overload", lambda: check_queue_and_overload(doc, source, server)),

@@ -29,7 +29,7 @@ except ImportError as e:  # pragma: no cover
     print(f"SKIP: {e} (apt-get install python3-yaml python3-jsonschema)")
     sys.exit(77)
 from harness import ServerProcess, SANITIZED, SLOWDOWN
-from http_contract_test import documented, media_of
+from http_contract_test import documented, media_of, path_template
 
 FAILURES = []
 
@@ -108,7 +108,7 @@ def main():
     check(len(cases) >= 8, f"README has the curl examples ({len(cases)})")
 
     ops = {(m.upper(), p) for p, item in doc["paths"].items() for m in item}
-    shown = {method_and_path(c) for _, _, c in cases}
+    shown = {(m, path_template(doc, p) or p) for m, p in (method_and_path(c) for _, _, c in cases)}
     check(ops <= shown, f"the examples cover every operation of openapi.yaml; missing {sorted(ops - shown)}")
 
     # The README's plans set no time limit: under the sanitizers the default must allow the slow solves.

@@ -93,7 +93,9 @@ checks.ok(build.instructions.some((i) => i.keyword === "COPY" && i.args[0] === "
 
 // The build packages are scripts/setup's (the list a developer's machine is made with).
 const setup = readFileSync(fileAt("scripts", "setup"), "utf8");
-const setupList = (setup.match(/^packages=\(([\s\S]*?)^\)/m) || [, ""])[1].replace(/#.*$/gm, "").split(/\s+/).filter(Boolean);
+// Its list, and what it adds to it where a machine lacks a tool (`packages+=(nodejs npm)`).
+const setupList = [(setup.match(/^packages=\(([\s\S]*?)^\)/m) || [, ""])[1], ...[...setup.matchAll(/packages\+=\(([^)]*)\)/g)].map((m) => m[1])]
+  .flatMap((list) => list.replace(/#.*$/gm, "").split(/\s+/)).filter(Boolean);
 const buildPkgs = build.instructions.filter((i) => i.keyword === "RUN").flatMap((i) => aptInstalled(i.text));
 checks.ok(setupList.length > 5, `scripts/setup's package list is read (${setupList.length} packages)`);
 const notInSetup = buildPkgs.filter((p) => !setupList.includes(p));
