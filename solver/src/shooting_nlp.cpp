@@ -561,11 +561,10 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
   return true;
 }
 
-void ShootingNlp::finalize_solution(Ipopt::SolverReturn status, Ipopt::Index n, const Ipopt::Number* x,
+void ShootingNlp::finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* x,
                                     const Ipopt::Number* z_L, const Ipopt::Number* z_U, Ipopt::Index m,
                                     const Ipopt::Number*, const Ipopt::Number* lambda, Ipopt::Number,
                                     const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) {
-  solver_return_ = status;
   x_.assign(x, x + n);
   z_lower_.assign(z_L, z_L + n);
   z_upper_.assign(z_U, z_U + n);

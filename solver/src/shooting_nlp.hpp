@@ -71,7 +71,6 @@ class ShootingNlp : public Ipopt::TNLP {
   const std::vector<double>& z_lower() const { return z_lower_; }
   const std::vector<double>& z_upper() const { return z_upper_; }
   const std::vector<double>& lambda() const { return lambda_; }
-  Ipopt::SolverReturn solver_return() const { return solver_return_; }
 
   // TNLP
   bool get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& nnz_jac_g, Ipopt::Index& nnz_h_lag,
@@ -159,7 +158,6 @@ class ShootingNlp : public Ipopt::TNLP {
   bool deadline_hit_ = false;
 
   std::vector<double> x_, z_lower_, z_upper_, lambda_;
-  Ipopt::SolverReturn solver_return_ = Ipopt::INTERNAL_ERROR;
 };
 
 }  // namespace armplan::detail

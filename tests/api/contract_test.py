@@ -359,6 +359,10 @@ def main():
     planned += [(name, req) for name, req in collision_scenarios(source)]
     verifier = plan_verifier(source)
     self_checker = self_clearance_checker(source)
+    # Under CI the independent checks must run (a check that silently stops is no check).
+    if os.environ.get("CI") == "true":
+        check(verifier is not None and self_checker is not None,
+              "CI=true: shared/tools and python3-numpy are there, so the plans are checked independently")
     for name, req in planned:
         if os.environ.get("ARMPLAN_TEST_SANITIZED"):
             # The solver is ~30x slower under the sanitizers: give it the contract's largest limit.

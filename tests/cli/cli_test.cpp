@@ -24,6 +24,8 @@
 
 #include "client/scripted_server.hpp"
 
+#include "common/independent_checker.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -593,12 +595,9 @@ TEST_F(CliServer, CompareTabulatesWhatTheServiceAnswers) {
 class VerifySeed : public Cli, public ::testing::WithParamInterface<const char*> {};
 
 TEST_P(VerifySeed, PassesVerifyPlan) {
-  const fs::path shared(ARMPLAN_SHARED_DIR);
-  const fs::path checker = shared / "tools" / "verify_plan.py";
-  if (!fs::exists(checker)) GTEST_SKIP() << "no " << checker << " (shared/ is not next to the repository)";
-  if (std::system("/usr/bin/python3 -c 'import numpy' >/dev/null 2>&1") != 0) {
-    GTEST_SKIP() << "/usr/bin/python3 with numpy is required (apt-get install python3-numpy)";
-  }
+  ARMPLAN_NEED_INDEPENDENT_CHECKER();
+  const fs::path shared(armplan::testing::shared_dir());
+  const fs::path checker = armplan::testing::independent_checker();
   const fs::path request = timed(shared / "examples" / (std::string("seed-") + GetParam() + ".json"));
   const Outcome r = run("plan " + quote(request.string()));
   ASSERT_EQ(r.exit_code, 0) << r.err;

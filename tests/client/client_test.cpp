@@ -375,8 +375,9 @@ TEST(Client, AReadTimeoutIsReportedAndNotRetried) {
   EXPECT_EQ(reply.error().details.at("reason"), "read_timeout") << reply.error().details.dump();
   EXPECT_EQ(reply.error().attempts, 1);
   EXPECT_FALSE(reply.error().retriable);
+  // It gave up at its read timeout, not when the answer came.
   EXPECT_GE(elapsed, 290.0);
-  EXPECT_LT(elapsed, 1400.0);
+  EXPECT_LT(elapsed, static_cast<double>(slow.delay_ms));
   EXPECT_EQ(server.count(), 1u);
 }
 

@@ -20,7 +20,8 @@ target_compile_definitions(server_tests PRIVATE
   ARMPLAN_FAILING_KKT_WORKER_PATH="$<TARGET_FILE:armplan-worker-failing-kkt>"
   ARMPLAN_MALFORMED_WORKER_PATH="$<TARGET_FILE:armplan-worker-malformed>"
   ARMPLAN_SERVER_PATH="$<TARGET_FILE:armplan-server>"
-  ARMPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  ARMPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  ARMPLAN_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
 add_dependencies(server_tests armplan-worker armplan-server armplan-worker-failing-kkt armplan-worker-malformed)
 armplan_warnings(server_tests)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

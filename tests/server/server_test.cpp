@@ -17,6 +17,7 @@
 #include "armplan/api/api.hpp"
 #include "armplan/server/http_server.hpp"
 #include "armplan/server/log.hpp"
+#include "common/independent_checker.hpp"
 #include "common/plan_checks.hpp"
 
 #include <httplib.h>
@@ -248,9 +249,8 @@ TEST(Server, LinearSolverFallbacksAreReportedAndCounted) {
 
 // Over HTTP too, the seed plans hold under the independent checker of ../shared/tools.
 TEST(Server, SeedPlansPassVerifyPlan) {
-  const std::string checker = std::string(ARMPLAN_SOURCE_DIR) + "/../shared/tools/verify_plan.py";
-  if (!std::ifstream(checker)) GTEST_SKIP() << "no " << checker << " (shared/ is not beside the repository)";
-  if (std::system("/usr/bin/python3 -c 'import numpy' >/dev/null 2>&1") != 0) GTEST_SKIP() << "needs python3-numpy";
+  ARMPLAN_NEED_INDEPENDENT_CHECKER();
+  const std::string checker = testing::independent_checker();
   Running s(test_config(2, 8));
   for (const char* method : {"direct", "mpc"}) {
     const json request = example(std::string("seed-") + method + ".json");
@@ -719,16 +719,16 @@ TEST(Server, ShutdownDrainsWhatIsInFlight) {
   auto stopping = std::async(std::launch::async, [&] { return s.server.shutdown(); });
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_TRUE(s.server.draining());
+  // The listener stays open while plans are in flight and until no request has arrived for the
+  // accept quiet period (250 ms): both of these are answered, the plan refused cleanly.
   const httplib::Result ready = s.client().Get("/readyz");
-  if (ready) {
-    EXPECT_EQ(ready->status, 503);
-    EXPECT_EQ(body_of(ready).value("draining", false), true);
-  }
+  ASSERT_TRUE(ready) << "a drain closed the listener with plans in flight";
+  EXPECT_EQ(ready->status, 503);
+  EXPECT_EQ(body_of(ready).value("draining", false), true);
   const httplib::Result late = s.post(request);
-  if (late) {  // the listener may already be closed; if not, the refusal is a clean 503
-    expect_error(late, 503, "shutting_down");
-    EXPECT_EQ(late->get_header_value("Retry-After"), "1");
-  }
+  ASSERT_TRUE(late) << "a drain closed the listener within its quiet period";
+  expect_error(late, 503, "shutting_down");
+  EXPECT_EQ(late->get_header_value("Retry-After"), "1");
   for (auto& f : answers) expect_plan_holds(request, f.get());
   EXPECT_TRUE(stopping.get());
 }

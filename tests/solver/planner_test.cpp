@@ -125,7 +125,9 @@ TEST(Planner, MpcTimeLimitCarriesTheExecutedTrajectory) {
   EXPECT_EQ(result.steps, static_cast<int>(result.controls_rad_s.size()));
   EXPECT_EQ(result.joints_rad.size(), result.controls_rad_s.size() + 1);
   EXPECT_NE(result.message.find("mpc step"), std::string::npos);
-  EXPECT_LT(result.total_ms, r.solver.time_limit_ms + 100.0 * slowdown());
+  // The limit ended it, within one step of it (the unlimited rollout takes 2-3 times the limit):
+  // a bound relative to the limit, so that a machine's speed drifting does not fail it.
+  EXPECT_LT(result.total_ms, 1.5 * r.solver.time_limit_ms);
 }
 
 TEST(Planner, MpcFirstStepFailureNamesTheStep) {

@@ -20,10 +20,12 @@ class RandomProblems : public ::testing::TestWithParam<int> {};
 TEST_P(RandomProblems, PlansHoldOrFailHonestly) {
   std::mt19937_64 rng(static_cast<std::uint64_t>(GetParam()) * 7919u + 17u);
   Planner planner;
+  int plans = 0;
   for (Method method : {Method::direct, Method::mpc}) {
     const PlanRequest r = random_request(rng, method);
     const PlanResult result = planner.plan(r);
     if (is_plan(result.status)) {
+      ++plans;
       for (const std::string& why : testing::plan_violations(r, result))
         ADD_FAILURE() << "seed " << GetParam() << " " << to_string(method) << ": " << why;
     } else {
@@ -37,6 +39,9 @@ TEST_P(RandomProblems, PlansHoldOrFailHonestly) {
       RecordProperty("failure", to_string(result.status));
     }
   }
+  // The problems are valid (check_request) with a reachable target and at most three obstacles:
+  // an honest failure of one method is allowed, a planner that fails everything is not.
+  EXPECT_GE(plans, 1) << "seed " << GetParam() << ": neither method planned";
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeded, RandomProblems, ::testing::Range(0, 12));

@@ -482,39 +482,6 @@ FactorSize factorize_assembled(const Assembly& assembly, const double* values, c
   return {out.reals(), out.ints(), out.fits()};
 }
 
-FactorSize factorize_into(const Coordinates& mat, const double* values, const std::vector<int>& order,
-                          const LdlOptions& options, double* reals, std::int64_t reals_capacity, int* ints,
-                          std::int64_t ints_capacity, FactorStats& stats) {
-  Assembly assembly;
-  prepare_assembly(mat, order, assembly);
-  FactorWorkspace workspace;
-  return factorize_assembled(assembly, values, options, reals, reals_capacity, ints, ints_capacity, stats, workspace);
-}
-
-void factorize(const Coordinates& matrix, const double* values, const std::vector<int>& order,
-               const LdlOptions& options, std::vector<double>& reals, std::vector<int>& ints, FactorStats& stats) {
-  const SymbolicEstimate est = estimate(matrix, order);
-  // The pattern work once, however many times the arrays have to grow.
-  Assembly assembly;
-  prepare_assembly(matrix, order, assembly);
-  FactorWorkspace workspace;
-  reals.resize(static_cast<size_t>(std::max<std::int64_t>(16, 2 * est.reals)));
-  ints.resize(static_cast<size_t>(std::max<std::int64_t>(16, 2 * est.ints)));
-  LdlOptions o = options;
-  o.front_hint = std::max(o.front_hint, est.max_front);
-  for (;;) {
-    const FactorSize size = factorize_assembled(assembly, values, o, reals.data(), static_cast<std::int64_t>(reals.size()),
-                                                ints.data(), static_cast<std::int64_t>(ints.size()), stats, workspace);
-    if (size.fits) {
-      reals.resize(static_cast<size_t>(size.reals));
-      ints.resize(static_cast<size_t>(size.ints));
-      return;
-    }
-    reals.resize(static_cast<size_t>(std::max<std::int64_t>(size.reals, static_cast<std::int64_t>(reals.size()))));
-    ints.resize(static_cast<size_t>(std::max<std::int64_t>(size.ints, static_cast<std::int64_t>(ints.size()))));
-  }
-}
-
 void invalidate(int* ints, std::int64_t ints_size) {
   if (ints != nullptr && ints_size > 0) ints[0] = 0;
 }
@@ -573,7 +540,5 @@ bool solve(const double* reals, std::int64_t reals_size, const int* ints, std::i
   return true;
 }
 
-std::int64_t stored_reals(const int* ints) { return ints && ints[0] == kMagic ? ints[4] : -1; }
-std::int64_t stored_ints(const int* ints) { return ints && ints[0] == kMagic ? ints[5] : -1; }
 
 }  // namespace armplan::kkt

@@ -80,23 +80,13 @@ struct FactorStats {
   int max_front = 0;
 };
 
-// Factorises the matrix with `values` (one per coordinate entry) in `order` into two flat arrays
-// (layout private to this library; `solve` reads them, so they may be copied elsewhere, e.g. into
-// Ipopt's MA27 arrays). Throws std::bad_alloc only.
-void factorize(const Coordinates& matrix, const double* values, const std::vector<int>& order,
-               const LdlOptions& options, std::vector<double>& reals, std::vector<int>& ints, FactorStats& stats);
-
-// The same, writing the factor straight into caller arrays of the given capacities (e.g. Ipopt's
-// MA27 A and IW; `values` may alias `reals`: they are read before anything is written). Entries
-// beyond a capacity are counted, not stored: when `fits` is false the arrays hold no factor (solve
-// refuses them) and `reals`/`ints` are the sizes needed.
+// What a factorisation wrote into caller arrays of given capacities (e.g. Ipopt's MA27 A and IW).
+// Entries beyond a capacity are counted, not stored: when `fits` is false the arrays hold no
+// factor (solve refuses them) and `reals`/`ints` are the sizes needed.
 struct FactorSize {
   std::int64_t reals = 0, ints = 0;
   bool fits = false;
 };
-FactorSize factorize_into(const Coordinates& matrix, const double* values, const std::vector<int>& order,
-                          const LdlOptions& options, double* reals, std::int64_t reals_capacity, int* ints,
-                          std::int64_t ints_capacity, FactorStats& stats);
 
 // The pattern-only part of a factorisation in a given order: every entry bucketed by the assembly
 // step of the first of its two variables. Ipopt factorises one pattern many times with new values;
@@ -129,8 +119,9 @@ class FactorWorkspace {
   Impl* impl_;
 };
 
-// factorize_into with a prepared assembly; `values` has one value per coordinate entry of the
-// matrix the assembly was prepared from.
+// Factorises the matrix the assembly was prepared from, with `values` (one per coordinate entry),
+// straight into the caller's arrays (layout private to this library; `solve` reads them). `values`
+// may alias `reals`: they are read before anything is written. Throws std::bad_alloc only.
 FactorSize factorize_assembled(const Assembly& assembly, const double* values, const LdlOptions& options,
                                double* reals, std::int64_t reals_capacity, int* ints, std::int64_t ints_capacity,
                                FactorStats& stats, FactorWorkspace& workspace);
@@ -144,10 +135,6 @@ void invalidate(int* ints, std::int64_t ints_size);
 // hold a factorisation of order n that lies within those lengths (none was written, one did not fit,
 // or they were invalidated since), so that nothing is read beyond them.
 bool solve(const double* reals, std::int64_t reals_size, const int* ints, std::int64_t ints_size, int n, double* rhs);
-
-// Sizes of a factorisation held in the arrays (for copying), or -1 when they hold none.
-std::int64_t stored_reals(const int* ints);
-std::int64_t stored_ints(const int* ints);
 
 // MA27's calling sequence (Fortran conventions: 1-based indices, INFO(1..20), ICNTL(1..30),
 // CNTL(1..5)), implemented with the routines above. Ipopt 3.11's Ma27TSolverInterface uses:
