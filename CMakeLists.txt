@@ -59,6 +59,31 @@ add_subdirectory(clients/plot)
 add_subdirectory(clients/cli)
 add_subdirectory(server)
 
+# The libraries for other CMake projects (component "development"): find_package(armplan) and
+# armplan::solver, ::kkt, ::api, ::client, ::plot, ::fast_ipopt_clocks (cmake/armplanConfig.cmake.in
+# says what each is). tests/package builds a small project against an installed tree.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(armplan_libraries armplan_solver armplan_kkt armplan_api armplan_client armplan_plot armplan_fast_ipopt_clocks)
+foreach(library IN LISTS armplan_libraries)
+  string(REGEX REPLACE "^armplan_" "" name ${library})
+  set_target_properties(${library} PROPERTIES EXPORT_NAME ${name})
+endforeach()
+install(TARGETS ${armplan_libraries} EXPORT armplanTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT development
+        OBJECTS DESTINATION ${CMAKE_INSTALL_LIBDIR}/armplan-objects COMPONENT development
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY solver/include/ solver/kkt/include/ api/include/ clients/cpp/include/ clients/plot/include/
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT development)
+set(armplan_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/armplan)
+install(EXPORT armplanTargets NAMESPACE armplan:: DESTINATION ${armplan_cmake_dir} COMPONENT development)
+configure_package_config_file(cmake/armplanConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/armplanConfig.cmake
+                              INSTALL_DESTINATION ${armplan_cmake_dir})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/armplanConfigVersion.cmake
+                                 VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/armplanConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/armplanConfigVersion.cmake
+        DESTINATION ${armplan_cmake_dir} COMPONENT development)
+
 if(ARMPLAN_BUILD_TESTS OR ARMPLAN_BUILD_BENCH)
   add_subdirectory(tests/common)
 endif()
@@ -67,6 +92,12 @@ if(ARMPLAN_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(ARMPLAN_BUILD_BENCH)
-  find_package(benchmark REQUIRED)
-  add_subdirectory(bench)
+  # Google Benchmark (Debian's libbenchmark-dev, in scripts/setup) only for bench/: a configure
+  # without it builds everything else and says so.
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  else()
+    message(WARNING "Google Benchmark not found: bench/ is not built (install libbenchmark-dev, or -DARMPLAN_BUILD_BENCH=OFF)")
+  endif()
 endif()

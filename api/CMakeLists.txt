@@ -11,6 +11,6 @@ add_library(armplan_api
   src/response.cpp
   src/service_bodies.cpp
   src/worker_meta.cpp)
-target_include_directories(armplan_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(armplan_api PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(armplan_api PUBLIC armplan_solver nlohmann_json::nlohmann_json)
 armplan_warnings(armplan_api)

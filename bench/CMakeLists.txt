@@ -33,16 +33,8 @@ endforeach()
 
 # N replicas behind nginx (docker/nginx.conf), the cluster and load of the scale-out test
 # (tests/scaleout); bench/scaleout_table.sh runs it. It plans in-process to check every answer.
-if(TARGET armplan_scaleout_support)
-  add_executable(armplan_scaleout scaleout_bench.cpp)
-  target_link_libraries(armplan_scaleout PRIVATE armplan_scaleout_support)
-else()
-  add_executable(armplan_scaleout scaleout_bench.cpp ${PROJECT_SOURCE_DIR}/tests/scaleout/cluster.cpp
-                                  ${PROJECT_SOURCE_DIR}/tests/scaleout/nginx_config.cpp
-                                  ${PROJECT_SOURCE_DIR}/tests/scaleout/workload.cpp)
-  target_include_directories(armplan_scaleout PRIVATE ${PROJECT_SOURCE_DIR}/tests)
-  target_link_libraries(armplan_scaleout PRIVATE armplan_client armplan_test_support Threads::Threads)
-endif()
+add_executable(armplan_scaleout scaleout_bench.cpp)
+target_link_libraries(armplan_scaleout PRIVATE armplan_scaleout_support)
 add_dependencies(armplan_scaleout armplan-server armplan-worker)
 armplan_planning_executable(armplan_scaleout)
 armplan_warnings(armplan_scaleout)

@@ -4,7 +4,7 @@
 # pkg-config target is used rather than the bare header.
 
 add_library(armplan_client src/client.cpp)
-target_include_directories(armplan_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(armplan_client PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(armplan_client PUBLIC armplan_api PRIVATE PkgConfig::CPPHTTPLIB Threads::Threads)
 target_compile_definitions(armplan_client PRIVATE ARMPLAN_VERSION="${armplan_VERSION}")
 armplan_warnings(armplan_client)

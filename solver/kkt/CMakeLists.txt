@@ -2,7 +2,7 @@
 # reused by the tests) and libhsl.so, which exports MA27's Fortran entry points for Ipopt 3.11's
 # linear-solver loader (linear_solver=ma27). No HSL code: the names are Ipopt's calling convention.
 add_library(armplan_kkt STATIC src/ordering.cpp src/ldl.cpp src/ma27.cpp)
-target_include_directories(armplan_kkt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(armplan_kkt PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_compile_features(armplan_kkt PUBLIC cxx_std_17)
 set_target_properties(armplan_kkt PROPERTIES POSITION_INDEPENDENT_CODE ON
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)

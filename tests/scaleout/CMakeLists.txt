@@ -11,12 +11,6 @@ if(NOT CMAKE_BUILD_TYPE STREQUAL "Release" OR NOT sanitizer_flag EQUAL -1 OR NOT
   return()
 endif()
 
-# The cluster (processes, nginx config) and the load, shared with bench/'s armplan_scaleout.
-add_library(armplan_scaleout_support STATIC cluster.cpp nginx_config.cpp workload.cpp)
-target_include_directories(armplan_scaleout_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(armplan_scaleout_support PUBLIC armplan_client armplan_test_support Threads::Threads)
-armplan_warnings(armplan_scaleout_support)
-
 add_executable(scaleout_tests scaleout_test.cpp)
 target_link_libraries(scaleout_tests PRIVATE armplan_scaleout_support GTest::gtest_main)
 target_compile_definitions(scaleout_tests PRIVATE
