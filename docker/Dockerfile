@@ -28,7 +28,7 @@ RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       build-essential cmake pkg-config nodejs npm \
       coinor-libipopt-dev liblapack-dev libblas-dev liburdfdom-dev libtinyxml-dev \
-      libeigen3-dev nlohmann-json3-dev libspdlog-dev libcpp-httplib-dev libtcmalloc-minimal4 \
+      libeigen3-dev nlohmann-json3-dev libspdlog-dev libcpp-httplib-dev libcli11-dev libtcmalloc-minimal4 \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .

@@ -79,15 +79,29 @@ def method_and_path(command):
     return method, path
 
 
+def same_default(readme_cell, help_default):
+    if readme_cell == help_default:
+        return True
+    try:
+        return float(readme_cell) == float(help_default)
+    except ValueError:
+        return False
+
+
 def check_flag_table(readme, server):
+    """README's table has every flag of --help (CLI11's: `--flag TYPE=DEFAULT (Env:VARIABLE)`), with
+    its variable and the default --help shows (ServerConfig's), and nothing else."""
     p = subprocess.run([server, "--help"], capture_output=True, text=True, timeout=30)
     check(p.returncode == 0, f"armplan-server --help exits 0 ({p.returncode})")
-    flags = re.findall(r"^\s+(--[a-z-]+) VALUE\s.*\[(ARMPLAN_[A-Z_]+)\]$", p.stdout, re.M)
-    check(len(flags) >= 10, f"--help lists the flags ({len(flags)})")
-    rows = set(re.findall(r"^\|\s*`(--[a-z-]+)`\s*\|\s*`(ARMPLAN_[A-Z_]+)`\s*\|", readme, re.M))
-    for flag, env in flags:
-        check((flag, env) in rows, f"README's flag table has {flag} with {env}")
-    for flag, env in rows - set(flags):
+    listed = re.findall(r"^\s+(--[a-z-]+) (?:.*?)(?:=([^=]*))? \(Env:(ARMPLAN_[A-Z_]+)\)$", p.stdout, re.M)
+    check(len(listed) >= 10, f"--help lists the flags ({len(listed)})")
+    rows = {(flag, env): default.strip() for flag, env, default in
+            re.findall(r"^\|\s*`(--[a-z-]+)`\s*\|\s*`(ARMPLAN_[A-Z_]+)`\s*\|([^|]*)\|", readme, re.M)}
+    for flag, default, env in listed:
+        if check((flag, env) in rows, f"README's flag table has {flag} with {env}"):
+            check(same_default(rows[(flag, env)], default),
+                  f"README's default of {flag} is --help's: {rows[(flag, env)]!r} vs {default!r}")
+    for flag, env in set(rows) - {(f, e) for f, _, e in listed}:
         check(False, f"README's flag table row {flag} / {env} is a flag of --help")
 
 

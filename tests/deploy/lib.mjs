@@ -52,11 +52,11 @@ export function loadYaml(path) {
     .filter((d) => d !== null && d !== undefined);
 }
 
-// The variables armplan-server really reads, from its --help ("[ARMPLAN_X]" at the end of a line).
+// The variables armplan-server really reads, from its --help ("(Env:ARMPLAN_X)", CLI11's).
 export function serverVariables(serverBinary) {
   if (!serverBinary || !existsSync(serverBinary)) throw new Error(`no server binary at ${serverBinary}`);
   const help = execFileSync(serverBinary, ["--help"], { encoding: "utf8" });
-  const vars = new Set([...help.matchAll(/\[(ARMPLAN_[A-Z0-9_]+)\]/g)].map((m) => m[1]));
+  const vars = new Set([...help.matchAll(/\(Env:(ARMPLAN_[A-Z0-9_]+)\)/g)].map((m) => m[1]));
   if (vars.size < 5) throw new Error(`too few variables in ${serverBinary} --help:\n${help}`);
   return vars;
 }
