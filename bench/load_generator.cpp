@@ -7,6 +7,7 @@
 // back. Reports throughput, client-side latency percentiles, the server's solve_ms and queue_ms
 // percentiles, the HTTP + queue overhead at p50, and the count of each status (a request without
 // an answer counts as lost). One line of JSON on stdout with --json.
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -78,32 +79,26 @@ bool parse_url(const std::string& url, Args& a) {
 
 int main(int argc, char** argv) {
   Args a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
-    if (k == "--url") {
-      if (!parse_url(value(), a)) return std::fprintf(stderr, "armplan_load: --url must be http://HOST:PORT\n"), 2;
-    } else if (k == "--request") {
-      a.request_path = value();
-    } else if (k == "--concurrency") {
-      a.concurrency = std::atoi(value().c_str());
-    } else if (k == "--requests") {
-      a.requests = std::atoi(value().c_str());
-    } else if (k == "--warmup") {
-      a.warmup = std::atoi(value().c_str());
-    } else if (k == "--json") {
-      a.json = true;
-    } else if (k == "--row") {
-      a.row_label = value();
-    } else {
-      std::fprintf(stderr,
-                   "usage: armplan_load --url http://HOST:PORT --request FILE [--concurrency C] [--requests R] "
-                   "[--warmup W] [--json]\n");
-      return k == "--help" ? 0 : 2;
-    }
+  CLI::App app("armplan_load: a load of one request against an armplan-server, client and server timings by part.",
+               "armplan_load");
+  std::string url = "http://127.0.0.1:8080";
+  app.add_option("--url", url, "the server")->capture_default_str()->check([&](const std::string& v) {
+    return parse_url(v, a) ? std::string() : std::string("must be http://HOST[:PORT]");
+  });
+  app.add_option("--request", a.request_path, "the request body (a JSON file)")->required()->check(CLI::ExistingFile);
+  app.add_option("--concurrency", a.concurrency, "connections sending at once")->capture_default_str()->check(CLI::Range(1, 4096));
+  app.add_option("--requests", a.requests, "requests measured")->capture_default_str()->check(CLI::Range(1, 10000000));
+  app.add_option("--warmup", a.warmup, "requests sent first, not measured")->capture_default_str()->check(CLI::Range(0, 1000000));
+  app.add_flag("--json", a.json, "one line of JSON on stdout");
+  app.add_option("--row", a.row_label, "print one row of bench/load_table.sh's table, labelled LABEL");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // help: 0; a usage error: 2, as every armplan program
   }
+  parse_url(url, a);  // the default, when --url was not given
   std::ifstream in(a.request_path);
-  if (!in || a.concurrency < 1 || a.requests < 1) return std::fprintf(stderr, "armplan_load: bad arguments\n"), 2;
+  if (!in) return std::fprintf(stderr, "armplan_load: cannot read %s\n", a.request_path.c_str()), 2;
   std::ostringstream text;
   text << in.rdbuf();
   const std::string body = text.str();

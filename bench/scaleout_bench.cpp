@@ -9,6 +9,7 @@
 //
 // Every answer is checked (plan_violations, and equal to the plan computed in this process). One
 // line: a table row with --row, JSON otherwise. Exit 0 when every request got its correct plan.
+#include <CLI/CLI.hpp>
 #include <signal.h>
 #include <sys/wait.h>
 
@@ -36,38 +37,38 @@ struct Args {
   std::string row;
 };
 
-int usage() {
-  std::fprintf(stderr,
-               "usage: armplan_scaleout --server PATH --nginx-conf FILE [--replicas N] [--workers W] [--concurrency C]\n"
-               "                        [--requests R] [--warmup W] [--request FILE | --pool N] [--kill-after F]\n"
-               "                        [--max-attempts A] [--row LABEL]\n");
-  return 2;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   Args a;
-  for (int i = 1; i < argc; ++i) {
-    const std::string k = argv[i];
-    auto value = [&]() -> std::string { return i + 1 < argc ? argv[++i] : ""; };
-    if (k == "--server") a.server = value();
-    else if (k == "--nginx-conf") a.nginx_conf = value();
-    else if (k == "--request") a.request = value();
-    else if (k == "--replicas") a.replicas = std::atoi(value().c_str());
-    else if (k == "--workers") a.workers = std::atoi(value().c_str());
-    else if (k == "--concurrency") a.concurrency = std::atoi(value().c_str());
-    else if (k == "--requests") a.requests = std::atoi(value().c_str());
-    else if (k == "--warmup") a.warmup = std::atoi(value().c_str());
-    else if (k == "--pool") a.pool = std::atoi(value().c_str());
-    else if (k == "--max-attempts") a.max_attempts = std::atoi(value().c_str());
-    else if (k == "--kill-after") a.kill_after = std::atof(value().c_str());
-    else if (k == "--row") a.row = value();
-    else return usage();
+  CLI::App app("armplan_scaleout: nginx in front of armplan-server replicas on loopback, under load, a replica killed "
+               "on request.",
+               "armplan_scaleout");
+  app.add_option("--server", a.server, "armplan-server to run")->required()->check(CLI::ExistingFile);
+  app.add_option("--nginx-conf", a.nginx_conf, "the nginx configuration to render (docker/nginx.conf)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--replicas", a.replicas, "server processes")->capture_default_str()->check(CLI::Range(1, 64));
+  app.add_option("--workers", a.workers, "workers per replica")->capture_default_str()->check(CLI::Range(1, 256));
+  app.add_option("--concurrency", a.concurrency, "clients sending at once")->capture_default_str()->check(CLI::Range(1, 4096));
+  app.add_option("--requests", a.requests, "requests measured")->capture_default_str()->check(CLI::Range(1, 10000000));
+  app.add_option("--warmup", a.warmup, "requests sent first, not measured")->capture_default_str()->check(CLI::Range(0, 1000000));
+  auto* request = app.add_option("--request", a.request, "send only this request")->check(CLI::ExistingFile);
+  app.add_option("--pool", a.pool, "else: a pool of this many catalogue requests")->capture_default_str()->excludes(request);
+  app.add_option("--kill-after", a.kill_after, "kill a replica once this fraction of the requests is done (0: never)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--max-attempts", a.max_attempts, "the client's attempts per request")->capture_default_str()->check(CLI::Range(1, 100));
+  app.add_option("--row", a.row, "print one row of bench/scaleout_table.sh's table, labelled LABEL");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // help: 0; a usage error: 2, as every armplan program
   }
-  if (a.server.empty() || a.nginx_conf.empty() || a.replicas < 1 || a.concurrency < 1 || a.requests < 1 ||
-      a.max_attempts < 1 || (a.kill_after > 0 && a.replicas < 2))
-    return usage();
+  if (a.kill_after > 0 && a.replicas < 2) {
+    std::fprintf(stderr, "armplan_scaleout: --kill-after needs at least two replicas\n");
+    return 2;
+  }
 
   std::vector<PoolEntry> pool;
   if (!a.request.empty()) {

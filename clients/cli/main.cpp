@@ -26,6 +26,8 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
+
 #include "armplan/api/api.hpp"
 #include "armplan/client/client.hpp"
 #include "armplan/plot/figures.hpp"
@@ -40,56 +42,34 @@ using armplan::api::Expected;
 using armplan::api::JsonResponse;
 using nlohmann::json;
 
-constexpr const char* kUsage =
-    "usage: armplan <command> [options]\n"
-    "\n"
-    "commands:\n"
-    "  plan [--pretty] [--server URL] [FILE|-]\n"
-    "                             plan the request in FILE (or stdin for - or no FILE) and print the\n"
-    "                             response JSON on stdout\n"
-    "  compare [--server URL] FILE...\n"
-    "                             plan each request file and print a table of the outcomes\n"
-    "  plot -o DIR RESPONSE...    draw the plans in the response files as SVG figures in DIR\n"
-    "\n"
-    "options:\n"
-    "  --server URL               send the requests to the armplan-server at URL (e.g.\n"
-    "                             http://127.0.0.1:8080) instead of planning in-process\n"
-    "  -h, --help                 print this help (or a command's: armplan plan --help)\n"
-    "  --version                  print the version\n"
-    "\n"
+constexpr const char* kExitCodes =
     "exit codes: 0 planned, 2 invalid request or usage, 3 planning failed, 4 time limit exceeded.\n"
-    "On failure the error body {\"error\": {...}} is the last line on stderr and stdout is empty.\n";
+    "On failure the error body {\"error\": {...}} is the last line on stderr and stdout is empty.";
 
-constexpr const char* kPlanUsage =
-    "usage: armplan plan [--pretty] [--server URL] [FILE|-]\n"
-    "\n"
+constexpr const char* kPlanText =
     "Reads a POST /v1/plan request body from FILE (stdin for - or no FILE), plans it in-process (or\n"
     "sends it to the armplan-server at URL, retrying while it is overloaded or unreachable) and\n"
     "prints the response JSON on stdout (one line; indented with --pretty).\n"
     "exit codes: 0 planned, 2 invalid request, 3 planning failed (or the server could not be\n"
     "reached: transport_error, or answered outside the contract: invalid_response), 4 time limit\n"
-    "exceeded.\n";
+    "exceeded.";
 
-constexpr const char* kCompareUsage =
-    "usage: armplan compare [--server URL] FILE...\n"
-    "\n"
+constexpr const char* kCompareText =
     "Plans each request file (in-process, or on the armplan-server at URL) and prints one table row\n"
     "per request: method, what the plan kept clear (the request's collision setting), status, steps,\n"
     "cost, final distance (m), min clearance under that setting (m), the clearance of every collision\n"
     "sphere of the arm along the whole executed motion (m; negative: the arm would hit an obstacle),\n"
     "Ipopt iterations, solve time (ms).\n"
-    "exit code: 0 when every request planned, otherwise the highest exit code of the failures.\n";
+    "exit code: 0 when every request planned, otherwise the highest exit code of the failures.";
 
-constexpr const char* kPlotUsage =
-    "usage: armplan plot -o DIR RESPONSE...\n"
-    "\n"
+constexpr const char* kPlotText =
     "Draws the plans in one or more response files (the 200 bodies of armplan plan or POST /v1/plan,\n"
     "e.g. the direct and the MPC plan of one request) as SVG figures in DIR, each plan in its own\n"
     "colour: path.svg (the arm and the end-effector path among the obstacles, three views),\n"
     "distance.svg, joints.svg and velocities.svg (with their limits), clearance.svg (along the\n"
     "motion, when there are obstacles or self-collision pairs) and mpc_steps.svg (MPC plans). Prints\n"
     "the files written, one per line. The plans must be of arms with the same number of joints.\n"
-    "exit codes: 0 drawn, 2 a file is not a plan response (or usage), 3 DIR cannot be written.\n";
+    "exit codes: 0 drawn, 2 a file is not a plan response (or usage), 3 DIR cannot be written.";
 
 // Prints the error body as the last line on stderr; returns the exit code.
 int report(const ApiError& error) {
@@ -97,8 +77,10 @@ int report(const ApiError& error) {
   return armplan::api::exit_code(error.code);
 }
 
-int usage_error(const std::string& what, const char* usage) {
-  std::cerr << usage << '\n';
+// A usage error: the help of the command given (`app` shows the selected subcommand's), then the
+// error body, on stderr; exit 2.
+int usage_error(const std::string& what, const CLI::App& app) {
+  std::cerr << app.help() << '\n';
   return report(armplan::api::make_error(ErrorCode::invalid_request, what, {}, {{"rule", "usage"}}));
 }
 
@@ -175,23 +157,6 @@ Outcome remote_outcome(const armplan::ClientResult<armplan::RawReply>& reply) {
   return {json::parse(reply->body, nullptr, false), {}, 0, std::move(plan->result)};
 }
 
-// --server URL or --server=URL at args[i]; advances i past the value. Returns false when args[i] is
-// not that option; sets `error` when it is but has no value.
-bool take_server(const std::vector<std::string>& args, std::size_t& i, std::optional<std::string>& server, bool& error) {
-  const std::string& a = args[i];
-  if (a.rfind("--server=", 0) == 0) {
-    server = a.substr(9);
-    return true;
-  }
-  if (a != "--server") return false;
-  if (i + 1 >= args.size()) {
-    error = true;
-    return true;
-  }
-  server = args[++i];
-  return true;
-}
-
 // A client for --server URL, or the usage error that URL is.
 std::unique_ptr<armplan::Client> make_client(const std::string& url, std::string& why) {
   armplan::ClientOptions options;
@@ -202,35 +167,20 @@ std::unique_ptr<armplan::Client> make_client(const std::string& url, std::string
   return std::make_unique<armplan::Client>(options);
 }
 
-int run_plan(const std::vector<std::string>& args) {
+struct PlanArgs {
   bool pretty = false;
   std::optional<std::string> server;
-  std::vector<std::string> files;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "-h" || a == "--help") {
-      std::cout << kPlanUsage;
-      return 0;
-    }
-    bool missing = false;
-    if (take_server(args, i, server, missing)) {
-      if (missing) return usage_error("--server needs a URL", kPlanUsage);
-    } else if (a == "--pretty") {
-      pretty = true;
-    } else if (a.size() > 1 && a[0] == '-') {
-      return usage_error("unknown option " + a + " for plan", kPlanUsage);
-    } else {
-      files.push_back(a);
-    }
-  }
-  if (files.size() > 1) return usage_error("plan takes at most one FILE", kPlanUsage);
+  std::string file = "-";
+};
+
+int run_plan(const PlanArgs& args, const CLI::App& command) {
   std::unique_ptr<armplan::Client> client;
-  if (server) {
+  if (args.server) {
     std::string why;
-    client = make_client(*server, why);
-    if (!client) return usage_error("--server: " + why, kPlanUsage);
+    client = make_client(*args.server, why);
+    if (!client) return usage_error("--server: " + why, command);
   }
-  const Expected<std::string> body = read_input(files.empty() ? "-" : files[0]);
+  const Expected<std::string> body = read_input(args.file);
   if (!body) return report(body.error());
 
   Outcome outcome;
@@ -244,7 +194,7 @@ int run_plan(const std::vector<std::string>& args) {
     std::cerr << armplan::api::dump_json(outcome.body) << '\n';
     return outcome.exit_code;
   }
-  std::cout << armplan::api::dump_json(outcome.body, pretty ? 2 : -1) << '\n' << std::flush;
+  std::cout << armplan::api::dump_json(outcome.body, args.pretty ? 2 : -1) << '\n' << std::flush;
   if (!std::cout) {
     return report(armplan::api::make_error(ErrorCode::internal_error, "cannot write the response to stdout"));
   }
@@ -313,29 +263,17 @@ void print_table(const std::vector<std::vector<std::string>>& rows) {
   }
 }
 
-int run_compare(const std::vector<std::string>& args) {
+struct CompareArgs {
   std::optional<std::string> server;
   std::vector<std::string> files;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "-h" || a == "--help") {
-      std::cout << kCompareUsage;
-      return 0;
-    }
-    bool missing = false;
-    if (take_server(args, i, server, missing)) {
-      if (missing) return usage_error("--server needs a URL", kCompareUsage);
-      continue;
-    }
-    if (a.size() > 1 && a[0] == '-') return usage_error("unknown option " + a + " for compare", kCompareUsage);
-    files.push_back(a);
-  }
-  if (files.empty()) return usage_error("compare needs at least one FILE", kCompareUsage);
+};
+
+int run_compare(const CompareArgs& args, const CLI::App& command) {
   std::unique_ptr<armplan::Client> client;
-  if (server) {
+  if (args.server) {
     std::string why;
-    client = make_client(*server, why);
-    if (!client) return usage_error("--server: " + why, kCompareUsage);
+    client = make_client(*args.server, why);
+    if (!client) return usage_error("--server: " + why, command);
   }
 
   std::vector<std::vector<std::string>> rows = {{"request", "method", "kept clear", "status", "steps", "cost",
@@ -345,7 +283,7 @@ int run_compare(const std::vector<std::string>& args) {
   std::unique_ptr<armplan::Planner> planner = client ? nullptr : std::make_unique<armplan::Planner>();
   int exit = 0;
   std::vector<std::string> failures;
-  for (const std::string& file : files) {
+  for (const std::string& file : args.files) {
     const Expected<std::string> body = read_input(file);
     const Outcome outcome = !body    ? local_outcome(armplan::api::error_response(body.error()))
                             : client ? remote_outcome(client->plan_body(*body))
@@ -372,26 +310,14 @@ int run_compare(const std::vector<std::string>& args) {
 // A response of K = 1000 steps of 7 joints is ~0.5 MiB; this bounds what one file may hold.
 constexpr std::size_t kMaxResponseBytes = 64u << 20;
 
-int run_plot(const std::vector<std::string>& args) {
+struct PlotArgs {
   std::string dir;
   std::vector<std::string> files;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "-h" || a == "--help") {
-      std::cout << kPlotUsage;
-      return 0;
-    }
-    if (a == "-o" || a == "--output") {
-      if (i + 1 >= args.size()) return usage_error(a + " needs a directory", kPlotUsage);
-      dir = args[++i];
-    } else if (a.size() > 1 && a[0] == '-') {
-      return usage_error("unknown option " + a + " for plot", kPlotUsage);
-    } else {
-      files.push_back(a);
-    }
-  }
-  if (dir.empty()) return usage_error("plot needs -o DIR", kPlotUsage);
-  if (files.empty()) return usage_error("plot needs at least one RESPONSE file", kPlotUsage);
+};
+
+int run_plot(const PlotArgs& args) {
+  const std::vector<std::string>& files = args.files;
+  const std::string& dir = args.dir;
   std::vector<armplan::plot::PlottedPlan> plans;
   for (const std::string& file : files) {
     const Expected<std::string> text = read_input(file, kMaxResponseBytes);
@@ -439,20 +365,58 @@ int run_plot(const std::vector<std::string>& args) {
 
 int main(int argc, char** argv) {
   armplan::configure_process_heap();
-  const std::vector<std::string> args(argv + 1, argv + argc);
-  if (args.empty()) return usage_error("a command is required", kUsage);
-  const std::string& command = args[0];
-  const std::vector<std::string> rest(args.begin() + 1, args.end());
-  if (command == "-h" || command == "--help" || command == "help") {
-    std::cout << kUsage;
+  CLI::App app("armplan: plans robot-arm motions around obstacles (in-process, or on an armplan-server).", "armplan");
+  app.set_version_flag("--version", std::string("armplan ") + ARMPLAN_VERSION);
+  app.require_subcommand(1);
+  app.footer(kExitCodes);
+  const char* server_help = "send the requests to the armplan-server at URL (e.g. http://127.0.0.1:8080) instead of planning in-process";
+
+  PlanArgs plan_args;
+  CLI::App* plan = app.add_subcommand("plan", "plan the request in FILE (or stdin) and print the response JSON");
+  plan->add_flag("--pretty", plan_args.pretty, "indent the response");
+  plan->add_option("--server", plan_args.server, server_help)->type_name("URL");
+  plan->add_option("FILE", plan_args.file, "the request; - for stdin")->capture_default_str();
+  plan->footer(kPlanText);
+
+  CompareArgs compare_args;
+  CLI::App* compare = app.add_subcommand("compare", "plan each request file and print a table of the outcomes");
+  compare->add_option("--server", compare_args.server, server_help)->type_name("URL");
+  compare->add_option("FILE", compare_args.files, "the requests")->required();
+  compare->footer(kCompareText);
+
+  PlotArgs plot_args;
+  CLI::App* plot = app.add_subcommand("plot", "draw the plans in response files as SVG figures in DIR");
+  plot->add_option("-o,--output", plot_args.dir, "the folder to write the figures in")->required()->type_name("DIR");
+  plot->add_option("RESPONSE", plot_args.files, "the response files")->required();
+  plot->footer(kPlotText);
+
+  // `armplan help` reads as `armplan --help`, as people type it.
+  if (argc == 2 && std::string(argv[1]) == "help") {
+    std::cout << app.help() << '\n';
     return 0;
   }
-  if (command == "--version") {
-    std::cout << "armplan " << ARMPLAN_VERSION << '\n';
-    return 0;
+  // CLI11 reads `--server=` (an empty value) as `--server` and takes the next argument for the URL.
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--server=") {
+      try {
+        app.parse(argc, argv);  // selects the subcommand, for its help
+      } catch (const CLI::Error&) {
+      }
+      return usage_error("--server= needs a URL", app);
+    }
   }
-  if (command == "plan") return run_plan(rest);
-  if (command == "compare") return run_compare(rest);
-  if (command == "plot") return run_plot(rest);
-  return usage_error("unknown command " + command, kUsage);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    std::cout << app.help() << '\n';  // the selected command's, when one was given
+    return 0;
+  } catch (const CLI::Success&) {  // --version
+    std::cout << app.version() << '\n';
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    return usage_error(e.what(), app);
+  }
+  if (plan->parsed()) return run_plan(plan_args, app);
+  if (compare->parsed()) return run_compare(compare_args, app);
+  return run_plot(plot_args);
 }

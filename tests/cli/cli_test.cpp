@@ -185,7 +185,7 @@ TEST_F(Cli, HelpGoesToStdout) {
   for (const char* args : {"--help", "-h", "help", "plan --help", "plan -h", "compare --help"}) {
     const Outcome r = run(args);
     EXPECT_EQ(r.exit_code, 0) << args;
-    EXPECT_NE(r.out.find("usage: armplan"), std::string::npos) << args;
+    EXPECT_NE(r.out.find("Usage: armplan"), std::string::npos) << args;
     EXPECT_EQ(r.err, "") << args;
   }
   const Outcome version = run("--version");
@@ -197,7 +197,7 @@ TEST_F(Cli, UsageErrorsExitTwo) {
   for (const char* args : {"", "frobnicate", "--frobnicate", "plan --frobnicate", "plan a.json b.json", "compare"}) {
     const Outcome r = run(args);
     const json e = expect_failure(r, 2, "invalid_request");
-    EXPECT_NE(r.err.find("usage: armplan"), std::string::npos) << args;
+    EXPECT_NE(r.err.find("Usage: armplan"), std::string::npos) << args;
     EXPECT_EQ(e.value("details", json::object()).value("rule", ""), "usage") << args;
   }
 }

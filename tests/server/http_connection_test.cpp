@@ -213,7 +213,13 @@ long resident_kib() {
 }
 
 TEST(HttpConnections, ClientsThatTrickleBytesDelayNobodyElse) {
-  Live live;
+  // Served behind the slow clients, an answer would come when their head timeout cuts them off:
+  // a long timeout, and a bound half of it, tell the two apart on a loaded machine too (a bound of
+  // 0.5 s against 0.6 s failed under TSan with the other core busy).
+  ServerConfig config = config_for_tests();
+  config.head_timeout_ms = 3000;
+  const double bound_s = config.head_timeout_ms / 2000.0;
+  Live live(config);
   std::vector<int> slow;
   for (int i = 0; i < 80; ++i) {
     const int fd = connect_to(live.server.port());
@@ -228,7 +234,7 @@ TEST(HttpConnections, ClientsThatTrickleBytesDelayNobodyElse) {
     const std::string answer = read_all(fd, 5);
     ::close(fd);
     EXPECT_EQ(statuses(answer), std::vector<int>{200}) << path;
-    EXPECT_LT(seconds_since(t0), 0.5) << path << " waited behind the slow clients";
+    EXPECT_LT(seconds_since(t0), bound_s) << path << " waited behind the slow clients";
   }
   // Each slow client is cut off at the head timeout with a 408.
   const std::string cut = read_all(slow[0], 5);
