@@ -20,11 +20,18 @@ ApiError make_error(ErrorCode code, std::string message, std::string field, nloh
   return error;
 }
 
+nlohmann::json error_body(const std::string& code, const std::string& message, const std::string& field,
+                          const nlohmann::json& details, const std::string& request_id) {
+  nlohmann::json inner = {{"code", code}, {"message", message}};
+  if (!field.empty()) inner["field"] = field;
+  inner["details"] = details.is_object() ? details : nlohmann::json::object();
+  nlohmann::json body = {{"error", std::move(inner)}};
+  if (!request_id.empty()) body["request_id"] = request_id;
+  return body;
+}
+
 nlohmann::json error_body(const ApiError& error) {
-  nlohmann::json inner = {{"code", std::string(to_string(error.code))}, {"message", error.message}};
-  if (!error.field.empty()) inner["field"] = error.field;
-  inner["details"] = error.details.is_object() ? error.details : nlohmann::json::object();
-  return {{"error", std::move(inner)}};
+  return error_body(std::string(to_string(error.code)), error.message, error.field, error.details);
 }
 
 std::optional<ApiError> parse_error_body(const nlohmann::json& body) {
@@ -57,9 +64,7 @@ std::string dump_json(const nlohmann::json& value, int indent) {
 }
 
 std::string service_error_text(const ApiError& error, const std::string& request_id) {
-  nlohmann::json body = error_body(error);
-  if (!request_id.empty()) body["request_id"] = request_id;
-  return dump_json(body);
+  return dump_json(error_body(std::string(to_string(error.code)), error.message, error.field, error.details, request_id));
 }
 
 }  // namespace armplan::api

@@ -413,14 +413,47 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSett
   }
 }
 
-Expected<PlanResult> parse_plan_response_text(std::string_view text, PlannedSetting* setting) {
+namespace {
+
+// Takes the envelope's members off `body` (an object); a member of the wrong type stays, for the
+// strict reading after to refuse.
+void take_envelope(json& body, ServiceEnvelope& envelope, bool plan) {
+  if (!body.is_object()) return;
+  if (const auto id = body.find("request_id"); id != body.end() && id->is_string()) {
+    envelope.request_id = id->get<std::string>();
+    body.erase(id);
+  }
+  if (!plan) return;
+  if (const auto t = body.find("timing"); t != body.end() && t->is_object()) {
+    if (const auto q = t->find("queue_ms"); q != t->end() && q->is_number()) {
+      envelope.queue_ms = q->get<double>();
+      t->erase(q);
+    }
+  }
+}
+
+}  // namespace
+
+Expected<PlanResult> parse_service_plan(std::string_view text, ServiceEnvelope* envelope, PlannedSetting* setting) {
   json body = json::parse(text.begin(), text.end(), nullptr, false);
   if (body.is_discarded()) return make_error(ErrorCode::invalid_json, "the response is not valid JSON");
-  if (body.is_object()) {
-    body.erase("request_id");
-    if (auto t = body.find("timing"); t != body.end() && t->is_object()) t->erase("queue_ms");
-  }
+  ServiceEnvelope found;
+  take_envelope(body, found, true);
+  if (envelope) *envelope = std::move(found);
   return parse_plan_response(body, setting);
+}
+
+std::optional<ApiError> parse_service_error(std::string_view text, ServiceEnvelope* envelope) {
+  json body = json::parse(text.begin(), text.end(), nullptr, false);
+  if (body.is_discarded()) return std::nullopt;
+  ServiceEnvelope found;
+  take_envelope(body, found, false);
+  if (envelope) *envelope = std::move(found);
+  return parse_error_body(body);
+}
+
+Expected<PlanResult> parse_plan_response_text(std::string_view text, PlannedSetting* setting) {
+  return parse_service_plan(text, nullptr, setting);
 }
 
 ApiError error_from_result(const PlanResult& r, const PlanRequest& request) {

@@ -202,6 +202,149 @@ bool PlanServer::start(std::string& error) {
   return true;
 }
 
+// POST /v1/plan: the body, then its validation, then a worker; each step may refuse it. Every
+// answer (plan or refusal) is logged once and carries the request's id.
+void PlanServer::handle_plan(const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& read_body) {
+  PlanRecord record;
+  record.arrival = Clock::now();
+  record.request_id = request_id_for(req);
+  res.set_header("X-Request-Id", record.request_id);
+  ++in_flight_;
+  struct Leave {
+    std::atomic<int>& n;
+    ~Leave() { --n; }
+  } leave{in_flight_};
+  std::string body;
+  if (std::optional<PlanRefusal> refusal = take_plan_body(req, read_body, body)) {
+    refuse(res, *refusal, record);
+  } else {
+    dispatch_plan(std::move(body), res, record);
+  }
+  log_request(record.request_id, record.method, res.status, record.plan_status, record.queue_ms, record.solve_ms,
+              record.iterations, ms_since(record.arrival));
+}
+
+// The body whole and within the limit, as JSON, while the server takes plans; else why not. The
+// connection layer has read the whole body within its limit already (http_connection.hpp): the
+// limit is checked again so that the handler does not depend on it.
+std::optional<PlanServer::PlanRefusal> PlanServer::take_plan_body(const httplib::Request& req,
+                                                                 const httplib::ContentReader& read_body,
+                                                                 std::string& body) const {
+  const size_t limit = static_cast<size_t>(config_.max_body_bytes);
+  size_t received = 0;
+  const bool read_whole = read_body([&](const char* data, size_t length) {
+    received += length;
+    if (received > limit) return false;
+    body.append(data, length);
+    return true;
+  });
+  if (draining_.load()) return shutting_down_refusal();
+  if (received > limit) {
+    return PlanRefusal{api::make_error(api::ErrorCode::body_too_large,
+                                       "the body has more than " + std::to_string(config_.max_body_bytes) +
+                                           " bytes (the limit)",
+                                       {}, {{"limit_bytes", config_.max_body_bytes}, {"actual_bytes", received}}),
+                       true, false};  // the rest of the body is never read
+  }
+  if (!read_whole) {
+    return PlanRefusal{api::make_error(api::ErrorCode::invalid_request, "the body could not be read whole"), true, false};
+  }
+  if (!is_json_content_type(req.get_header_value("Content-Type"))) {
+    return PlanRefusal{api::make_error(api::ErrorCode::unsupported_media_type,
+                                       "the body must be application/json (Content-Type was \"" +
+                                           req.get_header_value("Content-Type") + "\")"),
+                       false, false};
+  }
+  return std::nullopt;
+}
+
+PlanServer::PlanRefusal PlanServer::shutting_down_refusal() {
+  return {api::make_error(api::ErrorCode::shutting_down, "the server is shutting down; retry on another replica"), false,
+          true};
+}
+
+// Validated here, before a worker is involved (a bad request costs no queue slot), with the api's
+// own parser, so that the document rules (nesting depth, duplicate members) hold as in the worker;
+// then admitted to the pool and answered with what the worker said.
+void PlanServer::dispatch_plan(std::string body, httplib::Response& res, PlanRecord& record) {
+  api::Expected<api::ServiceRequest> parsed = api::parse_service_request(body);
+  if (!parsed) {
+    refuse(res, {parsed.error(), false, false}, record);
+    return;
+  }
+  record.method = to_string(parsed->plan.method);
+  const double limit_ms = parsed->time_limit_ms.value_or(config_.default_time_limit_ms);
+  if (limit_ms > config_.max_time_limit_ms) {
+    refuse(res,
+           {api::make_error(api::ErrorCode::invalid_request,
+                            "/solver/time_limit_ms: at most " + std::to_string(static_cast<long>(config_.max_time_limit_ms)) +
+                                " ms on this server",
+                            "/solver/time_limit_ms",
+                            {{"rule", "maximum"}, {"limit", config_.max_time_limit_ms}, {"value", limit_ms}}),
+            false, false},
+           record);
+    return;
+  }
+  auto job = std::make_shared<PlanJob>();
+  job->body = std::move(body);
+  job->request_id = record.request_id;
+  job->method = record.method;
+  const double work = plan_work(parsed->plan);
+  job->heavy = work > config_.heavy_work;
+  job->arrival = record.arrival;
+  job->deadline = record.arrival + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(limit_ms));
+  const Clock::time_point validated_at = Clock::now();
+  const WorkerPool::Admission admission = pool_->submit(job);
+  if (admission != WorkerPool::Admission::accepted) {
+    refuse(res, admission_refusal(admission, record.request_id, work), record);
+    return;
+  }
+  const JobAnswer answer = pool_->wait(job);
+  res.set_header("Server-Timing", server_timing(ms_between(record.arrival, validated_at), answer, Clock::now()));
+  if (answer.http_status == 503) res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
+  send_json(res, answer.http_status, answer.body);
+  record.queue_ms = answer.queue_ms;
+  record.solve_ms = answer.solve_ms;
+  record.iterations = answer.iterations;
+  record.plan_status = answer.code.empty() ? answer.plan_status : answer.code;
+  if (answer.reached_worker) {
+    metrics_.observe_plan(record.method, answer.queue_ms / 1000.0, answer.solve_ms / 1000.0, answer.iterations,
+                          record.plan_status);
+    metrics_.observe_linear_solver(answer.linear_solver, answer.linear_solver_fallbacks);
+  }
+}
+
+// Why the pool did not take a plan: its lane's queue is full (429), or the server is draining (503).
+PlanServer::PlanRefusal PlanServer::admission_refusal(WorkerPool::Admission admission, const std::string& request_id,
+                                                      double work) {
+  if (admission == WorkerPool::Admission::queue_full || admission == WorkerPool::Admission::heavy_queue_full) {
+    metrics_.count_overload();
+    log_overload(request_id, pool_->queue_depth(), pool_->busy());
+  }
+  if (admission == WorkerPool::Admission::queue_full) {
+    return {api::make_error(api::ErrorCode::overloaded, "every worker is busy and the queue is full; retry later", {},
+                            {{"queue", config_.queue}, {"workers", config_.workers}, {"lane", "light"}}),
+            false, true};
+  }
+  if (admission == WorkerPool::Admission::heavy_queue_full) {
+    return {api::make_error(api::ErrorCode::overloaded,
+                            "the workers that take heavy plans are busy and their queue is full; retry later, or make "
+                            "the plan smaller (fewer steps, starts, obstacles or MPC steps)",
+                            {},
+                            {{"queue", heavy_queue_of(config_)}, {"workers", config_.workers - reserved_workers_of(config_)},
+                             {"lane", "heavy"}, {"work", work}, {"heavy_work", config_.heavy_work}}),
+            false, true};
+  }
+  return shutting_down_refusal();
+}
+
+void PlanServer::refuse(httplib::Response& res, const PlanRefusal& refusal, PlanRecord& record) {
+  if (refusal.retry_after) res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
+  if (refusal.close_connection) res.set_header("Connection", "close");
+  send_json(res, api::http_status(refusal.error.code), api::service_error_text(refusal.error, record.request_id));
+  record.plan_status = std::string(api::to_string(refusal.error.code));
+}
+
 void PlanServer::install_routes() {
   httplib::Server& s = *http_;
 
@@ -210,124 +353,8 @@ void PlanServer::install_routes() {
     return httplib::Server::HandlerResponse::Unhandled;
   });
 
-  // The connection layer has read the whole body within its limit (http_connection.hpp); the
-  // limit is checked again here so that the handler does not depend on it.
   s.Post("/v1/plan", [this](const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& read_body) {
-    const Clock::time_point arrival = Clock::now();
-    const size_t limit = static_cast<size_t>(config_.max_body_bytes);
-    std::string body_text;
-    size_t received = 0;
-    const bool read_whole = read_body([&](const char* data, size_t length) {
-      received += length;
-      if (received > limit) return false;
-      body_text.append(data, length);
-      return true;
-    });
-    const std::string request_id = request_id_for(req);
-    res.set_header("X-Request-Id", request_id);
-    ++in_flight_;
-    struct Leave {
-      std::atomic<int>& n;
-      ~Leave() { --n; }
-    } leave{in_flight_};
-    std::string method_name = "unknown", plan_status;
-    int iterations = 0;
-    double queue_ms = 0.0, solve_ms = 0.0;
-    auto log_line = [&] {
-      log_request(request_id, method_name, res.status, plan_status, queue_ms, solve_ms, iterations, ms_since(arrival));
-    };
-    if (draining_.load()) {
-      res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
-      send_error(res, api::ErrorCode::shutting_down, "the server is shutting down; retry on another replica", request_id);
-      log_line();
-      return;
-    }
-    if (received > limit) {
-      send_error(res, api::ErrorCode::body_too_large,
-                 "the body has more than " + std::to_string(config_.max_body_bytes) + " bytes (the limit)", request_id,
-                 {}, {{"limit_bytes", config_.max_body_bytes}, {"actual_bytes", received}});
-      res.set_header("Connection", "close");  // the rest of the body is never read
-      log_line();
-      return;
-    }
-    if (!read_whole) {
-      send_error(res, api::ErrorCode::invalid_request, "the body could not be read whole", request_id);
-      res.set_header("Connection", "close");
-      log_line();
-      return;
-    }
-    if (!is_json_content_type(req.get_header_value("Content-Type"))) {
-      send_error(res, api::ErrorCode::unsupported_media_type,
-                 "the body must be application/json (Content-Type was \"" + req.get_header_value("Content-Type") + "\")",
-                 request_id);
-      log_line();
-      return;
-    }
-    // Validate here, before a worker is involved: a bad request costs no queue slot. The api's own
-    // parser, so that the document rules (nesting depth, duplicate members) hold as in the worker.
-    api::Expected<api::ServiceRequest> parsed = api::parse_service_request(body_text);
-    if (!parsed) {
-      send_json(res, api::http_status(parsed.error().code), api::service_error_text(parsed.error(), request_id));
-      plan_status = std::string(api::to_string(parsed.error().code));
-      log_line();
-      return;
-    }
-    method_name = to_string(parsed->plan.method);
-    const double limit_ms = parsed->time_limit_ms.value_or(config_.default_time_limit_ms);
-    if (limit_ms > config_.max_time_limit_ms) {
-      send_error(res, api::ErrorCode::invalid_request,
-                 "/solver/time_limit_ms: at most " + std::to_string(static_cast<long>(config_.max_time_limit_ms)) +
-                     " ms on this server",
-                 request_id, "/solver/time_limit_ms", {{"rule", "maximum"}, {"limit", config_.max_time_limit_ms}, {"value", limit_ms}});
-      log_line();
-      return;
-    }
-    auto job = std::make_shared<PlanJob>();
-    job->body = std::move(body_text);
-    job->request_id = request_id;
-    job->method = method_name;
-    const double work = plan_work(parsed->plan);
-    job->heavy = work > config_.heavy_work;
-    job->arrival = arrival;
-    job->deadline = arrival + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(limit_ms));
-    const Clock::time_point validated_at = Clock::now();
-    const WorkerPool::Admission admission = pool_->submit(job);
-    if (admission != WorkerPool::Admission::accepted) {
-      res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
-      if (admission == WorkerPool::Admission::queue_full) {
-        metrics_.count_overload();
-        log_overload(request_id, pool_->queue_depth(), pool_->busy());
-        send_error(res, api::ErrorCode::overloaded, "every worker is busy and the queue is full; retry later",
-                   request_id, {}, {{"queue", config_.queue}, {"workers", config_.workers}, {"lane", "light"}});
-      } else if (admission == WorkerPool::Admission::heavy_queue_full) {
-        metrics_.count_overload();
-        log_overload(request_id, pool_->queue_depth(), pool_->busy());
-        send_error(res, api::ErrorCode::overloaded,
-                   "the workers that take heavy plans are busy and their queue is full; retry later, or make the plan "
-                   "smaller (fewer steps, starts, obstacles or MPC steps)",
-                   request_id, {},
-                   {{"queue", heavy_queue_of(config_)}, {"workers", config_.workers - reserved_workers_of(config_)},
-                    {"lane", "heavy"}, {"work", work}, {"heavy_work", config_.heavy_work}});
-      } else {
-        send_error(res, api::ErrorCode::shutting_down, "the server is shutting down; retry on another replica", request_id);
-      }
-      log_line();
-      return;
-    }
-    const JobAnswer answer = pool_->wait(job);
-    res.set_header("Server-Timing", server_timing(ms_between(arrival, validated_at), answer, Clock::now()));
-    if (answer.http_status == 503) res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
-    send_json(res, answer.http_status, answer.body);
-    queue_ms = answer.queue_ms;
-    solve_ms = answer.solve_ms;
-    iterations = answer.iterations;
-    plan_status = answer.code.empty() ? answer.plan_status : answer.code;
-    if (answer.reached_worker) {
-      metrics_.observe_plan(method_name, answer.queue_ms / 1000.0, answer.solve_ms / 1000.0, answer.iterations,
-                            answer.code.empty() ? answer.plan_status : answer.code);
-      metrics_.observe_linear_solver(answer.linear_solver, answer.linear_solver_fallbacks);
-    }
-    log_line();
+    handle_plan(req, res, read_body);
   });
 
   s.Get("/v1/presets", [](const httplib::Request&, httplib::Response& res) {

@@ -467,5 +467,51 @@ TEST(ErrorBody, HasTheDocumentedShape) {
   EXPECT_FALSE(parse_error_body(json{{"error", {{"code", "overloaded"}, {"message", ""}}}}));
 }
 
+// The service's envelope comes off in api, the one place that knows it: the plan or error inside
+// is then read as strictly as without it.
+TEST(ServiceEnvelope, PlansAndErrorsUnwrap) {
+  const PlanResult original = sample(Method::mpc);
+  json body = serialize_plan(original);
+  body["request_id"] = "req-7";
+  body["timing"]["queue_ms"] = 12.5;
+  ServiceEnvelope envelope;
+  const Expected<PlanResult> plan = parse_service_plan(dump_json(body), &envelope);
+  ASSERT_TRUE(plan.has_value()) << plan.error().message;
+  expect_same_result(original, *plan);
+  EXPECT_EQ(envelope.request_id, "req-7");
+  ASSERT_TRUE(envelope.queue_ms.has_value());
+  EXPECT_EQ(*envelope.queue_ms, 12.5);
+  // Without an envelope: a file's body, envelope empty.
+  ServiceEnvelope none;
+  ASSERT_TRUE(parse_service_plan(dump_json(serialize_plan(original)), &none).has_value());
+  EXPECT_EQ(none.request_id, "");
+  EXPECT_FALSE(none.queue_ms.has_value());
+  // An envelope member of the wrong type is not taken off, and the strict reading refuses it.
+  body["request_id"] = 7;
+  EXPECT_FALSE(parse_service_plan(dump_json(body)).has_value());
+  EXPECT_EQ(parse_service_plan("{").error().code, ErrorCode::invalid_json);
+
+  const ApiError refused = make_error(ErrorCode::start_in_collision, "the start touches obstacle 0", "/start", {{"obstacle", 0}});
+  const std::optional<ApiError> error = parse_service_error(service_error_text(refused, "req-8"), &envelope);
+  ASSERT_TRUE(error.has_value());
+  EXPECT_EQ(error->code, ErrorCode::start_in_collision);
+  EXPECT_EQ(error->field, "/start");
+  EXPECT_EQ(error->details, refused.details);
+  EXPECT_EQ(envelope.request_id, "req-8");
+  EXPECT_FALSE(parse_service_error(R"({"error": {"code": "overloaded", "message": "", "details": {}}, "extra": 1})"));
+  EXPECT_FALSE(parse_service_error("not json"));
+}
+
+// One builder of error bodies: a client's own codes get the service's shape.
+TEST(ErrorBody, AnyCodeHasTheSameShape) {
+  const ApiError e = make_error(ErrorCode::overloaded, "queue full", {}, {{"queue", 4}});
+  json with_id = error_body(e);
+  with_id["request_id"] = "r";
+  EXPECT_EQ(error_body("overloaded", "queue full", "", {{"queue", 4}}, "r"), with_id);
+  const json client = error_body("transport_error", "connection refused", "", json::object());
+  EXPECT_EQ(keys(client.at("error")), (std::set<std::string>{"code", "message", "details"}));
+  EXPECT_EQ(keys(client), (std::set<std::string>{"error"}));
+}
+
 }  // namespace
 }  // namespace armplan::api::test

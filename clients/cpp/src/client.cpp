@@ -148,12 +148,7 @@ std::string validate_options(const ClientOptions& o) {
 }
 
 nlohmann::json client_error_body(const ClientError& error) {
-  json inner = {{"code", error.code}, {"message", error.message}};
-  if (!error.field.empty()) inner["field"] = error.field;
-  inner["details"] = error.details.is_object() ? error.details : json::object();
-  json out = {{"error", std::move(inner)}};
-  if (!error.request_id.empty()) out["request_id"] = error.request_id;
-  return out;
+  return api::error_body(error.code, error.message, error.field, error.details, error.request_id);
 }
 
 int exit_code(const ClientError& error) {
@@ -162,17 +157,9 @@ int exit_code(const ClientError& error) {
 }
 
 ClientError error_from_reply(const RawReply& reply) {
-  json body = json::parse(reply.body, nullptr, false);
-  std::string body_request_id;
-  // The service adds the request id beside "error"; the rest is api's error body, checked strictly.
-  if (body.is_object()) {
-    if (const auto it = body.find("request_id"); it != body.end() && it->is_string()) {
-      body_request_id = it->get<std::string>();
-      body.erase("request_id");
-    }
-  }
+  api::ServiceEnvelope envelope;
   const std::optional<api::ApiError> parsed =
-      body.is_discarded() || reply.http_status == 200 ? std::nullopt : api::parse_error_body(body);
+      reply.http_status == 200 ? std::nullopt : api::parse_service_error(reply.body, &envelope);
   ClientError e;
   if (parsed) {
     e.code = std::string(api::to_string(parsed->code));
@@ -186,7 +173,7 @@ ClientError error_from_reply(const RawReply& reply) {
                           {{"http_status", reply.http_status}, {"body", excerpt(reply.body)}}, reply.attempts);
   }
   e.http_status = reply.http_status;
-  e.request_id = !body_request_id.empty() ? body_request_id : reply.request_id;
+  e.request_id = !envelope.request_id.empty() ? envelope.request_id : reply.request_id;
   e.attempts = reply.attempts;
   // A proxy's 502 carries the proxy's body, not ours: still transient.
   e.retriable = (parsed || reply.http_status == 502) && is_retriable_status(reply.http_status);
@@ -376,26 +363,11 @@ ClientResult<RawReply> Client::get(const std::string& path, const std::string& r
 ClientResult<PlanReply> plan_from_reply(const RawReply& raw) {
   try {
     if (raw.http_status != 200) return error_from_reply(raw);
-    json body = json::parse(raw.body, nullptr, false);
+    api::ServiceEnvelope envelope;
+    api::Expected<PlanResult> result = api::parse_service_plan(raw.body, &envelope);
     PlanReply reply;
-    reply.request_id = raw.request_id;
-    // The service's envelope (request_id, timing.queue_ms) around api's 200 body, which is then
-    // checked strictly.
-    if (body.is_object()) {
-      if (const auto it = body.find("request_id"); it != body.end() && it->is_string()) {
-        reply.request_id = it->get<std::string>();
-        body.erase(it);
-      }
-      if (const auto timing = body.find("timing"); timing != body.end() && timing->is_object()) {
-        if (const auto q = timing->find("queue_ms"); q != timing->end() && q->is_number()) {
-          reply.queue_ms = q->get<double>();
-          timing->erase(q);
-        }
-      }
-    }
-    api::Expected<PlanResult> result =
-        body.is_discarded() ? api::Expected<PlanResult>(api::make_error(api::ErrorCode::invalid_json, "not JSON"))
-                            : api::parse_plan_response(body);
+    reply.request_id = !envelope.request_id.empty() ? envelope.request_id : raw.request_id;
+    if (envelope.queue_ms) reply.queue_ms = *envelope.queue_ms;
     if (!result) {
       ClientError e = error_from_reply(raw);  // invalid_response with the status and an excerpt
       e.message = "HTTP 200 response that is not a plan: " + result.error().message;

@@ -94,6 +94,11 @@ ApiError make_error(ErrorCode code, std::string message, std::string field = {},
 
 // {"error": {"code", "message", "field" (when not empty), "details"}}.
 nlohmann::json error_body(const ApiError& error);
+// The same shape for any code string, with the service's request_id member when not empty: for a
+// client's own codes (transport_error, invalid_response) beside the service's. One builder of
+// error bodies for everyone.
+nlohmann::json error_body(const std::string& code, const std::string& message, const std::string& field,
+                          const nlohmann::json& details, const std::string& request_id = {});
 // error_body with the service's request_id member (when not empty), serialised: every error answer
 // of the service, whoever decides it (the HTTP layer, the pool, a worker).
 std::string service_error_text(const ApiError& error, const std::string& request_id);

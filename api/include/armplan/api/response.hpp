@@ -30,6 +30,19 @@ Expected<PlanResult> parse_plan_response(const nlohmann::json& body, PlannedSett
 // timing.queue_ms are accepted (and dropped). Text that is not JSON is invalid_json.
 Expected<PlanResult> parse_plan_response_text(std::string_view text, PlannedSetting* setting = nullptr);
 
+// What the service puts around api's bodies (openapi.yaml: PlanResponse, PlanErrorBody): the
+// request's id beside the body, and a plan's wait, timing.queue_ms. The one place that unwraps it.
+struct ServiceEnvelope {
+  std::string request_id;          // empty when the body has none
+  std::optional<double> queue_ms;  // plans only
+};
+// A service's 200 body: the plan, read strictly (parse_plan_response) once the envelope is off.
+Expected<PlanResult> parse_service_plan(std::string_view text, ServiceEnvelope* envelope = nullptr,
+                                        PlannedSetting* setting = nullptr);
+// A service's error body: the error (exactly the documented shape) once the envelope is off, or
+// nullopt for anything else.
+std::optional<ApiError> parse_service_error(std::string_view text, ServiceEnvelope* envelope = nullptr);
+
 // The error code of a status; nullopt for the statuses that are plans.
 std::optional<ErrorCode> error_code_for(PlanStatus status);
 

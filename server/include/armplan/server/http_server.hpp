@@ -8,9 +8,16 @@
 #include <string>
 #include <thread>
 
+#include "armplan/api/error.hpp"
 #include "armplan/server/config.hpp"
 #include "armplan/server/metrics.hpp"
 #include "armplan/server/worker_pool.hpp"
+
+namespace httplib {
+struct Request;
+struct Response;
+class ContentReader;
+}  // namespace httplib
 
 namespace armplan::server {
 
@@ -41,6 +48,25 @@ class PlanServer {
 
  private:
   void install_routes();
+  // POST /v1/plan, in its steps (http_server.cpp).
+  struct PlanRecord {  // what one plan's log line says, filled as it goes
+    std::string request_id, method = "unknown", plan_status;
+    Clock::time_point arrival;
+    int iterations = 0;
+    double queue_ms = 0.0, solve_ms = 0.0;
+  };
+  struct PlanRefusal {
+    api::ApiError error;
+    bool close_connection = false;  // the rest of the request is not read
+    bool retry_after = false;       // a transient refusal (429, 503)
+  };
+  void handle_plan(const httplib::Request& req, httplib::Response& res, const httplib::ContentReader& read_body);
+  std::optional<PlanRefusal> take_plan_body(const httplib::Request& req, const httplib::ContentReader& read_body,
+                                            std::string& body) const;
+  void dispatch_plan(std::string body, httplib::Response& res, PlanRecord& record);
+  PlanRefusal admission_refusal(WorkerPool::Admission admission, const std::string& request_id, double work);
+  static PlanRefusal shutting_down_refusal();
+  void refuse(httplib::Response& res, const PlanRefusal& refusal, PlanRecord& record);
   // Before a body is read: 404 and 405 (with Allow), so that a body no route takes is never read.
   std::optional<EarlyAnswer> screen_head(const RequestHead& head);
 
