@@ -4,29 +4,21 @@
 #include <spdlog/spdlog.h>
 
 #include <atomic>
-#include <nlohmann/json.hpp>
-
-#include "armplan/api/error.hpp"
+#include "armplan/api/service_bodies.hpp"
 
 namespace armplan::server {
 namespace {
 
 std::atomic<bool> g_json{false};
 
-void emit(spdlog::level::level_enum level, const std::string& event, nlohmann::json fields) {
+void emit(spdlog::level::level_enum level, const std::string& event, const api::LogFields& fields) {
   if (!spdlog::should_log(level)) return;
   if (g_json.load()) {
-    fields["event"] = event;
-    fields["level"] = spdlog::level::to_string_view(level).data();
-    const auto now = std::chrono::system_clock::now();
-    fields["ts"] = std::chrono::duration<double>(now.time_since_epoch()).count();
-    spdlog::log(level, "{}", api::dump_json(fields));
-    return;
+    const double ts = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    spdlog::log(level, "{}", api::json_log_line(event, spdlog::level::to_string_view(level).data(), ts, fields));
+  } else {
+    spdlog::log(level, "{}", api::text_log_line(event, fields));
   }
-  std::string line = event;
-  for (const auto& [key, value] : fields.items())
-    line += " " + key + "=" + (value.is_string() ? value.get<std::string>() : value.dump());
-  spdlog::log(level, "{}", line);
 }
 
 }  // namespace
@@ -56,16 +48,15 @@ void log_request(const std::string& request_id, const std::string& method, int h
 }
 
 void log_overload(const std::string& request_id, int queue_depth, int busy) {
-  emit(spdlog::level::warn, "overloaded", {{"request_id", request_id}, {"queue_depth", queue_depth}, {"workers_busy", busy}});
+  emit(spdlog::level::warn, "overloaded",
+       {{"request_id", request_id}, {"queue_depth", queue_depth}, {"workers_busy", busy}});
 }
 
 void log_worker_fault(const std::string& what, const std::string& request_id) {
   emit(spdlog::level::warn, "worker_fault", {{"request_id", request_id}, {"what", what}});
 }
 
-void log_event(bool warn, const std::string& event, const std::string& fields_json) {
-  nlohmann::json fields = nlohmann::json::parse(fields_json, nullptr, false);
-  if (!fields.is_object()) fields = nlohmann::json::object();
+void log_event(bool warn, const std::string& event, const api::LogFields& fields) {
   emit(warn ? spdlog::level::warn : spdlog::level::info, event, fields);
 }
 

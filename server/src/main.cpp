@@ -4,7 +4,6 @@
 
 #include <cstdio>
 #include <iostream>
-#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -53,37 +52,35 @@ int main(int argc, char** argv) {
   PlanServer server(config);
   std::string error;
   if (!server.start(error)) {
-    log_event(true, "start_failed", nlohmann::json{{"error", error}}.dump());
+    log_event(true, "start_failed", {{"error", error}});
     return 1;
   }
   // The listening line is printed whatever the log level: with --port 0 it is how callers learn the port.
   spdlog::level::level_enum configured_level = spdlog::get_level();
   if (configured_level > spdlog::level::info) spdlog::set_level(spdlog::level::info);
+  const std::string& ldl_unavailable = armplan::armplan_ldl_unavailable_reason();
   log_event(false, "listening",
-            nlohmann::json{{"host", config.host},
-                           {"port", server.port()},
-                           {"workers", config.workers},
-                           {"queue", config.queue},
-                           {"reserved_workers", reserved_workers_of(config)},
-                           {"heavy_queue", heavy_queue_of(config)},
-                           {"heavy_work", config.heavy_work},
-                           {"time_limit_grace_ms", config.time_limit_grace_ms},
-                           {"worker_memory_mib", config.worker_memory_mib},
-                           {"max_body_bytes", config.max_body_bytes},
-                           {"default_time_limit_ms", config.default_time_limit_ms},
-                           {"max_time_limit_ms", config.max_time_limit_ms},
-                           {"drain_timeout_ms", config.drain_timeout_ms},
-                           {"worker_executable", config.worker_executable},
-                           // Workers find libhsl.so the way this executable does (same directory, same rpath).
-                           {"linear_solver", armplan::armplan_ldl_unavailable_reason().empty()
-                                                 ? std::string("armplan_ldl")
-                                                 : "mumps (" + armplan::armplan_ldl_unavailable_reason() + ")"}}
-                .dump());
+            {{"host", config.host},
+             {"port", server.port()},
+             {"workers", config.workers},
+             {"queue", config.queue},
+             {"reserved_workers", reserved_workers_of(config)},
+             {"heavy_queue", heavy_queue_of(config)},
+             {"heavy_work", config.heavy_work},
+             {"time_limit_grace_ms", config.time_limit_grace_ms},
+             {"worker_memory_mib", config.worker_memory_mib},
+             {"max_body_bytes", config.max_body_bytes},
+             {"default_time_limit_ms", config.default_time_limit_ms},
+             {"max_time_limit_ms", config.max_time_limit_ms},
+             {"drain_timeout_ms", config.drain_timeout_ms},
+             {"worker_executable", config.worker_executable},
+             // Workers find libhsl.so the way this executable does (same directory, same rpath).
+             {"linear_solver", ldl_unavailable.empty() ? std::string("armplan_ldl") : "mumps (" + ldl_unavailable + ")"}});
   spdlog::set_level(configured_level);
   int received = 0;
   sigwait(&signals, &received);
-  log_event(false, "draining", nlohmann::json{{"signal", received == SIGTERM ? "SIGTERM" : "SIGINT"}}.dump());
+  log_event(false, "draining", {{"signal", received == SIGTERM ? "SIGTERM" : "SIGINT"}});
   const bool drained = server.shutdown();
-  log_event(!drained, "stopped", nlohmann::json{{"drained", drained}}.dump());
+  log_event(!drained, "stopped", {{"drained", drained}});
   return 0;
 }

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "armplan/api/api.hpp"
+#include "armplan/api/service_bodies.hpp"
 
 namespace armplan::api {
 namespace {
@@ -47,6 +48,24 @@ TEST(ErrorTable, StatusesAndExitCodesAreTheContract) {
 TEST(ErrorTable, DumpNeverThrowsOnBadUtf8) {
   const ApiError e = make_error(ErrorCode::invalid_request, "cannot read \xff\xfe.json");
   EXPECT_NO_THROW(dump_json(error_body(e)));
+}
+
+// armplan-server's log lines: JSON objects callers parse (the "listening" line gives the port),
+// and the same fields as key=value text.
+TEST(LogLines, JsonAndTextCarryTheSameFields) {
+  const LogFields fields = {{"port", 8080}, {"host", "127.0.0.1"}, {"heavy_work", 2e6}, {"drained", true},
+                            {"request_id", std::string("r-1")}};
+  const nlohmann::json line = nlohmann::json::parse(json_log_line("listening", "info", 12.5, fields));
+  EXPECT_EQ(line.at("event"), "listening");
+  EXPECT_EQ(line.at("level"), "info");
+  EXPECT_EQ(line.at("ts"), 12.5);
+  EXPECT_EQ(line.at("port"), 8080);
+  EXPECT_TRUE(line.at("port").is_number_integer());
+  EXPECT_EQ(line.at("host"), "127.0.0.1");  // a literal is text, not a flag
+  EXPECT_EQ(line.at("drained"), true);
+  EXPECT_EQ(line.at("heavy_work"), 2e6);
+  EXPECT_EQ(text_log_line("listening", fields),
+            "listening drained=true heavy_work=2000000.0 host=127.0.0.1 port=8080 request_id=r-1");
 }
 
 }  // namespace

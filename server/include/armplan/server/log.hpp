@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "armplan/api/service_bodies.hpp"
 #include "armplan/server/config.hpp"
 
 namespace armplan::server {
@@ -13,7 +14,7 @@ void log_request(const std::string& request_id, const std::string& method, int h
                  const std::string& plan_status, double queue_ms, double solve_ms, int iterations, double total_ms);
 void log_overload(const std::string& request_id, int queue_depth, int busy);
 void log_worker_fault(const std::string& what, const std::string& request_id);
-// A free-form event with fields (a JSON object's text), at info or warn level.
-void log_event(bool warn, const std::string& event, const std::string& fields_json);
+// An event with fields, at info or warn level.
+void log_event(bool warn, const std::string& event, const api::LogFields& fields);
 
 }  // namespace armplan::server
