@@ -79,28 +79,421 @@ paths:
             examples:
               seed-direct:
                 summary: The seed scenario, direct method, preset defaults
-                externalValue: examples/seed-direct.json
+                value:  # examples/seed-direct.json, inlined: tests/api/contract_test.py keeps the two equal
+                  {
+                    "method": "direct",
+                    "start": [-0.785398, -0.785398, -1.047198],
+                    "target": [0.6270, 0.4149, 0.8512],
+                    "obstacles": [
+                      {"center": [0.55, -0.29, 0.86], "radius": 0.10},
+                      {"center": [0.60, 0.06, 0.86], "radius": 0.10}
+                    ],
+                    "dt": 0.2,
+                    "direct": {"terminal_time": 5.0}
+                  }
               seed-mpc:
                 summary: The seed scenario, MPC
-                externalValue: examples/seed-mpc.json
+                value:  # examples/seed-mpc.json, inlined: tests/api/contract_test.py keeps the two equal
+                  {
+                    "method": "mpc",
+                    "start": [-0.785398, -0.785398, -1.047198],
+                    "target": [0.6270, 0.4149, 0.8512],
+                    "obstacles": [
+                      {"center": [0.55, -0.29, 0.86], "radius": 0.10},
+                      {"center": [0.60, 0.06, 0.86], "radius": 0.10}
+                    ],
+                    "dt": 0.2,
+                    "mpc": {"horizon": 10, "stop_distance": 0.001, "max_steps": 500}
+                  }
+              seed-formulation-direct:
+                summary: The seed scenario in the seed's own formulation (tool point, at the steps), direct
+                value:  # examples/seed-formulation-direct.json, inlined: tests/api/contract_test.py keeps the two equal
+                  {
+                    "method": "direct",
+                    "start": [-0.785398, -0.785398, -1.047198],
+                    "target": [0.6270, 0.4149, 0.8512],
+                    "obstacles": [
+                      {"center": [0.55, -0.29, 0.86], "radius": 0.10},
+                      {"center": [0.60, 0.06, 0.86], "radius": 0.10}
+                    ],
+                    "dt": 0.2,
+                    "direct": {"terminal_time": 5.0},
+                    "collision": {"model": "end_effector", "continuous": false}
+                  }
+              seed-formulation-mpc:
+                summary: The seed scenario in the seed's own formulation, MPC
+                value:  # examples/seed-formulation-mpc.json, inlined: tests/api/contract_test.py keeps the two equal
+                  {
+                    "method": "mpc",
+                    "start": [-0.785398, -0.785398, -1.047198],
+                    "target": [0.6270, 0.4149, 0.8512],
+                    "obstacles": [
+                      {"center": [0.55, -0.29, 0.86], "radius": 0.10},
+                      {"center": [0.60, 0.06, 0.86], "radius": 0.10}
+                    ],
+                    "dt": 0.2,
+                    "mpc": {"horizon": 10, "stop_distance": 0.001, "max_steps": 500},
+                    "collision": {"model": "end_effector", "continuous": false}
+                  }
               full-request:
                 summary: Every commonly used field spelled out with its default
-                externalValue: examples/full-request.json
+                value:  # examples/full-request.json, inlined: tests/api/contract_test.py keeps the two equal
+                  {
+                    "method": "direct",
+                    "arm": {
+                      "preset": "puma560",
+                      "link_lengths": [0.672, 0.2337, 0.4318, 0.0203, 0.0837, 0.4318],
+                      "joint_min": [-2.792527, -2.356194, -2.356194],
+                      "joint_max": [2.792527, 2.356194, 2.356194],
+                      "velocity_min": [-1.0, -1.0, -1.0],
+                      "velocity_max": [1.0, 1.0, 1.0]
+                    },
+                    "start": [-0.785398, -0.785398, -1.047198],
+                    "target": [0.6270, 0.4149, 0.8512],
+                    "obstacles": [
+                      {"center": [0.55, -0.29, 0.86], "radius": 0.10},
+                      {"center": [0.60, 0.06, 0.86], "radius": 0.10}
+                    ],
+                    "collision": {"model": "arm", "continuous": true},
+                    "dt": 0.2,
+                    "weights": {"Q": [1, 1, 1], "R": [1, 1, 1], "Q_terminal": [10, 10, 10]},
+                    "direct": {"terminal_time": 5.0},
+                    "mpc": {"horizon": 10, "stop_distance": 0.001, "max_steps": 500, "terminal_weight": 0},
+                    "solver": {"tolerance": 1.0e-8, "max_iterations": 3000, "time_limit_ms": 10000}
+                  }
               panda-direct:
                 summary: A 7-joint Franka Panda among a table, a sphere and a box (direct)
-                externalValue: examples/panda-direct.json
+                value:  # examples/panda-direct.json, inlined: tests/api/contract_test.py keeps the two equal
+                  {
+                    "method": "direct",
+                    "arm": {
+                      "preset": "panda",
+                      "acceleration_max": [
+                        15,
+                        7.5,
+                        10,
+                        12.5,
+                        15,
+                        20,
+                        20
+                      ]
+                    },
+                    "start": [
+                      0.0,
+                      -0.785,
+                      0.0,
+                      -2.356,
+                      0.0,
+                      1.571,
+                      0.785
+                    ],
+                    "target": [
+                      0.45,
+                      0.35,
+                      0.35
+                    ],
+                    "obstacles": [
+                      {
+                        "type": "plane",
+                        "point": [
+                          0,
+                          0,
+                          0
+                        ],
+                        "normal": [
+                          0,
+                          0,
+                          1
+                        ]
+                      },
+                      {
+                        "center": [
+                          0.45,
+                          0.05,
+                          0.45
+                        ],
+                        "radius": 0.08
+                      },
+                      {
+                        "type": "box",
+                        "center": [
+                          0.65,
+                          0.3,
+                          0.1
+                        ],
+                        "size": [
+                          0.2,
+                          0.2,
+                          0.2
+                        ]
+                      }
+                    ],
+                    "dt": 0.1,
+                    "direct": {
+                      "terminal_time": 3.0
+                    },
+                    "weights": {
+                      "Q": [
+                        10,
+                        10,
+                        10
+                      ],
+                      "R": [
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1
+                      ],
+                      "Q_terminal": [
+                        100,
+                        100,
+                        100
+                      ]
+                    }
+                  }
               ur5e-mpc:
                 summary: A 6-joint UR5e over a table, around a sphere (MPC)
-                externalValue: examples/ur5e-mpc.json
+                value:  # examples/ur5e-mpc.json, inlined: tests/api/contract_test.py keeps the two equal
+                  {
+                    "method": "mpc",
+                    "arm": {
+                      "preset": "ur5e"
+                    },
+                    "start": [
+                      0.0,
+                      -1.571,
+                      1.571,
+                      -1.571,
+                      -1.571,
+                      0.0
+                    ],
+                    "target": [
+                      0.35,
+                      0.35,
+                      0.3
+                    ],
+                    "obstacles": [
+                      {
+                        "type": "plane",
+                        "point": [
+                          0,
+                          0,
+                          0
+                        ],
+                        "normal": [
+                          0,
+                          0,
+                          1
+                        ]
+                      },
+                      {
+                        "center": [
+                          0.3,
+                          0.0,
+                          0.35
+                        ],
+                        "radius": 0.08
+                      }
+                    ],
+                    "dt": 0.1,
+                    "mpc": {
+                      "horizon": 10
+                    },
+                    "weights": {
+                      "Q": [
+                        10,
+                        10,
+                        10
+                      ],
+                      "R": [
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1
+                      ]
+                    }
+                  }
               puma560-6-direct:
                 summary: The seed's scene with the full 6-joint PUMA 560
-                externalValue: examples/puma560-6-direct.json
+                value:  # examples/puma560-6-direct.json, inlined: tests/api/contract_test.py keeps the two equal
+                  {
+                    "method": "direct",
+                    "arm": {"preset": "puma560_6"},
+                    "start": [-0.785398, -0.785398, -1.047198, 0.0, 0.5, 0.0],
+                    "target": [0.6, 0.3, 0.8],
+                    "obstacles": [
+                      {"center": [0.55, -0.29, 0.86], "radius": 0.10},
+                      {"center": [0.60, 0.06, 0.86], "radius": 0.10}
+                    ],
+                    "dt": 0.2,
+                    "direct": {"terminal_time": 5.0}
+                  }
               panda-pose-mpc:
                 summary: A pose target (position and orientation) for the Panda, by MPC
-                externalValue: examples/panda-pose-mpc.json
+                value:  # examples/panda-pose-mpc.json, inlined: tests/api/contract_test.py keeps the two equal
+                  {
+                    "method": "mpc",
+                    "arm": {
+                      "preset": "panda"
+                    },
+                    "start": [
+                      0.0,
+                      -0.785,
+                      0.0,
+                      -2.356,
+                      0.0,
+                      1.571,
+                      0.785
+                    ],
+                    "target": [
+                      0.4813,
+                      0.0965,
+                      0.5972
+                    ],
+                    "target_orientation": [
+                      0.21497,
+                      -0.97517,
+                      0.032714,
+                      -0.041972
+                    ],
+                    "obstacles": [
+                      {
+                        "type": "plane",
+                        "point": [
+                          0,
+                          0,
+                          0
+                        ],
+                        "normal": [
+                          0,
+                          0,
+                          1
+                        ]
+                      },
+                      {
+                        "center": [
+                          0.3,
+                          0.35,
+                          0.55
+                        ],
+                        "radius": 0.06
+                      }
+                    ],
+                    "dt": 0.1,
+                    "weights": {
+                      "Q": [
+                        10,
+                        10,
+                        10
+                      ],
+                      "R": [
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1
+                      ],
+                      "orientation": 1.0
+                    },
+                    "mpc": {
+                      "horizon": 10,
+                      "stop_angle": 0.01
+                    }
+                  }
               urdf-panda-direct:
                 summary: The Panda example with the arm given as URDF (solver/urdf/panda.urdf)
-                externalValue: examples/urdf-panda-direct.json
+                value:  # examples/urdf-panda-direct.json, inlined: tests/api/contract_test.py keeps the two equal
+                  {
+                    "method": "direct",
+                    "arm": {
+                      "urdf": "<?xml version=\"1.0\"?>\n<!-- Franka Emika Panda, written for armplan from Franka's published modified-DH parameters and limits (see solver/src/arm_presets.cpp). Link frames are the DH frames after each joint's rotation; collision spheres are armplan's panda preset model. -->\n<robot name=\"panda\">\n  <link name=\"panda_link0\">\n  </link>\n  <joint name=\"panda_joint1\" type=\"revolute\">\n    <parent link=\"panda_link0\"/>\n    <child link=\"panda_link1\"/>\n    <origin xyz=\"0 0 0\" rpy=\"0 0 0\"/>\n    <axis xyz=\"0 0 1.0\"/>\n    <limit lower=\"-2.8973\" upper=\"2.8973\" velocity=\"2.175\" effort=\"0\"/>\n  </joint>\n  <link name=\"panda_link1\">\n    <collision><origin xyz=\"0 0 0.11\"/><geometry><sphere radius=\"0.1\"/></geometry></collision>\n    <collision><origin xyz=\"0 0 0.22150000000000003\"/><geometry><sphere radius=\"0.1\"/></geometry></collision>\n    <collision><origin xyz=\"0 0 0.333\"/><geometry><sphere radius=\"0.1\"/></geometry></collision>\n  </link>\n  <joint name=\"panda_joint2\" type=\"revolute\">\n    <parent link=\"panda_link1\"/>\n    <child link=\"panda_link2\"/>\n    <origin xyz=\"0 0 0.333\" rpy=\"-1.5707963267948966 0 0\"/>\n    <axis xyz=\"0 0 1.0\"/>\n    <limit lower=\"-1.7628\" upper=\"1.7628\" velocity=\"2.175\" effort=\"0\"/>\n  </joint>\n  <link name=\"panda_link2\">\n  </link>\n  <joint name=\"panda_joint3\" type=\"revolute\">\n    <parent link=\"panda_link2\"/>\n    <child link=\"panda_link3\"/>\n    <origin xyz=\"0 0 0\" rpy=\"1.5707963267948966 0 0\"/>\n    <axis xyz=\"0 0 1.0\"/>\n    <limit lower=\"-2.8973\" upper=\"2.8973\" velocity=\"2.175\" effort=\"0\"/>\n  </joint>\n  <link name=\"panda_link3\">\n    <collision><origin xyz=\"0 0 0\"/><geometry><sphere radius=\"0.08750000000000001\"/></geometry></collision>\n    <collision><origin xyz=\"0 0 0.079\"/><geometry><sphere radius=\"0.08750000000000001\"/></geometry></collision>\n    <collision><origin xyz=\"0 0 0.158\"/><geometry><sphere radius=\"0.08750000000000001\"/></geometry></collision>\n    <collision><origin xyz=\"0 0 0.237\"/><geometry><sphere radius=\"0.08750000000000001\"/></geometry></collision>\n    <collision><origin xyz=\"0 0 0.316\"/><geometry><sphere radius=\"0.08750000000000001\"/></geometry></collision>\n    <collision><origin xyz=\"0 0 0.316\"/><geometry><sphere radius=\"0.08750000000000001\"/></geometry></collision>\n    <collision><origin xyz=\"0.0825 0 0.316\"/><geometry><sphere radius=\"0.08750000000000001\"/></geometry></collision>\n  </link>\n  <joint name=\"panda_joint4\" type=\"revolute\">\n    <parent link=\"panda_link3\"/>\n    <child link=\"panda_link4\"/>\n    <origin xyz=\"0.0825 0 0.316\" rpy=\"1.5707963267948966 0 0\"/>\n    <axis xyz=\"0 0 1.0\"/>\n    <limit lower=\"-3.0718\" upper=\"-0.0698\" velocity=\"2.175\" effort=\"0\"/>\n  </joint>\n  <link name=\"panda_link4\">\n    <collision><origin xyz=\"0 0 0\"/><geometry><sphere radius=\"0.08125\"/></geometry></collision>\n    <collision><origin xyz=\"-0.0825 0 0\"/><geometry><sphere radius=\"0.08125\"/></geometry></collision>\n  </link>\n  <joint name=\"panda_joint5\" type=\"revolute\">\n    <parent link=\"panda_link4\"/>\n    <child link=\"panda_link5\"/>\n    <origin xyz=\"-0.0825 0 0\" rpy=\"-1.5707963267948966 0 0\"/>\n    <axis xyz=\"0 0 1.0\"/>\n    <limit lower=\"-2.8973\" upper=\"2.8973\" velocity=\"2.61\" effort=\"0\"/>\n  </joint>\n  <link name=\"panda_link5\">\n    <collision><origin xyz=\"0 0 0\"/><geometry><sphere radius=\"0.08125\"/></geometry></collision>\n    <collision><origin xyz=\"0 0 0.096\"/><geometry><sphere radius=\"0.08125\"/></geometry></collision>\n    <collision><origin xyz=\"0 0 0.192\"/><geometry><sphere radius=\"0.08125\"/></geometry></collision>\n    <collision><origin xyz=\"0 0 0.28800000000000003\"/><geometry><sphere radius=\"0.08125\"/></geometry></collision>\n    <collision><origin xyz=\"0 0 0.384\"/><geometry><sphere radius=\"0.08125\"/></geometry></collision>\n  </link>\n  <joint name=\"panda_joint6\" type=\"revolute\">\n    <parent link=\"panda_link5\"/>\n    <child link=\"panda_link6\"/>\n    <origin xyz=\"0 0 0.384\" rpy=\"1.5707963267948966 0 0\"/>\n    <axis xyz=\"0 0 1.0\"/>\n    <limit lower=\"-0.0175\" upper=\"3.7525\" velocity=\"2.61\" effort=\"0\"/>\n  </joint>\n  <link name=\"panda_link6\">\n    <collision><origin xyz=\"0 0 0\"/><geometry><sphere radius=\"0.075\"/></geometry></collision>\n    <collision><origin xyz=\"0.088 0 0\"/><geometry><sphere radius=\"0.075\"/></geometry></collision>\n  </link>\n  <joint name=\"panda_joint7\" type=\"revolute\">\n    <parent link=\"panda_link6\"/>\n    <child link=\"panda_link7\"/>\n    <origin xyz=\"0.088 0 0\" rpy=\"1.5707963267948966 0 0\"/>\n    <axis xyz=\"0 0 1.0\"/>\n    <limit lower=\"-2.8973\" upper=\"2.8973\" velocity=\"2.61\" effort=\"0\"/>\n  </joint>\n  <link name=\"panda_link7\">\n    <collision><origin xyz=\"0 0 0\"/><geometry><sphere radius=\"0.0625\"/></geometry></collision>\n    <collision><origin xyz=\"0 0 0.0535\"/><geometry><sphere radius=\"0.0625\"/></geometry></collision>\n    <collision><origin xyz=\"0 0 0.107\"/><geometry><sphere radius=\"0.0625\"/></geometry></collision>\n  </link>\n  <joint name=\"panda_flange_joint\" type=\"fixed\">\n    <parent link=\"panda_link7\"/>\n    <child link=\"panda_flange\"/>\n    <origin xyz=\"0 0 0.107\" rpy=\"0 0 0\"/>\n  </joint>\n  <link name=\"panda_flange\">\n  </link>\n</robot>\n",
+                      "base_link": "panda_link0",
+                      "tip_link": "panda_flange",
+                      "self_collision_ignore": [["panda_link3", "panda_link5"], ["panda_link5", "panda_link7"]]
+                    },
+                    "start": [
+                      0.0,
+                      -0.785,
+                      0.0,
+                      -2.356,
+                      0.0,
+                      1.571,
+                      0.785
+                    ],
+                    "target": [
+                      0.45,
+                      0.35,
+                      0.35
+                    ],
+                    "obstacles": [
+                      {
+                        "type": "plane",
+                        "point": [
+                          0,
+                          0,
+                          0
+                        ],
+                        "normal": [
+                          0,
+                          0,
+                          1
+                        ]
+                      },
+                      {
+                        "center": [
+                          0.45,
+                          0.05,
+                          0.45
+                        ],
+                        "radius": 0.08
+                      },
+                      {
+                        "type": "box",
+                        "center": [
+                          0.65,
+                          0.3,
+                          0.1
+                        ],
+                        "size": [
+                          0.2,
+                          0.2,
+                          0.2
+                        ]
+                      }
+                    ],
+                    "dt": 0.1,
+                    "direct": {
+                      "terminal_time": 3.0
+                    },
+                    "weights": {
+                      "Q": [
+                        10,
+                        10,
+                        10
+                      ],
+                      "R": [
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1,
+                        0.1
+                      ],
+                      "Q_terminal": [
+                        100,
+                        100,
+                        100
+                      ]
+                    }
+                  }
       responses:
         '200':
           description: A plan (status optimal or acceptable for direct, reached or step_limit for mpc).
@@ -286,34 +679,45 @@ paths:
                 type: string
         default:
           $ref: '#/components/responses/Error'
-  /viewer/{file}:
+  /viewer/viewer.js:
     get:
-      operationId: viewerFile
-      summary: A file of the browser viewer (its script, its style, the list of example requests).
-      parameters:
-        - name: file
-          in: path
-          required: true
-          schema:
-            type: string
-            enum: [viewer.js, viewer.css, examples.json]
+      operationId: viewerScript
+      summary: The viewer's script (three.js included, bundled at build time).
       responses:
         '200':
-          description: The file. `examples.json` is the array of the example requests' names (strings).
+          description: The script (an ES module).
           content:
             text/javascript:
               schema:
                 type: string
+        default:
+          $ref: '#/components/responses/Error'
+  /viewer/viewer.css:
+    get:
+      operationId: viewerStyle
+      summary: The viewer's style sheet.
+      responses:
+        '200':
+          description: The style sheet.
+          content:
             text/css:
               schema:
                 type: string
+        default:
+          $ref: '#/components/responses/Error'
+  /viewer/examples.json:
+    get:
+      operationId: viewerExampleNames
+      summary: The names of the example requests the viewer offers (the repository's examples/ folder).
+      responses:
+        '200':
+          description: The names, each one for `GET /viewer/examples/{name}.json`.
+          content:
             application/json:
               schema:
                 type: array
                 items:
                   type: string
-        '404':
-          $ref: '#/components/responses/NotFound'
         default:
           $ref: '#/components/responses/Error'
   /viewer/examples/{name}.json:
@@ -327,6 +731,7 @@ paths:
           description: A name from `GET /viewer/examples.json`.
           schema:
             type: string
+          example: seed-direct
       responses:
         '200':
           description: The example, a request for `POST /v1/plan`.

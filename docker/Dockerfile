@@ -11,18 +11,18 @@
 # those need (read off them with readelf -d / ldd and dpkg -S), curl for the HEALTHCHECK, and the
 # staged files; it runs as an unprivileged user with the server as PID 1.
 #
-# No Docker engine runs where armplan is developed, so docker/check-steps executes this file's
-# instructions itself in debootstrap roots (build, then serve a plan, then SIGTERM). It interprets
-# FROM debian:12*, ARG, ENV, WORKDIR, COPY, RUN (shell form), USER, EXPOSE, HEALTHCHECK, STOPSIGNAL,
-# LABEL and ENTRYPOINT/CMD (exec form): keep to those. tests/deploy checks this file in CI: lint,
-# build packages within scripts/setup's, and every library the built binaries need owned by a
-# runtime-stage package.
+# No Docker engine runs where armplan is developed: docker/check-image (CI runs it) builds this file
+# with buildah (`buildah bud --isolation chroot --format docker`, Debian 12 base images made with
+# debootstrap), runs the image's server in a container (health check, a plan, SIGTERM under load,
+# nothing written to the root) and exports it as an archive `docker load` takes. tests/deploy lints
+# this file, checks its build packages against scripts/setup's, and every library the built
+# binaries need against the runtime stage's packages.
 
 FROM debian:12 AS build
 # The build packages of scripts/setup (tests and benchmarks are not built in the image, so neither
 # GoogleTest nor Google Benchmark is needed; git and curl are not used by the build). liblapack-dev
 # and libblas-dev: Debian's ipopt.pc links -llapack -lblas, whose .so links coinor-libipopt-dev does
-# not bring (docker/check-steps found that on a plain bookworm root). nodejs and npm: the viewer's
+# not bring (found building on a plain bookworm root). nodejs and npm: the viewer's
 # npm packages (three.js, esbuild; server/web/package-lock.json), bundled into armplan-server.
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
@@ -32,8 +32,12 @@ RUN apt-get update \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY . .
+# A CA bundle for an npm registry reached through a TLS-inspecting proxy, as a path inside the build
+# (mounted there by the builder: docker/check-image passes the host's with buildah bud --volume);
+# empty, the default, adds none. Node.js reads the variable; npm's own CA list stays as it is.
+ARG NODE_EXTRA_CA_CERTS=
 RUN npm ci --prefix server/web --no-audit --no-fund --loglevel=error
-# Parallel compile jobs; empty means every core of the builder (docker/check-steps passes 1).
+# Parallel compile jobs; empty means every core of the builder.
 ARG JOBS=
 # The project's install rules (component "runtime") lay out bin/armplan-server, bin/armplan-worker,
 # bin/armplan and lib/libhsl.so (armplan's LDL' behind Ipopt's MA27 interface, which Ipopt

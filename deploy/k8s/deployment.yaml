@@ -85,7 +85,8 @@ spec:
             preStop:
               exec:
                 command: ["/bin/sleep", "5"]
-          # The server writes no file (docker/check-steps ran it, planning, on a read-only root).
+          # The server writes no file (docker/check-image checks the container's writable layer stays empty
+          # while it plans and drains).
           securityContext:
             allowPrivilegeEscalation: false
             readOnlyRootFilesystem: true

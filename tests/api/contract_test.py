@@ -321,9 +321,17 @@ def main():
             for n in sorted(os.listdir(d)):
                 if n.endswith(".json"):
                     examples[os.path.join(d, n)] = json.load(open(os.path.join(d, n)))
+    # The document's examples are inlined as `value` (Postman-family tools, Portman among them, do not
+    # resolve externalValue): each is its examples/ file, and every examples/ file is one of them.
     named = doc["paths"]["/v1/plan"]["post"]["requestBody"]["content"]["application/json"]["examples"]
+    on_disk = sorted(n[:-5] for n in os.listdir(os.path.join(source, "examples")) if n.endswith(".json"))
+    check(sorted(named) == on_disk, f"openapi.yaml's examples are examples/: {sorted(named)} vs {on_disk}")
     for name, ex in named.items():
-        check(os.path.exists(os.path.join(source, ex["externalValue"])), f"example {name} exists")
+        check("externalValue" not in ex and "value" in ex, f"example {name} is inlined as value")
+        path = os.path.join(source, "examples", f"{name}.json")
+        if "value" in ex and os.path.exists(path):
+            with open(path) as f:
+                check(ex["value"] == json.load(f), f"openapi.yaml's example {name} equals examples/{name}.json")
     check(len(examples) >= 3, "example requests found")
     for path, req in examples.items():
         e = errors(request_v, req)

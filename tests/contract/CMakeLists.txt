@@ -12,5 +12,11 @@ if(TARGET armplan-server)
   add_test(NAME contract_abuse
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/abuse_test.py
             --source-dir ${PROJECT_SOURCE_DIR} --server $<TARGET_FILE:armplan-server> --seconds 20)
-  set_tests_properties(contract_http contract_readme_curl contract_abuse PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+  # openapi.yaml as Postman-family tools read it: Portman's collection with its contract tests, and
+  # every inlined example planned, run by Newman (npm packages of tests/contract/portman).
+  add_test(NAME contract_portman
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/portman_test.py
+            --source-dir ${PROJECT_SOURCE_DIR} --server $<TARGET_FILE:armplan-server>)
+  set_tests_properties(contract_http contract_readme_curl contract_abuse contract_portman
+    PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()

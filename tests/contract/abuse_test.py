@@ -7,11 +7,11 @@ no 5xx comes but the 500s of plans whose worker was killed, every answer is the 
 
   abuse_test.py --source-dir . --server build/release/server/armplan-server [--seconds 20]
 """
-import argparse, collections, json, os, random, signal, sys, threading, time
+import collections, json, os, random, signal, sys, threading, time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "api"))
-from harness import ServerProcess, request, wait_until, SANITIZED, SLOWDOWN  # noqa: E402
+from harness import ServerProcess, request, test_arguments, wait_until, SANITIZED, SLOWDOWN  # noqa: E402
 from contract_test import corpus_bodies  # noqa: E402
 from http_contract_test import raw_exchange, parse_metrics, metric  # noqa: E402
 
@@ -39,12 +39,8 @@ def example(source, name, **solver):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--source-dir", required=True)
-    ap.add_argument("--server", required=True)
-    ap.add_argument("--seconds", type=float, default=20.0)
-    a = ap.parse_args()
-    source = os.path.abspath(a.source_dir)
+    a = test_arguments(("--seconds", dict(type=float, default=20.0)))
+    source = a.source_dir
     seconds = a.seconds if not SANITIZED else min(a.seconds, 10.0)
     rng = random.Random(13)
     bad = [(case, body) for case, body, _ in corpus_bodies(source) if len(body.encode("utf-8", "surrogateescape")) <= MAX_BODY]

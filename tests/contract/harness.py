@@ -7,6 +7,7 @@ The server logs JSON (--log-format json); its first line ("event": "listening") 
 started with PR_SET_PDEATHSIG so that it cannot outlive the test even if the test is killed, and
 stop() ends it by SIGTERM (drain), then SIGKILL after a bounded wait. Its workers die with it.
 """
+import argparse
 import ctypes
 import http.client
 import json
@@ -171,3 +172,16 @@ def wait_until(predicate, timeout_s, interval_s=0.02):
         if time.monotonic() >= deadline:
             return None
         time.sleep(interval_s)
+
+
+def test_arguments(*extra):
+    """The command line every test here takes: --source-dir (made absolute) and --server, then each
+    (flag, keyword arguments of add_argument) of `extra`."""
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--source-dir", required=True)
+    ap.add_argument("--server", required=True)
+    for flag, kwargs in extra:
+        ap.add_argument(flag, **kwargs)
+    a = ap.parse_args()
+    a.source_dir = os.path.abspath(a.source_dir)
+    return a

@@ -28,7 +28,7 @@ Every wait is bounded; the server is stopped even on failure. Exit 0 when all ho
 (skipped) without python3-yaml / python3-jsonschema. Under ARMPLAN_TEST_SANITIZED=1 plans get
 solver.time_limit_ms 60000 and waits scale.
 """
-import argparse, copy, json, math, os, re, signal, sys, time
+import copy, json, math, os, re, signal, sys, time
 from concurrent.futures import ThreadPoolExecutor
 
 
@@ -41,7 +41,7 @@ try:
 except ImportError as e:  # pragma: no cover
     print(f"SKIP: {e} (apt-get install python3-yaml python3-jsonschema)")
     sys.exit(77)
-from harness import ServerProcess, request, wait_until, SANITIZED, SLOWDOWN
+from harness import ServerProcess, request, test_arguments, wait_until, SANITIZED, SLOWDOWN
 from contract_test import corpus_bodies, collision_scenarios
 
 FAILURES = []
@@ -332,8 +332,9 @@ def check_viewer(doc, source, server):
     page = conforms(doc, "GET /", "/", "GET", r, status=200)
     check(isinstance(page, str) and "/viewer/viewer.js" in page, "GET / is the page that loads /viewer/viewer.js")
     check("default-src 'self'" in (r.header("Content-Security-Policy") or ""), "the page may load nothing from elsewhere (CSP)")
-    enum = doc["paths"]["/viewer/{file}"]["get"]["parameters"][0]["schema"]["enum"]
-    for name in enum:
+    files = [p[len("/viewer/"):] for p in doc["paths"] if p.startswith("/viewer/") and "{" not in p]
+    check(sorted(files) == ["examples.json", "viewer.css", "viewer.js"], f"the viewer's files are documented: {files}")
+    for name in files:
         conforms(doc, f"GET /viewer/{name}", f"/viewer/{name}", "GET", request(server.port, "GET", f"/viewer/{name}"), status=200)
     names = conforms(doc, "GET /viewer/examples.json", "/viewer/examples.json", "GET",
                      request(server.port, "GET", "/viewer/examples.json"), status=200)
@@ -754,11 +755,8 @@ def check_drain(doc, source, server):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--source-dir", required=True)
-    ap.add_argument("--server", required=True)
-    a = ap.parse_args()
-    source = os.path.abspath(a.source_dir)
+    a = test_arguments()
+    source = a.source_dir
     t0 = time.monotonic()
     doc = load_openapi(os.path.join(source, "openapi.yaml"))
     for problem in structure_problems(doc):

@@ -17,7 +17,7 @@ followed by one curl command (backslash continuations allowed) that prints the b
 
 Exit 0 when all holds, 1 otherwise, 77 (skipped) without curl, python3-yaml or python3-jsonschema.
 """
-import argparse, json, os, re, shutil, subprocess, sys
+import json, os, re, shutil, subprocess, sys
 
 
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
@@ -28,7 +28,7 @@ try:
 except ImportError as e:  # pragma: no cover
     print(f"SKIP: {e} (apt-get install python3-yaml python3-jsonschema)")
     sys.exit(77)
-from harness import ServerProcess, SANITIZED, SLOWDOWN
+from harness import ServerProcess, test_arguments, SANITIZED, SLOWDOWN
 from http_contract_test import documented, media_of, path_template
 
 FAILURES = []
@@ -106,11 +106,8 @@ def check_flag_table(readme, server):
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--source-dir", required=True)
-    ap.add_argument("--server", required=True)
-    a = ap.parse_args()
-    source = os.path.abspath(a.source_dir)
+    a = test_arguments()
+    source = a.source_dir
     if not shutil.which("curl"):
         print("SKIP: curl is not installed (apt-get install curl)")
         return 77

@@ -1,7 +1,7 @@
 # The deploy checks (issue #5): docker/ and deploy/k8s/ validated offline, with the npm packages
 # pinned by tests/deploy/package-lock.json (scripts/setup runs npm ci) and Debian's docker-compose.
-# Nothing here needs the network or a Docker engine. docker/check-steps, which builds and runs the
-# image's steps for real in debootstrap roots, is run by hand (it downloads Debian packages).
+# Nothing here needs the network or a Docker engine. docker/check-image, which builds the image with
+# buildah and runs it, is run by .ci/run after the tests (it downloads Debian packages, as root).
 #
 # Only in builds without sanitizers: the checks do not depend on the build type (they read files
 # and ask the built server for its variables), so the sanitizer presets would only repeat them, and

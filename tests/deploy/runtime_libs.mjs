@@ -14,7 +14,7 @@
 //   - the planning executables (armplan-worker, the armplan CLI) link tcmalloc and export their own
 //     Ipopt::CpuTime / Ipopt::SysTime.
 // A new library dependency, or an install rule that moves a file, fails here in CI rather than in a
-// container. (docker/check-steps goes further by hand: the real image steps, ldd in the root.)
+// container. (docker/check-image goes further: the real image, built with buildah, ldd inside it.)
 import { execFileSync } from "node:child_process";
 import { existsSync, mkdtempSync, readdirSync, readFileSync, realpathSync, rmSync, statSync } from "node:fs";
 import { tmpdir } from "node:os";
