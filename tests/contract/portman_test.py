@@ -20,7 +20,10 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from harness import ServerProcess, test_arguments, SLOWDOWN  # noqa: E402
 
-import yaml  # noqa: E402
+try:
+    import yaml  # noqa: E402
+except ImportError:  # Debian's python3-yaml (scripts/setup installs it)
+    yaml = None
 
 FAILURES = []
 
@@ -87,6 +90,9 @@ def main():
     source = a.source_dir
     portman_dir = os.path.join(source, "tests", "contract", "portman")
     portman = os.path.join(portman_dir, "node_modules", ".bin", "portman")
+    if yaml is None:
+        print("python3-yaml is not installed (scripts/setup installs it)", file=sys.stderr)
+        return 1 if os.environ.get("CI") == "true" else 77
     if not os.path.exists(portman):
         print(f"{portman} is not installed (scripts/setup runs npm ci there)", file=sys.stderr)
         return 1 if os.environ.get("CI") == "true" else 77
@@ -102,17 +108,26 @@ def main():
         with open(config_path, "w") as f:
             json.dump(config, f, indent=2)
         report_path = os.path.join(tmp, "newman.json")
+        # abortOnFailure false: Portman's default stops at the first failed assertion, before Newman
+        # writes its report; every request is to run and every failure to be listed.
         newman_options = {"reporters": ["cli", "json"], "reporter": {"json": {"export": report_path}},
-                          "timeoutRequest": int(60000 * SLOWDOWN)}
+                          "abortOnFailure": False, "timeoutRequest": int(min(60000 * SLOWDOWN, 300000))}
         cmd = [portman, "--local", spec, "--baseUrl", f"http://127.0.0.1:{server.port}",
                "--portmanConfigFile", config_path, "--output", os.path.join(tmp, "collection.json"),
                "--runNewman", "--newmanRunOptions", json.dumps(newman_options)]
         # Portman writes its cache and .env lookups to the working directory: the temporary one.
-        run = subprocess.run(cmd, cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                             timeout=600 * SLOWDOWN)
+        # Below ctest's 600 s, so that what ran is printed when it hangs.
+        try:
+            run = subprocess.run(cmd, cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                 timeout=540)
+        except subprocess.TimeoutExpired as e:
+            out = e.stdout.decode("utf-8", "replace") if isinstance(e.stdout, bytes) else (e.stdout or "")
+            print(out[-20000:])
+            check(False, "portman + newman did not finish within 540 s")
+            return 1
         print(run.stdout[-20000:])
         if not check(os.path.exists(report_path), f"Newman's report: none, portman exited {run.returncode} "
-                     "(it stops before the report when an assertion fails: see the run above)"):
+                     "(see its output above)"):
             return 1
         with open(report_path) as f:
             report = json.load(f)["run"]
@@ -123,7 +138,7 @@ def main():
     check(stats["requests"]["failed"] == 0, f"{stats['requests']['failed']} requests failed")
     check(not report["failures"], f"Newman's failures: {[x['error']['message'] for x in report['failures']][:5]}")
     check(run.returncode == 0, f"portman exited {run.returncode}")
-    sent = [(e["request"]["method"], "/" + "/".join(e["request"]["url"]["path"]), e["item"]["name"])
+    sent = [(e["request"]["method"], "/" + "/".join(e["request"]["url"].get("path") or [""]), e["item"]["name"])
             for e in report["executions"]]
     # Every operation of the document was requested (path parameters filled in by Portman).
     requested = set()
@@ -137,11 +152,12 @@ def main():
                     for p, g in zip(parts, got)):
                 requested.add(op)
     check(sorted(requested) == operations, f"every operation requested: missing {sorted(set(operations) - requested)}")
-    names = [n for _, _, n in sent]
+    # Portman names a variation's request "<operation summary>[<variation name>]".
+    variations = [n[n.index("[") + 1:-1] for _, _, n in sent if n.endswith("]") and "[" in n]
     for name in example_names:
-        check(any(name in n for n in names), f"the example {name} was sent")
+        check(f"example {name}" in variations, f"the example {name} was sent")
     for name, _, _ in REFUSALS:
-        check(any(name in n for n in names), f"the refusal '{name}' was sent")
+        check(f"refused: {name}" in variations, f"the refusal '{name}' was sent")
     print(f"portman+newman: {stats['requests']['total']} requests, {stats['assertions']['total']} assertions, "
           f"{stats['assertions']['failed']} failed; {len(requested)} of {len(operations)} operations")
     if FAILURES:
