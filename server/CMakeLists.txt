@@ -1,13 +1,9 @@
 find_package(spdlog REQUIRED)
 
-# openapi.yaml is compiled in, so that GET /openapi.yaml serves exactly the contract this build has.
-file(READ ${PROJECT_SOURCE_DIR}/openapi.yaml ARMPLAN_OPENAPI_YAML)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/openapi.yaml)
-configure_file(src/openapi_embed.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/openapi_embed.cpp @ONLY)
-
 # The browser viewer (server/web, served at / and /viewer/): its modules and three.js bundled by
 # esbuild (both from npm, pinned by server/web/package-lock.json and installed by scripts/setup),
-# then compiled in with the page, its style and the request examples.
+# then compiled in with the page, its style and the request examples; and openapi.yaml, so that
+# GET /openapi.yaml serves exactly the contract this build has.
 set(web ${CMAKE_CURRENT_SOURCE_DIR}/web)
 set(web_out ${CMAKE_CURRENT_BINARY_DIR}/web)
 set(esbuild ${web}/node_modules/esbuild/bin/esbuild)
@@ -32,13 +28,13 @@ foreach(example IN LISTS example_requests)
 endforeach()
 list(JOIN example_names ", " example_names)
 file(CONFIGURE OUTPUT ${web_out}/examples.json CONTENT "[${example_names}]\n" @ONLY)
-string(APPEND asset_lines "/viewer/examples.json=${web_out}/examples.json\n")
+string(APPEND asset_lines "/viewer/examples.json=${web_out}/examples.json\n/openapi.yaml=${PROJECT_SOURCE_DIR}/openapi.yaml\n")
 file(CONFIGURE OUTPUT ${web_out}/assets.list CONTENT "${asset_lines}" @ONLY)
 add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
   COMMAND ${CMAKE_COMMAND} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp -DLIST=${web_out}/assets.list
           -P ${web}/embed_assets.cmake
   DEPENDS ${web}/embed_assets.cmake ${web}/index.html ${web}/viewer.css ${web_out}/viewer.js ${example_requests}
-          ${web_out}/assets.list
+          ${PROJECT_SOURCE_DIR}/openapi.yaml ${web_out}/assets.list
   COMMENT "Embedding the viewer's files"
   VERBATIM)
 
@@ -50,7 +46,6 @@ add_library(armplan_server_core STATIC
   src/worker_pool.cpp
   src/http_connection.cpp
   src/http_server.cpp
-  ${CMAKE_CURRENT_BINARY_DIR}/openapi_embed.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp)
 target_include_directories(armplan_server_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(armplan_server_core PUBLIC armplan_api PkgConfig::CPPHTTPLIB spdlog::spdlog Threads::Threads)

@@ -362,7 +362,8 @@ void PlanServer::install_routes() {
   });
   s.Get("/openapi.yaml", [](const httplib::Request&, httplib::Response& res) {
     res.status = 200;
-    res.set_content(embedded_openapi_yaml(), "application/yaml");
+    const WebAsset* contract = find_web_asset("/openapi.yaml");
+    res.set_content(contract->body.data(), contract->body.size(), std::string(contract->content_type).c_str());
   });
   s.Get("/healthz", [](const httplib::Request&, httplib::Response& res) { send_json(res, 200, api::health_text()); });
   // The browser viewer: the page at / and its files under /viewer/, all compiled in.

@@ -1,5 +1,6 @@
 #pragma once
-// The browser viewer's files (server/web), compiled into armplan-server at build time.
+// The files armplan-server serves from its own binary, compiled in at build time: the browser
+// viewer's (server/web) and openapi.yaml.
 #include <string_view>
 
 namespace armplan::server {

@@ -82,7 +82,4 @@ class PlanServer {
   std::atomic<bool> stopped_{false};
 };
 
-// The text of openapi.yaml, embedded at build time.
-const std::string& embedded_openapi_yaml();
-
 }  // namespace armplan::server
