@@ -72,7 +72,8 @@ double required_clearance(const Problem& problem, const ClearanceRows& rows, int
 // the step) only where the guess brings the pair within kScreenSlackM of its required clearance
 // (slack = clearance - required, pair_slacks in trajectory.hpp); after the solve it evaluates
 // every row left out at the solution, and while one is broken, poses those within kKeepSlackM and
-// solves again from there. A plan is thus feasible for every row, posed or not, which is the
+// solves again from there. (A first solve is also checked at its barrier updates once mu is low,
+// and stopped as soon as its iterate breaks a row left out: planner.cpp, kWatchRowsBelowMu.) A plan is thus feasible for every row, posed or not, which is the
 // guarantee of collision.hpp; screening changes the work, not the answer's safety (nor, when no
 // row left out binds, the optimum: a point feasible for all rows that is optimal for fewer is
 // optimal for all). Masks are steps x pairs, index k * pairs + p.

@@ -29,6 +29,11 @@ double ms_since(Clock::time_point t0) {
 // violations near its tolerance, and anything far above it is not a plan whatever Ipopt says.
 constexpr double kFeasibilityTolerance = 1e-6;
 
+// A screened solve's iterates are checked against the rows left out once mu is at most this
+// (measured on the seed's direct plans: 1e-1 and 1e-2 stopped iterates that had not settled, and
+// the resumed solves took longer than they saved).
+constexpr double kWatchRowsBelowMu = 1e-3;
+
 // Solves of one screened plan (or MPC step) at most; the last poses every row.
 constexpr int kMaxScreenedSolves = 4;
 
@@ -41,6 +46,8 @@ struct SolveOutcome {
   int fallbacks = 0;  // solves repeated with MUMPS after armplan_ldl failed
   int solves = 0;     // Ipopt solves (not counting those repeats)
   bool claimed_success_but_violated = false;
+  // Stopped at a barrier update because its iterate broke rows left out (solve_screened).
+  bool interrupted = false;
 };
 
 std::vector<std::vector<double>> controls_of(const std::vector<double>& z, int n, int steps) {
@@ -99,6 +106,10 @@ struct Planner::Impl {
     Ipopt::SmartPtr<Ipopt::SolveStatistics> stats = app->Statistics();
     out.iterations = IsValid(stats) ? stats->IterationCount() : 0;
     out.status = detail::plan_status_of(out.ipopt, nlp->deadline_passed() || Clock::now() >= deadline);
+    // An interrupted solve is neither a plan nor a failure: pose_broken_rows resumes it.
+    out.interrupted = nlp->interrupted() && out.status != PlanStatus::time_limit &&
+                      nlp->solution().size() == static_cast<size_t>(nlp->variable_count());
+    if (out.interrupted) return out;
     if (nlp->solution().size() == static_cast<size_t>(nlp->variable_count())) {
       // The rows posed; those left out are screen()'s to check (they are not this solve's claim).
       out.violation = detail::worst_violation(problem, nlp->clearance_rows(), nlp->start_clearance(), start,
@@ -157,7 +168,21 @@ struct Planner::Impl {
       nlp->pose_rows(posed);
     }
     nlp->set_initial_guess(guess);
-    const SolveOutcome out = solve(problem, start, settings, deadline, detail::StartKind::cold, false);
+    if (!posed.empty()) {
+      // A screened solve whose iterate, once the barrier is low, already breaks rows left out
+      // would converge to a point that pose_broken_rows rejects: it is stopped there and resumed
+      // with those rows (docs/performance.md, "Screened rows": 46 -> 35 Ipopt iterations on the seed).
+      nlp->set_barrier_watch([&, steps](const double* z, double mu) {
+        if (mu > kWatchRowsBelowMu) return false;
+        const std::vector<double> slack =
+            detail::pair_slacks(problem, nlp->clearance_rows(), nlp->start_clearance(), start, z, steps);
+        for (size_t i = 0; i < slack.size(); ++i)
+          if (!posed[i] && slack[i] < -kFeasibilityTolerance) return true;
+        return false;
+      });
+    }
+    SolveOutcome out = solve(problem, start, settings, deadline, detail::StartKind::cold, false);
+    nlp->set_barrier_watch({});
     return pose_broken_rows(problem, start, steps, settings, deadline, uniform_in_time, out);
   }
 
@@ -168,10 +193,10 @@ struct Planner::Impl {
                                 const SolverSettings& settings,
                                 Clock::time_point deadline, bool uniform_in_time, SolveOutcome out) {
     std::vector<char> posed = nlp->posed_pairs();
-    for (int solves = 1; is_plan(out.status) && !posed.empty(); ++solves) {
+    for (int solves = 1; (is_plan(out.status) || out.interrupted) && !posed.empty(); ++solves) {
       const std::vector<double> slack = detail::pair_slacks(problem, nlp->clearance_rows(), nlp->start_clearance(),
                                                             start, nlp->solution().data(), steps);
-      if (!detail::pose_broken(nlp->clearance_rows(), slack, uniform_in_time, posed)) break;
+      if (!detail::pose_broken(nlp->clearance_rows(), slack, uniform_in_time, posed) && !out.interrupted) break;
       if (solves + 1 >= kMaxScreenedSolves) posed.clear();
       const std::vector<double> guess = nlp->solution(), z_lower = nlp->z_lower(), z_upper = nlp->z_upper();
       const std::vector<double> lambda = nlp->lambda_of_every_row();
@@ -219,7 +244,8 @@ struct Planner::Impl {
       StartReport report{guesses[g].name, o.status, detail::ipopt_status_name(o.ipopt), o.iterations, 0.0, o.solve_ms};
       if (is_plan(o.status)) {
         PlanResult candidate;
-        detail::fill_trajectory(candidate, problem, controls_of(nlp->solution(), n, steps), terminal);
+        // Clearances are the winner's only (plan_direct): the cost decides.
+        detail::fill_trajectory(candidate, problem, controls_of(nlp->solution(), n, steps), terminal, false);
         report.cost = candidate.cost;
         if (!r.have_plan || candidate.cost < best_cost) {
           best_cost = candidate.cost;
@@ -262,6 +288,7 @@ PlanResult Planner::Impl::plan_direct(const PlanRequest& request, Clock::time_po
   best.ipopt_status = detail::ipopt_status_name(starts.chosen.ipopt);
   if (starts.have_plan) {
     best.chosen_start = starts.chosen_start;
+    detail::fill_motion_clearances(best, problem);
   } else {
     best.violation = starts.chosen.violation;
     detail::describe_failure(best, best.ipopt_status.c_str());

@@ -1,5 +1,9 @@
 #include "shooting_nlp.hpp"
 
+#include <IpIpoptCalculatedQuantities.hpp>
+#include <IpIpoptData.hpp>
+#include <IpOrigIpoptNLP.hpp>
+#include <IpTNLPAdapter.hpp>
 #include <cmath>
 
 namespace armplan::detail {
@@ -571,16 +575,32 @@ void ShootingNlp::finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const I
   lambda_.assign(lambda, lambda + m);
 }
 
-bool ShootingNlp::intermediate_callback(Ipopt::AlgorithmMode, Ipopt::Index, Ipopt::Number, Ipopt::Number,
-                                        Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number, Ipopt::Number,
-                                        Ipopt::Number, Ipopt::Index, const Ipopt::IpoptData*,
-                                        Ipopt::IpoptCalculatedQuantities*) {
+bool ShootingNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index, Ipopt::Number, Ipopt::Number,
+                                        Ipopt::Number, Ipopt::Number mu, Ipopt::Number, Ipopt::Number, Ipopt::Number,
+                                        Ipopt::Number, Ipopt::Index, const Ipopt::IpoptData* ip_data,
+                                        Ipopt::IpoptCalculatedQuantities* ip_cq) {
   // Ipopt 3.11 has no wall-clock limit of a solve (max_cpu_time counts from the application's
   // first solve, and is wall time with armplan's clocks, ipopt_clocks.cpp): stop from here.
   if (Clock::now() >= deadline_) {
     deadline_hit_ = true;
     return false;
   }
+  // The iterate in the TNLP's own order (TNLPAdapter drops no variable here: every bound pair is
+  // proper, but ResortX is the adapter's own map).
+  if (watch_ && mode == Ipopt::RegularMode && last_mu_ >= 0.0 && mu < last_mu_ && ip_data != nullptr && ip_cq != nullptr) {
+    auto* orig = dynamic_cast<Ipopt::OrigIpoptNLP*>(Ipopt::GetRawPtr(ip_cq->GetIpoptNLP()));
+    auto* adapter = orig ? dynamic_cast<Ipopt::TNLPAdapter*>(Ipopt::GetRawPtr(orig->nlp())) : nullptr;
+    if (adapter != nullptr && Ipopt::IsValid(ip_data->curr())) {
+      watch_x_.resize(static_cast<size_t>(variable_count()));
+      adapter->ResortX(*ip_data->curr()->x(), watch_x_.data());
+      if (watch_(watch_x_.data(), mu)) {
+        interrupted_ = true;
+        last_mu_ = mu;
+        return false;
+      }
+    }
+  }
+  if (mode == Ipopt::RegularMode) last_mu_ = mu;
   return true;
 }
 

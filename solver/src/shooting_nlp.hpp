@@ -13,6 +13,7 @@
 
 #include <IpTNLP.hpp>
 #include <chrono>
+#include <functional>
 #include <vector>
 
 #include "armplan/solver/problem.hpp"
@@ -42,6 +43,16 @@ class ShootingNlp : public Ipopt::TNLP {
   void set_initial_guess(const std::vector<double>& z) { guess_z_ = z; }
   // Multipliers for a warm start (sizes: 2nN, 2nN, rows); empty vectors disable.
   void set_initial_duals(std::vector<double> z_lower, std::vector<double> z_upper, std::vector<double> lambda);
+  // Called after each barrier update (mu lowered) of the solves that follow, with the new mu and
+  // the current iterate (2nN values); returning true stops the solve there (Ipopt's
+  // User_Requested_Stop; interrupted() is then true and solution() is that iterate, with its
+  // multipliers). Empty: never called.
+  void set_barrier_watch(std::function<bool(const double* z, double mu)> watch) {
+    watch_ = std::move(watch);
+    interrupted_ = false;
+    last_mu_ = -1.0;
+  }
+  bool interrupted() const { return interrupted_; }
   void set_deadline(Clock::time_point deadline) {
     deadline_ = deadline;
     deadline_hit_ = false;
@@ -153,6 +164,11 @@ class ShootingNlp : public Ipopt::TNLP {
   // Per-state kinematics at the current x, computed once per new x.
   std::vector<Eigen::Vector3d> position_;
   std::vector<Jacobian> jacobian_;
+
+  std::function<bool(const double*, double)> watch_;
+  bool interrupted_ = false;
+  double last_mu_ = -1.0;
+  std::vector<double> watch_x_;
 
   Clock::time_point deadline_ = Clock::time_point::max();
   bool deadline_hit_ = false;

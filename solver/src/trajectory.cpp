@@ -43,7 +43,7 @@ double stage_cost(const Problem& problem, const Eigen::Vector3d& position, doubl
 }
 
 void fill_trajectory(PlanResult& result, const Problem& problem, const std::vector<std::vector<double>>& controls,
-                     const TerminalWeights& terminal) {
+                     const TerminalWeights& terminal, bool clearances) {
   const size_t n = problem.start_rad.size();
   result.steps = static_cast<int>(controls.size());
   result.dt_s = problem.dt_s;
@@ -78,7 +78,21 @@ void fill_trajectory(PlanResult& result, const Problem& problem, const std::vect
   }
   result.min_clearance_m.reset();
   result.min_clearance_at.reset();
+  result.min_self_clearance_m.reset();
+  result.min_self_clearance_at.reset();
+  if (clearances) fill_motion_clearances(result, problem);
+  double cost = 0.0;
+  for (size_t k = 0; k < controls.size(); ++k)
+    cost += stage_cost(problem, result.end_effector_m[k], orientation_costs[k], controls[k]);
+  const Eigen::Vector3d e = result.end_effector_m.back() - problem.target_m;
+  cost += e.dot(terminal.position.cwiseProduct(e)) + terminal.orientation * orientation_costs.back();
+  result.cost = cost;
+}
+
+void fill_motion_clearances(PlanResult& result, const Problem& problem) {
   result.substeps = substeps_for(problem);
+  result.min_clearance_m.reset();
+  result.min_clearance_at.reset();
   if (const std::optional<Clearance> c = motion_clearance(problem, result.joints_rad)) {
     result.min_clearance_m = c->value_m;
     result.min_clearance_at = c->at;
@@ -89,12 +103,6 @@ void fill_trajectory(PlanResult& result, const Problem& problem, const std::vect
     result.min_self_clearance_m = c->value_m;
     result.min_self_clearance_at = c->at;
   }
-  double cost = 0.0;
-  for (size_t k = 0; k < controls.size(); ++k)
-    cost += stage_cost(problem, result.end_effector_m[k], orientation_costs[k], controls[k]);
-  const Eigen::Vector3d e = result.end_effector_m.back() - problem.target_m;
-  cost += e.dot(terminal.position.cwiseProduct(e)) + terminal.orientation * orientation_costs.back();
-  result.cost = cost;
 }
 
 namespace {

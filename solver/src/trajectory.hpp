@@ -27,10 +27,16 @@ TerminalWeights mpc_terminal_weights(const Problem& problem, double terminal_wei
 double orientation_cost_at(const Problem& problem, const std::vector<double>& q);
 
 // Fills steps, controls, joints (simulated by Eq. 4 from the start), end effector, distances,
-// final distance, orientation errors, min clearance and cost. The cost sums the stage costs of
-// every applied control and adds the terminal state's (zero weights for mpc's reported cost).
+// final distance, orientation errors, cost and (with `clearances`) the min clearances. The cost
+// sums the stage costs of every applied control and adds the terminal state's (zero weights for
+// mpc's reported cost).
 void fill_trajectory(PlanResult& result, const Problem& problem, const std::vector<std::vector<double>>& controls,
-                     const TerminalWeights& terminal);
+                     const TerminalWeights& terminal, bool clearances = true);
+
+// The min clearance and min self-clearance of result.joints_rad (and where they are), and
+// result.substeps: the costly part of fill_trajectory (~1 ms on the seed, exact to 0.1 mm), which
+// a multi-start plan computes for its winner only.
+void fill_motion_clearances(PlanResult& result, const Problem& problem);
 
 // Stage cost dt * (e'Qe + a'Ra + w_o c_o) of one state and control, c_o its orientation cost.
 double stage_cost(const Problem& problem, const Eigen::Vector3d& position, double orientation_cost,

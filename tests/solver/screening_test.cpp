@@ -1,6 +1,7 @@
 // Clearance-row screening (solver/src/clearance_rows.hpp, "Screening"): which rows are posed, that
 // a screened plan holds every row (posed or not) under the independent dense check, and that it is
 // the plan of posing every row where both find the same optimum.
+#include <IpIpoptApplication.hpp>
 #include <gtest/gtest.h>
 
 #include <limits>
@@ -9,6 +10,7 @@
 #include "clearance_rows.hpp"
 #include "common/catalogue.hpp"
 #include "common/plan_checks.hpp"
+#include "initial_guess.hpp"
 #include "shooting_nlp.hpp"
 
 namespace armplan {
@@ -72,6 +74,48 @@ TEST(Screening, TheSeedPlanIsThePlanOfEveryRowWithFewerRows) {
       EXPECT_EQ(all.solves, 1);
     }
   }
+}
+
+// The hook that stops a screened solve early (planner.cpp, solve_screened): it sees each barrier
+// update once, with a lower mu each time and the iterate Ipopt holds, and a true answer ends the
+// solve at that iterate, which the NLP then hands back as its solution.
+TEST(Screening, TheBarrierWatchSeesEachUpdateAndStopsAtTheIterateItSaw) {
+  const PlanRequest r = testing::seed_request(Method::direct);
+  const int steps = direct_horizon_steps(r.direct.terminal_time_s, r.problem.dt_s);
+  Ipopt::SmartPtr<detail::ShootingNlp> nlp = new detail::ShootingNlp();
+  nlp->configure(r.problem, steps, detail::direct_terminal_weights(r.problem), r.solver.obstacle_margin_m);
+  nlp->set_start(r.problem.start_rad);
+  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = new Ipopt::IpoptApplication(false);
+  ASSERT_EQ(app->Initialize(""), Ipopt::Solve_Succeeded);
+  app->Options()->SetIntegerValue("print_level", 0);
+  app->Options()->SetStringValue("sb", "yes");
+  app->Options()->SetStringValue("linear_solver", "mumps");
+  app->Options()->SetStringValue("mu_strategy", "monotone");
+  for (const bool stop : {false, true}) {
+    std::vector<double> mus, seen;
+    nlp->set_initial_guess(detail::zero_controls_guess(r.problem.start_rad, steps).z);
+    nlp->set_barrier_watch([&](const double* z, double mu) {
+      mus.push_back(mu);
+      seen.assign(z, z + nlp->variable_count());
+      return stop && mu <= 1e-3;
+    });
+    const Ipopt::ApplicationReturnStatus status = app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
+    ASSERT_GE(mus.size(), 3u) << "stop " << stop;
+    for (size_t i = 1; i < mus.size(); ++i) EXPECT_LT(mus[i], mus[i - 1]) << "update " << i;
+    if (!stop) {
+      EXPECT_EQ(status, Ipopt::Solve_Succeeded);
+      EXPECT_FALSE(nlp->interrupted());
+      EXPECT_LE(mus.back(), 1e-8) << "the watch missed the last updates";
+      continue;
+    }
+    EXPECT_EQ(status, Ipopt::User_Requested_Stop);
+    EXPECT_TRUE(nlp->interrupted());
+    EXPECT_LE(mus.back(), 1e-3);
+    EXPECT_GT(mus.back(), 1e-8);
+    EXPECT_EQ(nlp->solution(), seen) << "the solution handed back is not the iterate the watch saw";
+  }
+  nlp->set_barrier_watch({});
+  EXPECT_FALSE(nlp->interrupted());
 }
 
 // A guess far from every obstacle poses no row at all: the first solve is unconstrained, cuts
