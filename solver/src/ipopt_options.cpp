@@ -41,6 +41,11 @@ void IpoptOptions::apply(Ipopt::IpoptApplication& app, const SolverSettings& s, 
   o->SetIntegerValue("mumps_pivot_order", pord ? 4 : 0);
   o->SetIntegerValue("min_refinement_steps", 0);
   o->SetStringValue("mu_strategy", "monotone");
+  // Inertia correction: when the Hessian needs a first perturbation and 1e-4 is not enough, Ipopt
+  // multiplies it by this until the inertia is right (100 by default: the perturbation can end up
+  // nearly 100 times larger than needed, and the steps so much shorter). Measured on the seed and
+  // on 40 random scenarios (docs/performance.md, "Ipopt options").
+  o->SetNumericValue("perturb_inc_fact_first", kFirstPerturbationIncrease);
   // A warm start: Ipopt takes the given point and multipliers, pushed this far inside their bounds.
   auto warm_start = [&](double push, double mu_init) {
     o->SetStringValue("warm_start_init_point", "yes");

@@ -23,6 +23,9 @@ constexpr double kIpoptConstraintViolation = 1e-8;
 // reach whatever tol is, and so a floor of the barrier parameter.
 constexpr double kComplementarityTolerance = 1e-4;
 
+// Ipopt's perturb_inc_fact_first (default 100), see ipopt_options.cpp.
+constexpr double kFirstPerturbationIncrease = 10.0;
+
 // Sets the options a solve relies on in the application's options list. Options persist in a reused
 // application, so a solve whose options are the last one's (every warm MPC step) does not set them
 // again (~2% of a warm step).
