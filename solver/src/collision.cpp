@@ -385,6 +385,37 @@ int substeps_for(const Problem& problem) {
   return m;
 }
 
+StepMotionBounds step_motion_bounds(const Arm& arm, const CollisionBody& body, const JointVector& dq) {
+  const auto rate = [&](int joint) { return std::abs(dq[joint]); };
+  const double travel = body_travel_bound(arm, body, dq);
+  double turning = 0.0;
+  for (int i = 0; i < body.frame; ++i) {
+    const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(i)];
+    if (t.kind == ElementaryTransform::Kind::rotation && t.joint >= 0) turning += rate(t.joint);
+  }
+  const double sliding = prismatic_rate_from(arm, body, 0, rate);
+  return {travel, travel > 0.0 ? turning * (travel + sliding) / travel : 0.0};
+}
+
+// The clearance is the obstacle's signed distance of the centre less the body's radius; along the
+// step its second derivative is at most |p''| + |p'|^2 / D (the Hessian of the distance from a
+// point, or from a convex set outside it, is at most 1/D; a plane's is 0), so it lies above its
+// chord less K length^2 / 8. Inside a box (D <= 0 possible) the signed distance has convex kinks:
+// the first-order bound alone.
+double step_clearance_lower_bound(const Obstacle& obstacle, double body_radius_m, const StepMotionBounds& bounds,
+                                  double d_lo_m, double d_hi_m, double length) {
+  const double travel = bounds.travel_m;
+  const double first_order = 0.5 * (d_lo_m + d_hi_m - travel * length);
+  double curvature = bounds.turn * travel;
+  if (obstacle.kind != Obstacle::Kind::plane) {
+    const double nearest = (obstacle.kind == Obstacle::Kind::sphere ? obstacle.radius_m : 0.0) + body_radius_m +
+                           std::min(d_lo_m, d_hi_m) - 0.5 * travel * length;
+    if (!(nearest > 0.0)) return first_order;
+    curvature += travel * travel / nearest;
+  }
+  return std::max(first_order, std::min(d_lo_m, d_hi_m) - curvature * length * length / 8.0);
+}
+
 namespace {
 
 // Samples per step of the dense pass; minima are then refined by golden-section search.
@@ -408,14 +439,19 @@ struct ObstaclePairs {
   }
   void travels(const JointVector& dq, std::vector<double>& out, std::vector<double>& turn) const {
     out.resize(count());
-    turn.assign(count(), 0.0);  // unused by the first-order bound, but indexed alike
+    turn.resize(count());
     for (size_t body = 0; body < bodies.size(); ++body) {
-      const double t = body_travel_bound(problem.arm, bodies[body], dq);
-      for (size_t o = 0; o < problem.obstacles.size(); ++o) out[body * problem.obstacles.size() + o] = t;
+      const StepMotionBounds b = step_motion_bounds(problem.arm, bodies[body], dq);
+      for (size_t o = 0; o < problem.obstacles.size(); ++o) {
+        out[body * problem.obstacles.size() + o] = b.travel_m;
+        turn[body * problem.obstacles.size() + o] = b.turn;
+      }
     }
   }
-  static double lower_bound(size_t, double d_lo, double d_hi, double length, double travel, double) {
-    return 0.5 * (d_lo + d_hi - travel * length);
+  double lower_bound(size_t pair, double d_lo, double d_hi, double length, double travel, double turn) const {
+    return step_clearance_lower_bound(problem.obstacles[pair % problem.obstacles.size()],
+                                      bodies[pair / problem.obstacles.size()].radius_m, {travel, turn}, d_lo, d_hi,
+                                      length);
   }
 };
 
@@ -483,9 +519,12 @@ struct MotionMinimum {
 // motion: samples of a step on a grid of kDenseSamples, then a golden-section refinement around each
 // grid cell that could still undercut the best value. A pair's clearance changes by at most
 // `travel` over a step (over a fraction f of it, f travel), so between grid points s_lo < s_hi it
-// stays above (d_lo + d_hi - travel (s_hi - s_lo)) / 2: intervals that cannot undercut the best
-// are skipped. Exact bounds, so what is skipped never holds the minimum (a K = 1000 plan with 392
-// pairs: 2.1 s to 0.03 s; tests/solver/collision_test.cpp holds it to the unskipped search).
+// stays above (d_lo + d_hi - travel (s_hi - s_lo)) / 2, and where its curvature is bounded above
+// the smaller end less K (s_hi - s_lo)^2 / 8 (step_clearance_lower_bound; the pairs' lower_bound):
+// intervals that cannot undercut the best are skipped. Exact bounds, so what is skipped never
+// holds the minimum (a K = 1000 plan with 392 pairs: 2.1 s to 0.03 s with the first-order bound;
+// the second-order one took the seed's plan from 14.4 M instructions to 1.5 M;
+// tests/solver/collision_test.cpp holds it to dense sampling and the bound to tightness).
 template <class Pairs>
 MotionMinimum minimum_along_motion(const Problem& problem, const std::vector<CollisionBody>& bodies,
                                    const std::vector<std::vector<double>>& joints, bool continuous, const Pairs& pairs) {

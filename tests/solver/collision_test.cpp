@@ -514,5 +514,134 @@ TEST(MotionClearance, SkippingFarPairsNeverMissesTheMinimum) {
   }
 }
 
+// The reported clearance skips intervals by a second-order bound where it holds (collision.cpp,
+// ObstaclePairs::lower_bound). Obstacles of every kind are put where they nearly touch a sphere
+// in the middle of a step, where no grid point lies and the minimum must be found between them;
+// the minimum must never lie above a reference sampled 20000 times a step. (Below it only by what
+// the reference misses between its samples: where another sphere is inside a box, the minimum is
+// at a kink of the box's distance, and ~1e-5 m of joint motion lies between samples.)
+TEST(MotionClearance, TheSecondOrderBoundNeverSkipsAMinimumBetweenTheSamples) {
+  std::mt19937_64 rng(47);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int trials = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    const Arm arm = arms_with_spheres()[static_cast<size_t>(trial) % arms_with_spheres().size()];
+    Problem p;
+    p.arm = arm;
+    p.dt_s = 0.1;
+    // The tool point alone (nothing else can be inside an obstacle), or every sphere.
+    p.collision = {trial % 2 == 0 ? CollisionModel::end_effector : CollisionModel::arm, true, 0};
+    std::vector<std::vector<double>> joints;
+    JointVector q = random_q(arm, rng);
+    for (int k = 0; k < 4; ++k) {
+      joints.push_back(as_vector(q));
+      for (int j = 0; j < q.size(); ++j) q[j] += 0.25 * u(rng);
+    }
+    // A configuration 0.37 of the way through step 1, and a sphere of the arm there.
+    const std::vector<CollisionBody> bodies = collision_bodies(arm, p.collision.model);
+    const CollisionBody& body = bodies[static_cast<size_t>(trial) % bodies.size()];
+    const JointVector a = Eigen::Map<const Eigen::VectorXd>(joints[1].data(), q.size());
+    const JointVector b = Eigen::Map<const Eigen::VectorXd>(joints[2].data(), q.size());
+    const Eigen::Vector3d centre =
+        testing::reference_point(arm.chain, body.frame, body.center_m, as_vector(a + 0.37 * (b - a)));
+    const Eigen::Vector3d away = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+    const double gap = 1e-4 + body.radius_m;  // the obstacle's surface this far from the centre
+    Obstacle o = obstacle_kinds()[static_cast<size_t>(trial) % 3];
+    if (o.kind == Obstacle::Kind::sphere) {
+      o.center_m = centre + (gap + o.radius_m) * away;
+    } else if (o.kind == Obstacle::Kind::plane) {
+      o.normal = -away;
+      o.center_m = centre + gap * away;
+    } else {
+      // A face of the box, square to `away`, at the gap.
+      o.orientation = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitX(), away);
+      o.center_m = centre + (gap + 0.5 * o.size_m.x()) * away;
+    }
+    // And a sphere 1 mm from the same body at the end of step 2: the smallest clearance at a
+    // grid point, which a bound that is too optimistic would take for the minimum.
+    const Eigen::Vector3d at_end = testing::reference_point(arm.chain, body.frame, body.center_m, joints[3]);
+    const Obstacle near_end{at_end + (1e-3 + body.radius_m + 0.05) * Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized(), 0.05};
+    p.obstacles = {o, near_end};
+    const std::optional<Clearance> c = motion_clearance(p, joints);
+    const std::optional<double> reference = testing::reference_clearance(p, joints, 20000);
+    ASSERT_TRUE(c && reference);
+    ++trials;
+    EXPECT_LE(c->value_m, *reference + 1e-9) << "trial " << trial << ": a minimum was skipped";
+    EXPECT_GE(c->value_m, *reference - 2e-5) << "trial " << trial;
+    EXPECT_LE(*reference, 1e-4 + 1e-9) << "trial " << trial << ": the obstacle is not where the sphere passes";
+  }
+  EXPECT_EQ(trials, 24);
+}
+
+// The bound motion_clearance skips intervals by. Sound: on random steps of every test arm (joint
+// changes up to 1.5 rad) and obstacles of every kind near the path, over intervals from a whole
+// step to a grid cell, it never exceeds the clearance sampled densely inside the interval.
+TEST(StepClearanceBound, NeverExceedsTheClearanceInsideTheInterval) {
+  std::mt19937_64 rng(53);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), unit(0.0, 1.0);
+  int second_order = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    const Arm arm = arms_with_spheres()[static_cast<size_t>(trial) % arms_with_spheres().size()];
+    const std::vector<CollisionBody> bodies = collision_bodies(arm, CollisionModel::arm);
+    const CollisionBody& body = bodies[static_cast<size_t>(trial / 7) % bodies.size()];
+    const JointVector q0 = random_q(arm, rng);
+    JointVector dq(q0.size());
+    const double jump = trial % 3 == 0 ? 1.5 : trial % 3 == 1 ? 0.3 : 0.05;
+    for (int j = 0; j < dq.size(); ++j) dq[j] = jump * u(rng);
+    const double length = std::pow(0.5, static_cast<int>(trial % 7));  // 1 .. 1/64
+    const double s0 = (1.0 - length) * unit(rng);
+    auto centre = [&](double s) {
+      return testing::reference_point(arm.chain, body.frame, body.center_m, as_vector(q0 + s * dq));
+    };
+    // An obstacle near where the centre passes inside the interval.
+    Obstacle o = obstacle_kinds()[static_cast<size_t>(trial) % 3];
+    const Eigen::Vector3d near = centre(s0 + length * unit(rng));
+    const Eigen::Vector3d away = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+    const double gap = body.radius_m + 0.02 * unit(rng);
+    if (o.kind == Obstacle::Kind::sphere) {
+      o.center_m = near + (gap + o.radius_m) * away;
+    } else if (o.kind == Obstacle::Kind::plane) {
+      o.normal = -away;
+      o.center_m = near + gap * away;
+    } else {
+      o.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(3.0 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized()));
+      o.center_m = near + (gap + 0.1) * away;
+    }
+    auto clearance = [&](double s) { return signed_distance(o, centre(s)) - body.radius_m; };
+    const double d_lo = clearance(s0), d_hi = clearance(s0 + length);
+    const double bound = step_clearance_lower_bound(o, body.radius_m, step_motion_bounds(arm, body, dq), d_lo, d_hi, length);
+    if (bound > 0.5 * (d_lo + d_hi - step_motion_bounds(arm, body, dq).travel_m * length) + 1e-15) ++second_order;
+    double inside = std::min(d_lo, d_hi);
+    for (int i = 1; i < 2000; ++i) inside = std::min(inside, clearance(s0 + length * i / 2000.0));
+    ASSERT_LE(bound, inside + 1e-12) << "trial " << trial << ", obstacle kind " << static_cast<int>(o.kind);
+  }
+  EXPECT_GT(second_order, 200) << "the second-order bound should have been the tighter one often";
+}
+
+// And tight where nothing is lost: one joint turning a sphere on a circle past a sphere obstacle
+// straight out from the axis, the closest approach in the middle of a short interval. There the
+// centre's acceleration (toward the axis, away from the obstacle) and speed are exactly the bounds
+// used, so the clearance dips below the interval's ends by nearly K length^2 / 8, and a bound even
+// 2% more optimistic would be unsound.
+TEST(StepClearanceBound, IsTightForACircleArcPastASphere) {
+  const Arm arm = testing::one_joint_arm();
+  const std::vector<CollisionBody> bodies = collision_bodies(arm, CollisionModel::arm);
+  const CollisionBody& body = bodies.back();  // the farthest from the axis
+  const double delta = 0.4;                   // radians per step
+  const JointVector q0 = JointVector::Constant(1, -delta / 2), dq = JointVector::Constant(1, delta);
+  auto centre = [&](double s) { return testing::reference_point(arm.chain, body.frame, body.center_m, as_vector(q0 + s * dq)); };
+  const Eigen::Vector3d closest = centre(0.5);
+  const Eigen::Vector3d out = Eigen::Vector3d(closest.x(), closest.y(), 0.0).normalized();
+  const Obstacle o{closest + (body.radius_m + 0.01 + 0.3) * out, 0.3};
+  auto clearance = [&](double s) { return signed_distance(o, centre(s)) - body.radius_m; };
+  for (const double length : {1.0 / 16, 1.0 / 64}) {
+    const double lo = 0.5 - length / 2, hi = 0.5 + length / 2;
+    const double d_lo = clearance(lo), d_hi = clearance(hi), dip = std::min(d_lo, d_hi) - clearance(0.5);
+    const double bound = step_clearance_lower_bound(o, body.radius_m, step_motion_bounds(arm, body, dq), d_lo, d_hi, length);
+    ASSERT_LE(bound, clearance(0.5) + 1e-15) << "length " << length;
+    EXPECT_GT(dip, 0.98 * (std::min(d_lo, d_hi) - bound)) << "length " << length;
+  }
+}
+
 }  // namespace
 }  // namespace armplan

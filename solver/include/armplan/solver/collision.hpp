@@ -114,6 +114,23 @@ struct Clearance {
 };
 std::optional<Clearance> motion_clearance(const Problem& problem, const std::vector<std::vector<double>>& joints);
 
+// Bounds of one step of the motion, joints linear from q to q + dq (s in [0, 1] along it): the
+// body's centre moves at most travel_m per unit s and accelerates at most turn * travel_m (the
+// rotations' |dq| up to the body, times travel plus the prismatic joints' |dq|, over travel).
+struct StepMotionBounds {
+  double travel_m = 0.0;
+  double turn = 0.0;
+};
+StepMotionBounds step_motion_bounds(const Arm& arm, const CollisionBody& body, const JointVector& dq);
+
+// A lower bound (m) of the body's clearance from the obstacle over a part of such a step `length`
+// long (in s), whose ends have clearances d_lo_m and d_hi_m: the first-order bound
+// (d_lo + d_hi - travel length) / 2, or where it holds the second-order one, the smaller end less
+// K length^2 / 8, K = turn travel + travel^2 / D with D a lower bound of the centre's distance from
+// a sphere obstacle's centre or (outside it) a box's surface; K = turn travel for a plane.
+double step_clearance_lower_bound(const Obstacle& obstacle, double body_radius_m, const StepMotionBounds& bounds,
+                                  double d_lo_m, double d_hi_m, double length);
+
 // Clearance of one configuration: the smallest over bodies and obstacles (for the start check).
 std::optional<Clearance> configuration_clearance(const Problem& problem, const std::vector<double>& q);
 
