@@ -385,15 +385,16 @@ int substeps_for(const Problem& problem) {
   return m;
 }
 
-StepMotionBounds step_motion_bounds(const Arm& arm, const CollisionBody& body, const JointVector& dq) {
+StepMotionBounds step_motion_bounds(const Arm& arm, const CollisionBody& body, const JointVector& dq,
+                                    int from_transform) {
   const auto rate = [&](int joint) { return std::abs(dq[joint]); };
-  const double travel = body_travel_bound(arm, body, dq);
+  const double travel = body_travel_bound(arm, body, dq, from_transform);
   double turning = 0.0;
-  for (int i = 0; i < body.frame; ++i) {
+  for (int i = from_transform; i < body.frame; ++i) {
     const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(i)];
     if (t.kind == ElementaryTransform::Kind::rotation && t.joint >= 0) turning += rate(t.joint);
   }
-  const double sliding = prismatic_rate_from(arm, body, 0, rate);
+  const double sliding = prismatic_rate_from(arm, body, from_transform, rate);
   return {travel, travel > 0.0 ? turning * (travel + sliding) / travel : 0.0};
 }
 
@@ -474,18 +475,11 @@ struct SpherePairs {
   void travels(const JointVector& dq, std::vector<double>& out, std::vector<double>& turn) const {
     out.resize(count());
     turn.resize(count());
-    const auto rate = [&](int joint) { return std::abs(dq[joint]); };
     for (size_t p = 0; p < pairs.size(); ++p) {
       const CollisionBody& a = bodies[static_cast<size_t>(pairs[p].a)];
-      const CollisionBody& b = bodies[static_cast<size_t>(pairs[p].b)];
-      out[p] = body_travel_bound(problem.arm, b, dq, a.frame);
-      double turning = 0.0;
-      for (int i = a.frame; i < b.frame; ++i) {
-        const ElementaryTransform& t = problem.arm.chain.transforms[static_cast<size_t>(i)];
-        if (t.kind == ElementaryTransform::Kind::rotation && t.joint >= 0) turning += rate(t.joint);
-      }
-      const double sliding = prismatic_rate_from(problem.arm, b, a.frame, rate);
-      turn[p] = out[p] > 0.0 ? turning * (out[p] + sliding) / out[p] : 0.0;
+      const StepMotionBounds m = step_motion_bounds(problem.arm, bodies[static_cast<size_t>(pairs[p].b)], dq, a.frame);
+      out[p] = m.travel_m;
+      turn[p] = m.turn;
     }
   }
   // In a's frame b's centre moves at most travel per step and accelerates at most turn * travel, so

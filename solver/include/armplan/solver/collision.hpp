@@ -116,12 +116,15 @@ std::optional<Clearance> motion_clearance(const Problem& problem, const std::vec
 
 // Bounds of one step of the motion, joints linear from q to q + dq (s in [0, 1] along it): the
 // body's centre moves at most travel_m per unit s and accelerates at most turn * travel_m (the
-// rotations' |dq| up to the body, times travel plus the prismatic joints' |dq|, over travel).
+// rotations' |dq| up to the body, times travel plus the prismatic joints' |dq|, over travel),
+// seen from the frame before transform `from_transform` (0: the base; a self pair's lower
+// sphere's frame: the motion relative to it).
 struct StepMotionBounds {
   double travel_m = 0.0;
   double turn = 0.0;
 };
-StepMotionBounds step_motion_bounds(const Arm& arm, const CollisionBody& body, const JointVector& dq);
+StepMotionBounds step_motion_bounds(const Arm& arm, const CollisionBody& body, const JointVector& dq,
+                                    int from_transform = 0);
 
 // A lower bound (m) of the body's clearance from the obstacle over a part of such a step `length`
 // long (in s), whose ends have clearances d_lo_m and d_hi_m: the first-order bound
