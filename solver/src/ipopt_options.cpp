@@ -7,9 +7,9 @@
 namespace armplan::detail {
 
 void IpoptOptions::apply(Ipopt::IpoptApplication& app, const SolverSettings& s, LinearSolver linear_solver,
-                         StartKind start, int steps) {
+                         StartKind start, int steps, bool seed_formulation) {
   const bool pord = steps >= kMinStepsForPord;
-  const Key key{s.tolerance, s.max_iterations, linear_solver, start, pord};
+  const Key key{s.tolerance, s.max_iterations, linear_solver, start, pord, seed_formulation};
   if (last_ && *last_ == key) return;
   last_ = key;
   // Options persist in a reused application: every solve sets all that it relies on.
@@ -44,8 +44,10 @@ void IpoptOptions::apply(Ipopt::IpoptApplication& app, const SolverSettings& s, 
   // Inertia correction: when the Hessian needs a first perturbation and 1e-4 is not enough, Ipopt
   // multiplies it by this until the inertia is right (100 by default: the perturbation can end up
   // nearly 100 times larger than needed, and the steps so much shorter). Measured on the seed and
-  // on 40 random scenarios (docs/performance.md, "Ipopt options").
-  o->SetNumericValue("perturb_inc_fact_first", kFirstPerturbationIncrease);
+  // on 40 random scenarios (docs/performance.md, "Ipopt options"). The seed's formulation keeps
+  // Ipopt's default: its plans stay the seed's to the bit (the MPC example's would change in the
+  // 14th digit).
+  o->SetNumericValue("perturb_inc_fact_first", seed_formulation ? 100.0 : kFirstPerturbationIncrease);
   // A warm start: Ipopt takes the given point and multipliers, pushed this far inside their bounds.
   auto warm_start = [&](double push, double mu_init) {
     o->SetStringValue("warm_start_init_point", "yes");

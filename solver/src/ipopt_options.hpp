@@ -23,7 +23,7 @@ constexpr double kIpoptConstraintViolation = 1e-8;
 // reach whatever tol is, and so a floor of the barrier parameter.
 constexpr double kComplementarityTolerance = 1e-4;
 
-// Ipopt's perturb_inc_fact_first (default 100), see ipopt_options.cpp.
+// Ipopt's perturb_inc_fact_first (default 100) outside the seed's formulation, see ipopt_options.cpp.
 constexpr double kFirstPerturbationIncrease = 10.0;
 
 // Sets the options a solve relies on in the application's options list. Options persist in a reused
@@ -31,8 +31,9 @@ constexpr double kFirstPerturbationIncrease = 10.0;
 // again (~2% of a warm step).
 class IpoptOptions {
  public:
+  // seed_formulation: the seed's (end effector, at the steps), whose plans stay what they were.
   void apply(Ipopt::IpoptApplication& app, const SolverSettings& s, LinearSolver linear_solver,
-             StartKind start, int steps);
+             StartKind start, int steps, bool seed_formulation);
 
  private:
   struct Key {
@@ -41,9 +42,11 @@ class IpoptOptions {
     LinearSolver linear_solver;
     StartKind start;
     bool pord;
+    bool seed_formulation;
     bool operator==(const Key& o) const {
       return tolerance == o.tolerance && max_iterations == o.max_iterations &&
-             linear_solver == o.linear_solver && start == o.start && pord == o.pord;
+             linear_solver == o.linear_solver && start == o.start && pord == o.pord &&
+             seed_formulation == o.seed_formulation;
     }
   };
   std::optional<Key> last_;

@@ -50,6 +50,11 @@ struct SolveOutcome {
   bool interrupted = false;
 };
 
+// The seed's formulation (the end effector, at the steps), whose plans stay the seed's to the bit.
+bool is_seed_formulation(const Problem& problem) {
+  return problem.collision.model == CollisionModel::end_effector && !problem.collision.continuous;
+}
+
 std::vector<std::vector<double>> controls_of(const std::vector<double>& z, int n, int steps) {
   std::vector<std::vector<double>> controls(static_cast<size_t>(steps));
   for (int k = 0; k < steps; ++k)
@@ -93,7 +98,7 @@ struct Planner::Impl {
     SolveOutcome out;
     nlp->set_start(start);
     nlp->set_deadline(deadline);
-    options.apply(*app, settings, linear_solver, start_kind, nlp->steps());
+    options.apply(*app, settings, linear_solver, start_kind, nlp->steps(), is_seed_formulation(problem));
     reoptimize = reoptimize && built_with == linear_solver;
     std::unique_lock<std::mutex> lock(detail::mumps_lock(), std::defer_lock);
     if (linear_solver == LinearSolver::mumps) lock.lock();
@@ -157,9 +162,7 @@ struct Planner::Impl {
     if (!previous_control.empty()) nlp->set_previous_control(previous_control);
     std::vector<char> posed;
     // The seed's formulation poses every row: its plans stay the seed's, to the bit.
-    const bool seed_formulation =
-        problem.collision.model == CollisionModel::end_effector && !problem.collision.continuous;
-    if (settings.screen_clearance_rows && !seed_formulation) {
+    if (settings.screen_clearance_rows && !is_seed_formulation(problem)) {
       nlp->set_start(start);
       posed = detail::screened_rows(nlp->clearance_rows(),
                                     detail::pair_slacks(problem, nlp->clearance_rows(), nlp->start_clearance(), start,

@@ -250,6 +250,17 @@ TEST(SeedFormulation, ReproducesTheSeedPlanExactly) {
   for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << why;
 }
 
+// The same for the MPC rollout with the default starts (figures recorded from the planner of
+// commit e344a6a, before the inertia-correction setting that the seed's formulation does not take).
+TEST(SeedFormulation, ReproducesTheSeedMpcPlanExactly) {
+  const PlanRequest r = testing::with_test_time_limit(testing::with_seed_formulation(testing::seed_request(Method::mpc)));
+  const PlanResult result = Planner().plan(r);
+  ASSERT_EQ(result.status, PlanStatus::reached);
+  EXPECT_EQ(result.cost, 1.9022653681214203);
+  EXPECT_EQ(result.iterations, 237);
+  EXPECT_EQ(result.steps, 143);
+}
+
 // The seed scenario in the seed's formulation cuts through obstacles with the arm's links and
 // between steps; the default formulation does not (the finding, as a regression test).
 TEST(SafeFormulation, TheSeedPlanIsClearAlongTheMotionAndTheSeedFormulationIsNot) {
