@@ -550,7 +550,7 @@ MotionMinimum minimum_along_motion(const Problem& problem, const std::vector<Col
     }
   }
   // Per step, branch and bound on the dyadic grid of kDenseSamples: an interval of a pair whose
-  // bound (d_lo + d_hi - travel * length) / 2 cannot undercut the best is dropped, else halved
+  // lower bound (the pairs' lower_bound: first or second order) cannot undercut the best is dropped, else halved
   // (its midpoint's distance computed); a near interval of one grid cell becomes a candidate.
   // Grid points are walked once per step, on first use, for every body.
   std::vector<double> travel, turn;

@@ -45,8 +45,10 @@ struct SolveOutcome {
   std::optional<ConstraintViolation> violation;
   int fallbacks = 0;  // solves repeated with MUMPS after armplan_ldl failed
   int solves = 0;     // Ipopt solves (not counting those repeats)
+  int interrupted_solves = 0;  // of those, stopped by the barrier watch and resumed
   bool claimed_success_but_violated = false;
-  // Stopped at a barrier update because its iterate broke rows left out (solve_screened).
+  // This solve was stopped after a barrier update because its iterate broke rows left out
+  // (solve_screened).
   bool interrupted = false;
 };
 
@@ -171,21 +173,32 @@ struct Planner::Impl {
       nlp->pose_rows(posed);
     }
     nlp->set_initial_guess(guess);
-    if (!posed.empty()) {
-      // A screened solve whose iterate, once the barrier is low, already breaks rows left out
-      // would converge to a point that pose_broken_rows rejects: it is stopped there and resumed
-      // with those rows (docs/performance.md, "Screened rows": 46 -> 35 Ipopt iterations on the seed).
-      nlp->set_barrier_watch([&, steps](const double* z, double mu) {
-        if (mu > kWatchRowsBelowMu) return false;
-        const std::vector<double> slack =
-            detail::pair_slacks(problem, nlp->clearance_rows(), nlp->start_clearance(), start, z, steps);
-        for (size_t i = 0; i < slack.size(); ++i)
-          if (!posed[i] && slack[i] < -kFeasibilityTolerance) return true;
-        return false;
-      });
+    SolveOutcome out;
+    {
+      // The watch is for this first solve alone (it refers to this frame's `posed`): cleared
+      // however the solve ends, before pose_broken_rows poses other rows.
+      struct WatchScope {
+        detail::ShootingNlp& nlp;
+        ~WatchScope() { nlp.set_barrier_watch({}); }
+      } watch_scope{*nlp};
+      if (!posed.empty()) {
+        // A screened solve whose iterate, once the barrier is low, already breaks rows left out
+        // is likely to converge to a point that breaks them too, which pose_broken_rows would
+        // reject after the solve's last iterations: it is stopped there and resumed with those
+        // rows at once (docs/performance.md, "Screened rows": 46 -> 35 Ipopt iterations on the
+        // seed). A guess, not a claim: where the optimum would have kept those rows, the resumed
+        // solve finds it with them posed; what is returned is checked against every row either way.
+        nlp->set_barrier_watch([&, steps](const double* z, double mu) {
+          if (mu > kWatchRowsBelowMu) return false;
+          const std::vector<double> slack =
+              detail::pair_slacks(problem, nlp->clearance_rows(), nlp->start_clearance(), start, z, steps);
+          for (size_t i = 0; i < slack.size(); ++i)
+            if (!posed[i] && slack[i] < -kFeasibilityTolerance) return true;
+          return false;
+        });
+      }
+      out = solve(problem, start, settings, deadline, detail::StartKind::cold, false);
     }
-    SolveOutcome out = solve(problem, start, settings, deadline, detail::StartKind::cold, false);
-    nlp->set_barrier_watch({});
     return pose_broken_rows(problem, start, steps, settings, deadline, uniform_in_time, out);
   }
 
@@ -211,6 +224,7 @@ struct Planner::Impl {
       next.solve_ms += out.solve_ms;
       next.fallbacks += out.fallbacks;
       next.solves += out.solves;
+      next.interrupted_solves += out.interrupted_solves + (out.interrupted ? 1 : 0);
       out = next;
     }
     return out;
@@ -226,7 +240,7 @@ struct Planner::Impl {
     bool have_plan = false;
     int chosen_start = -1;
     std::vector<StartReport> reports;
-    int iterations = 0, fallbacks = 0, solves = 0;
+    int iterations = 0, fallbacks = 0, solves = 0, interrupted_solves = 0;
     double solve_ms = 0.0;
   };
   template <class OnBetter>
@@ -244,6 +258,7 @@ struct Planner::Impl {
       r.solve_ms += o.solve_ms;
       r.fallbacks += o.fallbacks;
       r.solves += o.solves;
+      r.interrupted_solves += o.interrupted_solves;
       StartReport report{guesses[g].name, o.status, detail::ipopt_status_name(o.ipopt), o.iterations, 0.0, o.solve_ms};
       if (is_plan(o.status)) {
         PlanResult candidate;
@@ -300,6 +315,7 @@ PlanResult Planner::Impl::plan_direct(const PlanRequest& request, Clock::time_po
   best.solve_ms = starts.solve_ms;
   best.linear_solver_fallbacks = starts.fallbacks;
   best.solves = starts.solves;
+  best.interrupted_solves = starts.interrupted_solves;
   best.starts = std::move(starts.reports);
   best.total_ms = ms_since(t_begin);
   return best;
@@ -355,6 +371,7 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
                                             [&](const PlanResult&) { adopt(); });
       result.linear_solver_fallbacks += starts.fallbacks;
       result.solves += starts.solves;
+      result.interrupted_solves += starts.interrupted_solves;
       result.starts = std::move(starts.reports);
       result.chosen_start = starts.chosen_start;
       out = starts.chosen;
@@ -376,6 +393,7 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
       out = pose_broken_rows(problem, state, horizon, request.solver, deadline, true, out);
       result.linear_solver_fallbacks += out.fallbacks;
       result.solves += out.solves;
+      result.interrupted_solves += out.interrupted_solves;
       if (!is_plan(out.status) && out.status != PlanStatus::time_limit) {
         // A warm start that lost its way is retried once from scratch before the step is given up.
         const SolveOutcome cold = solve_screened(problem, state, horizon, terminal,
@@ -383,6 +401,7 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
                                                  deadline, true, executed.back());
         result.linear_solver_fallbacks += cold.fallbacks;
         result.solves += cold.solves;
+        result.interrupted_solves += cold.interrupted_solves;
         const int iterations = out.iterations + cold.iterations;
         const double ms = out.solve_ms + cold.solve_ms;
         out = cold;

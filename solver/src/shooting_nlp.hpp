@@ -43,10 +43,10 @@ class ShootingNlp : public Ipopt::TNLP {
   void set_initial_guess(const std::vector<double>& z) { guess_z_ = z; }
   // Multipliers for a warm start (sizes: 2nN, 2nN, rows); empty vectors disable.
   void set_initial_duals(std::vector<double> z_lower, std::vector<double> z_upper, std::vector<double> lambda);
-  // Called after each barrier update (mu lowered) of the solves that follow, with the new mu and
-  // the current iterate (2nN values); returning true stops the solve there (Ipopt's
-  // User_Requested_Stop; interrupted() is then true and solution() is that iterate, with its
-  // multipliers). Empty: never called.
+  // Called in the solves that follow at the first iteration after each barrier update (mu
+  // lowered), with the new mu and Ipopt's current iterate (2nN values); returning true stops the
+  // solve there (Ipopt's User_Requested_Stop; interrupted() is then true and solution() is that
+  // iterate, with its multipliers). Empty: never called. Each solve (set_deadline) starts afresh.
   void set_barrier_watch(std::function<bool(const double* z, double mu)> watch) {
     watch_ = std::move(watch);
     interrupted_ = false;
@@ -56,6 +56,8 @@ class ShootingNlp : public Ipopt::TNLP {
   void set_deadline(Clock::time_point deadline) {
     deadline_ = deadline;
     deadline_hit_ = false;
+    interrupted_ = false;
+    last_mu_ = -1.0;
   }
 
   int variable_count() const { return 2 * n_ * steps_; }

@@ -535,18 +535,23 @@ TEST(MotionClearance, TheSecondOrderBoundNeverSkipsAMinimumBetweenTheSamples) {
   std::mt19937_64 rng(47);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   int trials = 0;
-  for (int trial = 0; trial < 24; ++trial) {
-    const Arm arm = arms_with_spheres()[static_cast<size_t>(trial) % arms_with_spheres().size()];
+  // Every test arm with every obstacle kind, with the tool point alone (nothing else can be
+  // inside an obstacle) and with every sphere.
+  const int arms = static_cast<int>(arms_with_spheres().size());
+  for (int trial = 0; trial < arms * 6; ++trial) {
+    const Arm arm = arms_with_spheres()[static_cast<size_t>(trial % arms)];
+    const int kind = (trial / arms) % 3;
     Problem p;
     p.arm = arm;
     p.dt_s = 0.1;
-    // The tool point alone (nothing else can be inside an obstacle), or every sphere.
-    p.collision = {trial % 2 == 0 ? CollisionModel::end_effector : CollisionModel::arm, true, 0};
+    p.collision = {(trial / (3 * arms)) % 2 == 0 ? CollisionModel::end_effector : CollisionModel::arm, true, 0};
     std::vector<std::vector<double>> joints;
     JointVector q = random_q(arm, rng);
     for (int k = 0; k < 4; ++k) {
       joints.push_back(as_vector(q));
-      for (int j = 0; j < q.size(); ++j) q[j] += 0.25 * u(rng);
+      // Within the joint limits (the travel bounds' precondition, with prismatic joints).
+      for (int j = 0; j < q.size(); ++j)
+        q[j] = std::clamp(q[j] + 0.25 * u(rng), arm.joint_min_rad[static_cast<size_t>(j)], arm.joint_max_rad[static_cast<size_t>(j)]);
     }
     // A configuration 0.37 of the way through step 1, and a sphere of the arm there.
     const std::vector<CollisionBody> bodies = collision_bodies(arm, p.collision.model);
@@ -557,7 +562,7 @@ TEST(MotionClearance, TheSecondOrderBoundNeverSkipsAMinimumBetweenTheSamples) {
         testing::reference_point(arm.chain, body.frame, body.center_m, as_vector(a + 0.37 * (b - a)));
     const Eigen::Vector3d away = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
     const double gap = 1e-4 + body.radius_m;  // the obstacle's surface this far from the centre
-    Obstacle o = obstacle_kinds()[static_cast<size_t>(trial) % 3];
+    Obstacle o = obstacle_kinds()[static_cast<size_t>(kind)];
     if (o.kind == Obstacle::Kind::sphere) {
       o.center_m = centre + (gap + o.radius_m) * away;
     } else if (o.kind == Obstacle::Kind::plane) {
@@ -581,31 +586,38 @@ TEST(MotionClearance, TheSecondOrderBoundNeverSkipsAMinimumBetweenTheSamples) {
     EXPECT_GE(c->value_m, *reference - 2e-5) << "trial " << trial;
     EXPECT_LE(*reference, 1e-4 + 1e-9) << "trial " << trial << ": the obstacle is not where the sphere passes";
   }
-  EXPECT_EQ(trials, 24);
+  EXPECT_EQ(trials, arms * 6);
 }
 
 // The bound motion_clearance skips intervals by. Sound: on random steps of every test arm (joint
-// changes up to 1.5 rad) and obstacles of every kind near the path, over intervals from a whole
-// step to a grid cell, it never exceeds the clearance sampled densely inside the interval.
+// changes up to 1.5 rad, within the limits) and obstacles of every kind near the path, over
+// intervals from a whole step to a grid cell, it never exceeds the clearance sampled densely
+// inside the interval. Every (arm, obstacle kind, joint change) combination is tried.
 TEST(StepClearanceBound, NeverExceedsTheClearanceInsideTheInterval) {
   std::mt19937_64 rng(53);
   std::uniform_real_distribution<double> u(-1.0, 1.0), unit(0.0, 1.0);
   int second_order = 0;
-  for (int trial = 0; trial < 600; ++trial) {
-    const Arm arm = arms_with_spheres()[static_cast<size_t>(trial) % arms_with_spheres().size()];
+  const int arms = static_cast<int>(arms_with_spheres().size());
+  for (int trial = 0; trial < 9 * arms * 12; ++trial) {
+    const Arm arm = arms_with_spheres()[static_cast<size_t>(trial % arms)];
+    const int kind = (trial / arms) % 3;
+    const int size = (trial / (3 * arms)) % 3;
     const std::vector<CollisionBody> bodies = collision_bodies(arm, CollisionModel::arm);
-    const CollisionBody& body = bodies[static_cast<size_t>(trial / 7) % bodies.size()];
+    const CollisionBody& body = bodies[static_cast<size_t>(trial / (9 * arms)) % bodies.size()];
     const JointVector q0 = random_q(arm, rng);
     JointVector dq(q0.size());
-    const double jump = trial % 3 == 0 ? 1.5 : trial % 3 == 1 ? 0.3 : 0.05;
-    for (int j = 0; j < dq.size(); ++j) dq[j] = jump * u(rng);
+    const double jump = size == 0 ? 1.5 : size == 1 ? 0.3 : 0.05;
+    for (int j = 0; j < dq.size(); ++j) {
+      const double lo = arm.joint_min_rad[static_cast<size_t>(j)], hi = arm.joint_max_rad[static_cast<size_t>(j)];
+      dq[j] = std::clamp(q0[j] + jump * u(rng), lo, hi) - q0[j];
+    }
     const double length = std::pow(0.5, static_cast<int>(trial % 7));  // 1 .. 1/64
     const double s0 = (1.0 - length) * unit(rng);
     auto centre = [&](double s) {
       return testing::reference_point(arm.chain, body.frame, body.center_m, as_vector(q0 + s * dq));
     };
     // An obstacle near where the centre passes inside the interval.
-    Obstacle o = obstacle_kinds()[static_cast<size_t>(trial) % 3];
+    Obstacle o = obstacle_kinds()[static_cast<size_t>(kind)];
     const Eigen::Vector3d near = centre(s0 + length * unit(rng));
     const Eigen::Vector3d away = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
     const double gap = body.radius_m + 0.02 * unit(rng);
@@ -626,7 +638,7 @@ TEST(StepClearanceBound, NeverExceedsTheClearanceInsideTheInterval) {
     for (int i = 1; i < 2000; ++i) inside = std::min(inside, clearance(s0 + length * i / 2000.0));
     ASSERT_LE(bound, inside + 1e-12) << "trial " << trial << ", obstacle kind " << static_cast<int>(o.kind);
   }
-  EXPECT_GT(second_order, 200) << "the second-order bound should have been the tighter one often";
+  EXPECT_GT(second_order, 9 * arms * 12 / 3) << "the second-order bound should have been the tighter one often";
 }
 
 // And tight where nothing is lost: one joint turning a sphere on a circle past a sphere obstacle

@@ -71,7 +71,11 @@ TEST(Screening, TheSeedPlanIsThePlanOfEveryRowWithFewerRows) {
         << to_string(method);
     if (method == Method::direct) {
       EXPECT_GT(screened.solves, 1) << "the seed's first solve breaks a row left out";
+      // ... and is stopped as soon as its iterate does, once the barrier is low.
+      EXPECT_GE(screened.interrupted_solves, 1);
+      EXPECT_LT(screened.interrupted_solves, screened.solves);
       EXPECT_EQ(all.solves, 1);
+      EXPECT_EQ(all.interrupted_solves, 0);
     }
   }
 }

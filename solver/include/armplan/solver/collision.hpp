@@ -127,10 +127,11 @@ StepMotionBounds step_motion_bounds(const Arm& arm, const CollisionBody& body, c
                                     int from_transform = 0);
 
 // A lower bound (m) of the body's clearance from the obstacle over a part of such a step `length`
-// long (in s), whose ends have clearances d_lo_m and d_hi_m: the first-order bound
-// (d_lo + d_hi - travel length) / 2, or where it holds the second-order one, the smaller end less
-// K length^2 / 8, K = turn travel + travel^2 / D with D a lower bound of the centre's distance from
-// a sphere obstacle's centre or (outside it) a box's surface; K = turn travel for a plane.
+// long (in s), whose ends have clearances d_lo_m and d_hi_m: the larger of the first-order bound
+// (d_lo + d_hi - travel length) / 2 and, where it holds, the second-order one, the smaller end
+// less K length^2 / 8, K = turn travel + travel^2 / D with D a lower bound of the centre's distance
+// from a sphere obstacle's centre or (outside it) a box's surface; K = turn travel for a plane.
+// Preconditions as body_travel_bound's: prismatic joints within their limits.
 double step_clearance_lower_bound(const Obstacle& obstacle, double body_radius_m, const StepMotionBounds& bounds,
                                   double d_lo_m, double d_hi_m, double length);
 

@@ -125,6 +125,9 @@ struct PlanResult {
   // (SolverSettings::screen_clearance_rows) and of MPC steps retried cold; a repeat with MUMPS is
   // counted in linear_solver_fallbacks, not here.
   int solves = 0;
+  // Of those, screened solves stopped early because their iterate broke a row left out, and
+  // resumed with it (planner.cpp, kWatchRowsBelowMu). Not part of the answer's JSON.
+  int interrupted_solves = 0;
 };
 
 }  // namespace armplan
