@@ -62,6 +62,7 @@ bool ShootingNlp::configure(const Problem& problem, int steps, const TerminalWei
 }
 
 void ShootingNlp::pose_rows(const std::vector<char>& posed) {
+  samples_current_ = false;  // the posed samples, and so their order, change
   const size_t pairs = rows_.pairs.size();
   const int per_step = rows_.rows_per_step();
   posed_.assign(static_cast<size_t>(steps_), {});
@@ -164,16 +165,29 @@ bool ShootingNlp::is_end_effector_point(int body) const {
   return b.frame == static_cast<int>(problem_->arm.chain.transforms.size()) && b.center_m.isZero(0.0);
 }
 
-ShootingNlp::SelfRow ShootingNlp::self_row(const ClearancePair& pair) const {
+ShootingNlp::SelfRow ShootingNlp::self_row(const ClearancePair& pair, const ChainPoses& poses) const {
   SelfRow row;
   row.a = &rows_.bodies[static_cast<size_t>(pair.body)];
   row.b = &rows_.bodies[static_cast<size_t>(pair.other)];
-  row.position_a = point_position(poses_, row.a->frame, row.a->center_m);
-  row.position_b = point_position(poses_, row.b->frame, row.b->center_m);
-  row.jacobian_a = point_jacobian(poses_, row.a->frame, row.position_a);
-  row.jacobian_b = point_jacobian(poses_, row.b->frame, row.position_b);
+  row.position_a = point_position(poses, row.a->frame, row.a->center_m);
+  row.position_b = point_position(poses, row.b->frame, row.b->center_m);
+  row.jacobian_a = point_jacobian(poses, row.a->frame, row.position_a);
+  row.jacobian_b = point_jacobian(poses, row.b->frame, row.position_b);
   row.apart = row.position_a - row.position_b;
   return row;
+}
+
+const ChainPoses& ShootingNlp::sample_poses(int ordinal, const JointVector& q) {
+  const size_t i = static_cast<size_t>(ordinal);
+  if (i >= sample_poses_.size()) {
+    sample_poses_.resize(i + 1);
+    sample_walked_.resize(i + 1, 0);
+  }
+  if (!sample_walked_[i]) {
+    walk_chain_poses(problem_->arm.chain, q, sample_poses_[i]);
+    sample_walked_[i] = 1;
+  }
+  return sample_poses_[i];
 }
 
 JointVector ShootingNlp::sample_configuration(const Ipopt::Number* x, int k, int j, double& sigma) const {
@@ -274,14 +288,18 @@ void ShootingNlp::update_kinematics(const Ipopt::Number* x) {
     position_[static_cast<size_t>(k)] = kin.position;
     jacobian_[static_cast<size_t>(k)] = kin.jacobian;
   }
+  std::fill(sample_walked_.begin(), sample_walked_.end(), 0);
+  samples_current_ = true;
   if (rows_.pairs.empty()) return;
   const int per_step = rows_.rows_per_step();
+  int ordinal = 0;
   for (int k = 0; k < steps_; ++k) {
     const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
     for_each_posed_sample(k, [&](int j, size_t first, size_t end) {
       double sigma = 0.0;
       const JointVector q = sample_configuration(x, k, j, sigma);
-      bool walked = false;
+      const int sample = ordinal++;
+      const ChainPoses* poses = nullptr;
       int last_body = -1;
       Eigen::Vector3d p;
       Jacobian jac;
@@ -289,8 +307,8 @@ void ShootingNlp::update_kinematics(const Ipopt::Number* x) {
         const ClearancePair& pair = rows_.pairs[static_cast<size_t>(row_pair_[static_cast<size_t>(posed[i])])];
         const size_t row = static_cast<size_t>(k * per_step + posed[i]);
         if (pair.is_self()) {
-          if (!walked) walk_chain_poses(problem_->arm.chain, q, poses_), walked = true;
-          const SelfRow self = self_row(pair);
+          if (!poses) poses = &sample_poses(sample, q);
+          const SelfRow self = self_row(pair, *poses);
           row_value_[row] = self.apart.squaredNorm();
           row_gradient_[row] = 2.0 * (self.jacobian_a - self.jacobian_b).transpose() * self.apart;
           continue;
@@ -301,10 +319,10 @@ void ShootingNlp::update_kinematics(const Ipopt::Number* x) {
             p = position_[static_cast<size_t>(k)];
             jac = jacobian_[static_cast<size_t>(k)];
           } else {
-            if (!walked) walk_chain_poses(problem_->arm.chain, q, poses_), walked = true;
+            if (!poses) poses = &sample_poses(sample, q);
             const CollisionBody& b = rows_.bodies[static_cast<size_t>(pair.body)];
-            p = point_position(poses_, b.frame, b.center_m);
-            jac = point_jacobian(poses_, b.frame, p);
+            p = point_position(*poses, b.frame, b.center_m);
+            jac = point_jacobian(*poses, b.frame, p);
           }
         }
         const ConstraintFunction f = constraint_function(problem_->obstacles[static_cast<size_t>(pair.obstacle)], p);
@@ -448,8 +466,9 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
     }
     return true;
   }
-  if (new_x) update_kinematics(x);
+  if (new_x || !samples_current_) update_kinematics(x);
   const int pairs = static_cast<int>(rows_.pairs.size());
+  int ordinal = 0;  // the samples in update_kinematics' order
   // Half Hessians (the values written are 2 h) of the clearance rows, per block: h_x[k] on X_{k+1},
   // and along the motion h_a[k] on a_k and h_c[k] on (a_k, X_k).
   hessian_x_.assign(static_cast<size_t>(steps_), JointMatrix::Zero(n_, n_));
@@ -467,7 +486,8 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
     for_each_posed_sample(k, [&](int j, size_t first, size_t end) {
       double sigma = 0.0;
       const JointVector q = sample_configuration(x, k, j, sigma);
-      bool walked = false;
+      const int sample = ordinal++;
+      const ChainPoses* poses = nullptr;
       JointMatrix h = JointMatrix::Zero(n_, n_);
       auto pair_of = [&](size_t i) -> const ClearancePair& {
         return rows_.pairs[static_cast<size_t>(row_pair_[static_cast<size_t>(posed[i])])];
@@ -476,13 +496,13 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
         if (pair_of(r).is_self()) {
           // lambda ||p_a - p_b||^2: Hessian 2 lambda (J_a - J_b)'(J_a - J_b) + the positions' second
           // derivatives contracted with 2 lambda (p_a - p_b), + for a and - for b (half of it in h).
-          if (!walked) walk_chain_poses(problem_->arm.chain, q, poses_), walked = true;
-          const SelfRow self = self_row(pair_of(r));
+          if (!poses) poses = &sample_poses(sample, q);
+          const SelfRow self = self_row(pair_of(r), *poses);
           const Jacobian relative = self.jacobian_a - self.jacobian_b;
           const Eigen::Vector3d w = 2.0 * lam[r] * self.apart;
           h += lam[r] * (relative.transpose() * relative);
-          h += 0.5 * (point_hessian_contracted(poses_, self.a->frame, self.position_a, w) -
-                      point_hessian_contracted(poses_, self.b->frame, self.position_b, w));
+          h += 0.5 * (point_hessian_contracted(*poses, self.a->frame, self.position_a, w) -
+                      point_hessian_contracted(*poses, self.b->frame, self.position_b, w));
           ++r;
           continue;
         }
@@ -493,8 +513,8 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
         if (ee_at_step) {
           p = position_[static_cast<size_t>(k)];
         } else {
-          if (!walked) walk_chain_poses(problem_->arm.chain, q, poses_), walked = true;
-          p = point_position(poses_, b.frame, b.center_m);
+          if (!poses) poses = &sample_poses(sample, q);
+          p = point_position(*poses, b.frame, b.center_m);
         }
         Eigen::Vector3d weighted_gradient = Eigen::Vector3d::Zero();
         Eigen::Matrix3d weighted_hessian = Eigen::Matrix3d::Zero();
@@ -514,10 +534,10 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
           weighted_hessian += l * f.hessian;
         }
         if (sphere_only && ee_at_step) continue;
-        const Jacobian jac = ee_at_step ? jacobian_[static_cast<size_t>(k)] : point_jacobian(poses_, b.frame, p);
+        const Jacobian jac = ee_at_step ? jacobian_[static_cast<size_t>(k)] : point_jacobian(*poses, b.frame, p);
         h += 0.5 * (jac.transpose() * weighted_hessian * jac);
         h += 0.5 * (ee_at_step ? end_effector_hessian_contracted(problem_->arm.chain, q, weighted_gradient)
-                               : point_hessian_contracted(poses_, b.frame, p, weighted_gradient));
+                               : point_hessian_contracted(*poses, b.frame, p, weighted_gradient));
       }
       if (!rows_.continuous) {
         hessian_x_[static_cast<size_t>(k)] += h;

@@ -118,14 +118,17 @@ class ShootingNlp : public Ipopt::TNLP {
   JointVector sample_configuration(const Ipopt::Number* x, int k, int j, double& sigma) const;
   // True when body b is the end-effector point, whose rows at the steps reuse the state's kinematics.
   bool is_end_effector_point(int body) const;
-  // A self-collision row's two centres and their Jacobians at the configuration in poses_.
+  // A self-collision row's two centres and their Jacobians at the configuration in `poses`.
   struct SelfRow {
     const CollisionBody* a = nullptr;
     const CollisionBody* b = nullptr;
     Eigen::Vector3d position_a, position_b, apart;
     Jacobian jacobian_a, jacobian_b;
   };
-  SelfRow self_row(const ClearancePair& pair) const;
+  SelfRow self_row(const ClearancePair& pair, const ChainPoses& poses) const;
+  // The chain's poses at sample `ordinal` (the sample's place in update_kinematics' walk over the
+  // posed samples) of the current x: walked there once, read again by eval_h.
+  const ChainPoses& sample_poses(int ordinal, const JointVector& q);
   // Calls visit(g, first, end) for each grid point g of step k with posed rows: positions
   // first..end-1 of posed_[k] (grid-major, so each grid point's rows are consecutive).
   template <class Visit>
@@ -149,6 +152,12 @@ class ShootingNlp : public Ipopt::TNLP {
   std::vector<double> row_value_;
   std::vector<JointVector> row_gradient_;
   ChainPoses poses_;
+  // Per posed sample (in visiting order) of the x update_kinematics last saw: its chain poses, and
+  // whether they were walked there. eval_h's x is that x (Ipopt's new_x), so it reads them rather
+  // than walking the chain again (each walk of the seed's PUMA: ~1.3 k instructions, ~5% of a plan).
+  std::vector<ChainPoses> sample_poses_;
+  std::vector<char> sample_walked_;
+  bool samples_current_ = false;  // false from configure()/pose_rows() until update_kinematics
   // eval_h's accumulators (kept to reuse their storage).
   std::vector<JointMatrix> hessian_x_, hessian_a_, hessian_c_;
   std::vector<Eigen::Vector3d> ee_metric_, ee_contraction_;
