@@ -19,7 +19,9 @@ PlanJsonOutcome plan_json(std::string_view body, Planner& planner, const PlanJso
     return PlanJsonOutcome{error_response(make_error(ErrorCode::internal_error, "internal error: " + what)), {}, {}};
   };
   try {
-    Expected<PlanRequest> request = parse_plan_request(body);
+    // Planner::plan refuses what check_request() refuses, with the same result, which becomes the
+    // same error body below.
+    Expected<PlanRequest> request = parse_plan_request_to_plan(body);
     if (!request) return PlanJsonOutcome{error_response(request.error()), std::nullopt, std::nullopt};
     if (options.time_limit_ms) request->solver.time_limit_ms = *options.time_limit_ms;
     PlanResult result = planner.plan(*request);

@@ -623,4 +623,8 @@ Expected<PlanRequest> parse_plan_request(std::string_view body) noexcept {
   return guarded<PlanRequest>([&] { return checked(read_request(parse_document(body))); });
 }
 
+Expected<PlanRequest> parse_plan_request_to_plan(std::string_view body) noexcept {
+  return guarded<PlanRequest>([&] { return read_request(parse_document(body)); });
+}
+
 }  // namespace armplan::api

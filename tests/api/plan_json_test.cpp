@@ -66,6 +66,32 @@ TEST(PlanJson, ErrorsCarryTheirHttpStatus) {
   EXPECT_EQ(limits.body.at("error").at("field"), "/start/1");
 }
 
+// plan_json leaves these refusals to the planner (it makes them itself): its answer must be the one
+// parse_plan_request gives, member for member, for each kind.
+TEST(PlanJson, RefusalsAreTheParsersToTheLetter) {
+  Planner planner;
+  const json seed = json::parse(planned_example("seed-direct.json"));
+  std::vector<json> refused(3, seed);
+  refused[0]["start"][2] = -3.0;  // out of the joint's limits
+  // An obstacle around the start's tool point, and one around the target.
+  const Eigen::Vector3d tool = end_effector_position(puma560_arm().chain, JointVector(Eigen::Vector3d(
+                                                                              seed["start"][0], seed["start"][1], seed["start"][2])));
+  refused[1]["obstacles"].push_back({{"center", {tool.x(), tool.y(), tool.z()}}, {"radius", 0.05}});
+  refused[2]["obstacles"].push_back({{"center", seed["target"]}, {"radius", 0.05}});
+  const ErrorCode expected[] = {ErrorCode::start_out_of_limits, ErrorCode::start_in_collision,
+                                ErrorCode::target_in_collision};
+  for (size_t i = 0; i < refused.size(); ++i) {
+    const std::string body = refused[i].dump();
+    const Expected<PlanRequest> parsed = parse_plan_request(body);
+    ASSERT_FALSE(parsed.has_value()) << i;
+    ASSERT_EQ(parsed.error().code, expected[i]) << parsed.error().message;
+    const JsonResponse r = plan_json(body, planner);
+    EXPECT_EQ(r.error, expected[i]);
+    EXPECT_EQ(r.http_status, http_status(expected[i]));
+    EXPECT_EQ(r.body, error_body(parsed.error())) << i;
+  }
+}
+
 TEST(PlanJson, IterationLimitIsNotConverged) {
   Planner planner;
   json j = json::parse(planned_example("seed-direct.json"));

@@ -16,6 +16,11 @@ namespace armplan::api {
 // start_out_of_limits, start_in_collision, target_in_collision, body_too_large.
 Expected<PlanRequest> parse_plan_request(std::string_view body) noexcept;
 
+// The same without the refusals check_request() makes (start_out_of_limits, start_in_collision,
+// target_in_collision): for a caller that hands the request to Planner::plan at once, which makes
+// them itself (plan_json), so that they are not computed twice.
+Expected<PlanRequest> parse_plan_request_to_plan(std::string_view body) noexcept;
+
 // A service's reading of a request: the plan request, and the time limit the body itself set (the
 // service applies its own default, and its own maximum, otherwise). One parse of the body.
 struct ServiceRequest {
