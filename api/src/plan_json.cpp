@@ -25,6 +25,7 @@ PlanJsonOutcome plan_json(std::string_view body, Planner& planner, const PlanJso
     if (!request) return PlanJsonOutcome{error_response(request.error()), std::nullopt, std::nullopt};
     if (options.time_limit_ms) request->solver.time_limit_ms = *options.time_limit_ms;
     PlanResult result = planner.plan(*request);
+    if (options.on_planned) options.on_planned();
     PlanJsonOutcome out;
     out.method = request->method;
     out.response = is_plan(result.status) ? JsonResponse{200, serialize_plan(result, request->problem), std::nullopt}

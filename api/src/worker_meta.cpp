@@ -82,12 +82,14 @@ WorkerJobMeta parse_worker_job_meta(std::string_view text) noexcept {
   return meta;
 }
 
-WorkerAnswer answer_worker_job(std::string_view meta_text, std::string_view body, Planner& planner) noexcept {
+WorkerAnswer answer_worker_job(std::string_view meta_text, std::string_view body, Planner& planner,
+                               const std::function<void()>& on_planned) noexcept {
   const WorkerJobMeta job = parse_worker_job_meta(meta_text);
   WorkerAnswer answer;
   try {
     PlanJsonOptions options;
     if (job.time_limit_ms > 0.0) options.time_limit_ms = job.time_limit_ms;
+    options.on_planned = on_planned;
     PlanJsonOutcome outcome = plan_json(body, planner, options);
     WorkerAnswerMeta& m = answer.meta;
     m.http_status = outcome.response.http_status;

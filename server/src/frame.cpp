@@ -1,10 +1,13 @@
 #include "armplan/server/frame.hpp"
 
 #include <poll.h>
+#include <sched.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <string>
 
 namespace armplan::server {
 namespace {
@@ -22,7 +25,8 @@ FrameStatus write_all(int fd, const char* data, size_t size) {
   return FrameStatus::ok;
 }
 
-FrameStatus read_all(int fd, char* data, size_t size, std::chrono::steady_clock::time_point deadline) {
+FrameStatus read_all(int fd, char* data, size_t size, std::chrono::steady_clock::time_point deadline,
+                     std::chrono::steady_clock::time_point spin_until = {}) {
   while (size > 0) {
     // What has arrived is taken at once (a message comes in one write, so usually all of it has);
     // poll only when nothing is there yet.
@@ -35,7 +39,9 @@ FrameStatus read_all(int fd, char* data, size_t size, std::chrono::steady_clock:
     if (n == 0) return FrameStatus::closed;
     if (errno == EINTR) continue;
     if (errno != EAGAIN && errno != EWOULDBLOCK) return errno == ECONNRESET ? FrameStatus::closed : FrameStatus::error;
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    const auto now = std::chrono::steady_clock::now();
+    if (now < spin_until && now < deadline) continue;  // waiting without sleeping (read_answer, why)
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now);
     if (left.count() <= 0) return FrameStatus::timed_out;
     pollfd p{fd, POLLIN, 0};
     const int ready = ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count(), 1 << 30)));
@@ -58,19 +64,33 @@ FrameStatus write_frames(int fd, const std::string& first, const std::string* se
   return write_all(fd, message.data(), message.size());
 }
 
+// A notice is the worker's CPU in decimal ("-1": unknown); metadata is a JSON object.
+bool is_notice(const std::string& frame) { return frame.size() < 12 && (frame.empty() || frame[0] != '{'); }
+
+int notice_cpu(const std::string& frame) {
+  if (frame.empty() || frame.size() > 6) return -1;
+  int cpu = 0;
+  for (const char c : frame) {
+    if (c < '0' || c > '9') return -1;
+    cpu = cpu * 10 + (c - '0');
+  }
+  return cpu;
+}
+
 }  // namespace
 
 FrameStatus write_frame(int fd, const std::string& payload) { return write_frames(fd, payload, nullptr); }
 
 FrameStatus read_frame(int fd, std::string& payload, std::chrono::steady_clock::time_point deadline,
-                       std::uint32_t max_bytes) {
+                       std::uint32_t max_bytes, std::chrono::steady_clock::time_point spin_until) {
   unsigned char header[4];
-  if (FrameStatus s = read_all(fd, reinterpret_cast<char*>(header), 4, deadline); s != FrameStatus::ok) return s;
+  if (FrameStatus s = read_all(fd, reinterpret_cast<char*>(header), 4, deadline, spin_until); s != FrameStatus::ok)
+    return s;
   const std::uint32_t size = static_cast<std::uint32_t>(header[0]) | static_cast<std::uint32_t>(header[1]) << 8 |
                              static_cast<std::uint32_t>(header[2]) << 16 | static_cast<std::uint32_t>(header[3]) << 24;
   if (size > max_bytes) return FrameStatus::error;
   payload.resize(size);
-  return read_all(fd, payload.data(), size, deadline);
+  return read_all(fd, payload.data(), size, deadline, spin_until);
 }
 
 FrameStatus send_job(int fd, const std::string& meta, const std::string& body,
@@ -84,7 +104,21 @@ FrameStatus send_job(int fd, const std::string& meta, const std::string& body,
 FrameStatus read_answer(int fd, std::string& meta, std::string& body,
                         std::chrono::steady_clock::time_point deadline) {
   FrameStatus s = read_frame(fd, meta, deadline);
-  if (s == FrameStatus::ok) s = read_frame(fd, body, deadline);
+  std::chrono::steady_clock::time_point spin_until{};
+  if (s == FrameStatus::ok && is_notice(meta)) {
+    // The notice: the answer follows within the worker's serialisation. Waking a thread asleep on
+    // another, idle CPU takes ~50 us on these machines (docs/performance.md, "Where the edge goes");
+    // spinning, it sees the answer within a few. Only from another CPU than the worker's: there
+    // spinning would keep the worker from writing the answer it waits for. Without yielding: a
+    // yield can hand the CPU to another worker's planning for a whole time slice (measured: edge
+    // p90 at 8 clients 1.0 -> 2.3-4.7 ms), where the spin costs that planning at most kAnswerSpin.
+    const int worker_cpu = notice_cpu(meta);
+    if (worker_cpu >= 0 && worker_cpu != ::sched_getcpu())
+      spin_until = std::min(deadline, std::chrono::steady_clock::now() + kAnswerSpin);
+    s = read_frame(fd, meta, deadline, kMaxFrameBytes, spin_until);
+    if (s == FrameStatus::ok && is_notice(meta)) return FrameStatus::error;  // one notice at most
+  }
+  if (s == FrameStatus::ok) s = read_frame(fd, body, deadline, kMaxFrameBytes, spin_until);
   return s;
 }
 
@@ -95,6 +129,8 @@ FrameStatus take_job(int fd, std::string& meta, std::string& body) {
   if (s == FrameStatus::ok) s = write_frame(fd, std::string());
   return s;
 }
+
+FrameStatus send_notice(int fd) { return write_frame(fd, std::to_string(std::max(-1, ::sched_getcpu()))); }
 
 FrameStatus send_answer(int fd, const std::string& meta, const std::string& body) {
   return write_frames(fd, meta, &body);

@@ -64,7 +64,10 @@ int main(int argc, char** argv) {
   for (;;) {
     if (armplan::server::take_job(kChannelFd, meta_text, body) != FrameStatus::ok) return 0;
     const auto received = std::chrono::steady_clock::now();
-    armplan::api::WorkerAnswer answer = armplan::api::answer_worker_job(meta_text, body, *planner);
+    // The notice lets the server's thread be awake when the answer arrives (frame.hpp); a failed
+    // write shows again when the answer is sent.
+    armplan::api::WorkerAnswer answer = armplan::api::answer_worker_job(
+        meta_text, body, *planner, [] { armplan::server::send_notice(kChannelFd); });
     // Memory: a large plan leaves its planner's structures (sized for it) and the allocator's free
     // pages behind. Above the limit, both go back to the system before the answer is sent (the
     // server counts this worker busy until then); a worker still above it says so and ends, and

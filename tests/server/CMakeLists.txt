@@ -10,7 +10,7 @@ add_executable(armplan-worker-malformed malformed_worker.cpp)
 target_link_libraries(armplan-worker-malformed PRIVATE armplan_server_core)
 armplan_warnings(armplan-worker-malformed)
 
-add_executable(server_tests server_test.cpp binary_test.cpp http_connection_test.cpp config_test.cpp)
+add_executable(server_tests server_test.cpp binary_test.cpp http_connection_test.cpp config_test.cpp frame_test.cpp)
 # http_connection_test.cpp tests the connection layer's parsers, internal to the server library.
 target_include_directories(server_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
 target_link_libraries(server_tests PRIVATE armplan_server_core armplan_test_support GTest::gtest_main)

@@ -2,6 +2,7 @@
 // The whole contract in one call: request body -> parse -> validate -> plan -> response body.
 // Shared by the HTTP server and the CLI so that both answer exactly alike.
 
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string_view>
@@ -26,6 +27,9 @@ JsonResponse plan_json(std::string_view body, Planner& planner) noexcept;
 struct PlanJsonOptions {
   // Replaces solver.time_limit_ms: the time left of the request's budget when a worker takes it.
   std::optional<double> time_limit_ms;
+  // Called once the planner has returned, before the response is built (a worker tells its server
+  // that the answer is near). Must not throw.
+  std::function<void()> on_planned;
 };
 
 // The same, with the service's overrides; also reports the result for logs and metrics.

@@ -4,6 +4,7 @@
 // server logs and counts without parsing the body. Both written and read here, the one place that
 // knows JSON.
 
+#include <functional>
 #include <string>
 #include <string_view>
 
@@ -52,6 +53,8 @@ struct WorkerAnswer {
   WorkerAnswerMeta meta;
   std::string body;
 };
-WorkerAnswer answer_worker_job(std::string_view meta_text, std::string_view body, Planner& planner) noexcept;
+// `on_planned`: as PlanJsonOptions::on_planned.
+WorkerAnswer answer_worker_job(std::string_view meta_text, std::string_view body, Planner& planner,
+                               const std::function<void()>& on_planned = {}) noexcept;
 
 }  // namespace armplan::api

@@ -1,0 +1,92 @@
+// The frames between the server and a worker (frame.hpp), over a socketpair: the answer after the
+// worker's notice, however soon or late it follows, and what a notice may not be.
+#include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <string>
+#include <thread>
+
+#include "armplan/server/frame.hpp"
+
+namespace armplan::server {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Channel {
+  int server = -1, worker = -1;
+  Channel() {
+    int fds[2];
+    if (::socketpair(AF_UNIX, SOCK_STREAM, 0, fds) == 0) server = fds[0], worker = fds[1];
+  }
+  ~Channel() {
+    ::close(server);
+    ::close(worker);
+  }
+};
+
+const std::string kMeta = R"({"http_status":200})";
+
+TEST(Frames, TheAnswerAfterANoticeIsRead) {
+  Channel c;
+  ASSERT_GE(c.server, 0);
+  ASSERT_EQ(send_notice(c.worker), FrameStatus::ok);
+  ASSERT_EQ(send_answer(c.worker, kMeta, "{\"plan\":1}"), FrameStatus::ok);
+  std::string meta, body;
+  ASSERT_EQ(read_answer(c.server, meta, body, Clock::now() + std::chrono::seconds(5)), FrameStatus::ok);
+  EXPECT_EQ(meta, kMeta);
+  EXPECT_EQ(body, "{\"plan\":1}");
+  // Without a notice, as before.
+  ASSERT_EQ(send_answer(c.worker, kMeta, "{}"), FrameStatus::ok);
+  ASSERT_EQ(read_answer(c.server, meta, body, Clock::now() + std::chrono::seconds(5)), FrameStatus::ok);
+  EXPECT_EQ(body, "{}");
+}
+
+// Past the spin the server sleeps as before, and the answer still arrives; the notice's CPU is
+// whatever the worker says (here another thread of this process), so both paths run.
+TEST(Frames, AnAnswerLongAfterItsNoticeIsStillRead) {
+  for (const auto delay : {std::chrono::microseconds(0), std::chrono::microseconds(50), 10 * kAnswerSpin}) {
+    Channel c;
+    std::thread worker([&] {
+      send_notice(c.worker);
+      std::this_thread::sleep_for(delay);
+      send_answer(c.worker, kMeta, "late");
+    });
+    std::string meta, body;
+    EXPECT_EQ(read_answer(c.server, meta, body, Clock::now() + std::chrono::seconds(5)), FrameStatus::ok);
+    EXPECT_EQ(body, "late");
+    worker.join();
+  }
+}
+
+TEST(Frames, ANoticeAloneEndsAtTheDeadlineAndTwoAreAnError) {
+  {
+    Channel c;
+    ASSERT_EQ(send_notice(c.worker), FrameStatus::ok);
+    std::string meta, body;
+    const Clock::time_point t0 = Clock::now();
+    EXPECT_EQ(read_answer(c.server, meta, body, t0 + std::chrono::milliseconds(50)), FrameStatus::timed_out);
+    EXPECT_LT(Clock::now() - t0, std::chrono::seconds(2));
+  }
+  {
+    Channel c;
+    ASSERT_EQ(send_notice(c.worker), FrameStatus::ok);
+    ASSERT_EQ(send_notice(c.worker), FrameStatus::ok);
+    ASSERT_EQ(send_answer(c.worker, kMeta, "{}"), FrameStatus::ok);
+    std::string meta, body;
+    EXPECT_EQ(read_answer(c.server, meta, body, Clock::now() + std::chrono::seconds(5)), FrameStatus::error);
+  }
+  {
+    // A worker that ends after its notice.
+    Channel c;
+    ASSERT_EQ(send_notice(c.worker), FrameStatus::ok);
+    ::shutdown(c.worker, SHUT_WR);
+    std::string meta, body;
+    EXPECT_EQ(read_answer(c.server, meta, body, Clock::now() + std::chrono::seconds(5)), FrameStatus::closed);
+  }
+}
+
+}  // namespace
+}  // namespace armplan::server
