@@ -26,6 +26,13 @@ PlanJsonOutcome plan_json(std::string_view body, Planner& planner, const PlanJso
     if (options.time_limit_ms) request->solver.time_limit_ms = *options.time_limit_ms;
     PlanResult result = planner.plan(*request);
     if (options.on_planned) options.on_planned();
+    const PlanStatus st = result.status;
+    if (st == PlanStatus::invalid_problem || st == PlanStatus::start_out_of_limits ||
+        st == PlanStatus::start_in_collision || st == PlanStatus::target_in_collision) {
+      // Refused before any solve (check_request): reported as the parser would have, with no
+      // planner outcome (no method, no linear solver) for logs and metrics.
+      return PlanJsonOutcome{error_response(error_from_result(result, *request)), std::nullopt, std::nullopt};
+    }
     PlanJsonOutcome out;
     out.method = request->method;
     out.response = is_plan(result.status) ? JsonResponse{200, serialize_plan(result, request->problem), std::nullopt}

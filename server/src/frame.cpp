@@ -64,18 +64,20 @@ FrameStatus write_frames(int fd, const std::string& first, const std::string* se
   return write_all(fd, message.data(), message.size());
 }
 
-// A notice is the worker's CPU in decimal ("-1": unknown); metadata is a JSON object.
-bool is_notice(const std::string& frame) { return frame.size() < 12 && (frame.empty() || frame[0] != '{'); }
-
+// The CPU a notice names: 1-6 decimal digits; -1 for "-1"; -2 for a frame that is no notice
+// (metadata is a JSON object, and anything else a worker sends there is its failure, not a notice).
 int notice_cpu(const std::string& frame) {
-  if (frame.empty() || frame.size() > 6) return -1;
+  if (frame == "-1") return -1;
+  if (frame.empty() || frame.size() > 6) return -2;
   int cpu = 0;
   for (const char c : frame) {
-    if (c < '0' || c > '9') return -1;
+    if (c < '0' || c > '9') return -2;
     cpu = cpu * 10 + (c - '0');
   }
   return cpu;
 }
+
+bool is_notice(const std::string& frame) { return notice_cpu(frame) >= -1; }
 
 }  // namespace
 

@@ -92,6 +92,7 @@ void ShootingNlp::for_each_posed_sample(int k, Visit&& visit) const {
 
 void ShootingNlp::set_start(const std::vector<double>& start_rad) {
   start_ = start_rad;
+  samples_current_ = false;  // a step-0 sample along the motion moves with X_0
   JointVector q0 = Eigen::Map<const Eigen::VectorXd>(start_.data(), n_);
   const Eigen::Vector3d e0 = end_effector_position(problem_->arm.chain, q0) - problem_->target_m;
   constant_cost_ = e0.dot(running_weight_.cwiseProduct(e0)) + running_orientation_ * orientation_cost_at(*problem_, start_);

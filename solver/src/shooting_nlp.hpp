@@ -157,7 +157,7 @@ class ShootingNlp : public Ipopt::TNLP {
   // than walking the chain again (each walk of the seed's PUMA: ~1.3 k instructions, ~5% of a plan).
   std::vector<ChainPoses> sample_poses_;
   std::vector<char> sample_walked_;
-  bool samples_current_ = false;  // false from configure()/pose_rows() until update_kinematics
+  bool samples_current_ = false;  // false from configure()/pose_rows()/set_start() until update_kinematics
   // eval_h's accumulators (kept to reuse their storage).
   std::vector<JointMatrix> hessian_x_, hessian_a_, hessian_c_;
   std::vector<Eigen::Vector3d> ee_metric_, ee_contraction_;

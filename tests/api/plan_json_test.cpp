@@ -89,6 +89,11 @@ TEST(PlanJson, RefusalsAreTheParsersToTheLetter) {
     EXPECT_EQ(r.error, expected[i]);
     EXPECT_EQ(r.http_status, http_status(expected[i]));
     EXPECT_EQ(r.body, error_body(parsed.error())) << i;
+    // And, as for a parser's refusal, no planner outcome for the logs and metrics.
+    const PlanJsonOutcome outcome = plan_json(body, planner, PlanJsonOptions{});
+    EXPECT_FALSE(outcome.result.has_value()) << i;
+    EXPECT_FALSE(outcome.method.has_value()) << i;
+    EXPECT_EQ(outcome.response.body, r.body) << i;
   }
 }
 

@@ -44,20 +44,41 @@ TEST(Frames, TheAnswerAfterANoticeIsRead) {
   EXPECT_EQ(body, "{}");
 }
 
-// Past the spin the server sleeps as before, and the answer still arrives; the notice's CPU is
-// whatever the worker says (here another thread of this process), so both paths run.
-TEST(Frames, AnAnswerLongAfterItsNoticeIsStillRead) {
-  for (const auto delay : {std::chrono::microseconds(0), std::chrono::microseconds(50), 10 * kAnswerSpin}) {
+// Soon after the notice (within the spin) or long after it (the server sleeps as before), the
+// answer arrives. The notice names the sending thread's CPU (often the reader's own: no spin), a
+// CPU that is surely not the reader's (it spins), or none.
+TEST(Frames, AnAnswerSoonOrLongAfterItsNoticeIsRead) {
+  for (const char* cpu : {"", "99999", "-1"})
+    for (const auto delay : {std::chrono::microseconds(0), std::chrono::microseconds(50), 10 * kAnswerSpin}) {
+      Channel c;
+      std::thread worker([&] {
+        if (*cpu) {
+          write_frame(c.worker, cpu);
+        } else {
+          send_notice(c.worker);
+        }
+        std::this_thread::sleep_for(delay);
+        send_answer(c.worker, kMeta, "late");
+      });
+      std::string meta, body;
+      EXPECT_EQ(read_answer(c.server, meta, body, Clock::now() + std::chrono::seconds(5)), FrameStatus::ok)
+          << cpu << " " << delay.count();
+      EXPECT_EQ(meta, kMeta);
+      EXPECT_EQ(body, "late");
+      worker.join();
+    }
+}
+
+// Only a CPU number is a notice: short metadata that is not JSON is the worker's answer (which the
+// pool then finds malformed), not a notice that would make the body its metadata.
+TEST(Frames, ShortMetadataIsNoNotice) {
+  for (const char* meta_sent : {"oops", "", "12a", "1234567"}) {
     Channel c;
-    std::thread worker([&] {
-      send_notice(c.worker);
-      std::this_thread::sleep_for(delay);
-      send_answer(c.worker, kMeta, "late");
-    });
+    ASSERT_EQ(send_answer(c.worker, meta_sent, "{}"), FrameStatus::ok);
     std::string meta, body;
-    EXPECT_EQ(read_answer(c.server, meta, body, Clock::now() + std::chrono::seconds(5)), FrameStatus::ok);
-    EXPECT_EQ(body, "late");
-    worker.join();
+    ASSERT_EQ(read_answer(c.server, meta, body, Clock::now() + std::chrono::seconds(5)), FrameStatus::ok) << meta_sent;
+    EXPECT_EQ(meta, meta_sent);
+    EXPECT_EQ(body, "{}");
   }
 }
 

@@ -119,58 +119,74 @@ TEST(ShootingNlp, PrismaticJointDerivativesAgreeWithFiniteDifferences) {
   }
 }
 
-// The padding's promise for a pair, tried on random motions of the Panda at its velocity limits:
-
 // eval_h reads the chain poses the last new x walked (Ipopt's new_x = false: the same x) instead of
-// walking them again. Its Hessian must be the one a fresh walk gives, to the bit: at that x, at the
-// next one, and after pose_rows() changes which samples there are (and so their order).
+// walking them again. Its Hessian must be the one an NLP that never evaluated anything gives, to the
+// bit: at that x, at the next one, after pose_rows() changes which samples there are (and so their
+// order), and after set_start() moves the samples next to X_0.
 TEST(ShootingNlp, HessianAtTheLastPointIsTheHessianOfAFreshWalk) {
   Problem p = arm_problem(testing::prismatic_arm());
   p.start_rad = {0.3, 0.1, 0.2, 0.05};
   p.target_m = {0.3, 0.4, 0.7};
   p.obstacles = {{{0.45, 0.2, 0.6}, 0.1}, {{0.1, 0.35, 0.5}, 0.08}};
-  detail::ShootingNlp nlp;
   const int steps = 4;
-  nlp.configure(p, steps, {Eigen::Vector3d(10, 10, 10), 0.0}, 1e-6);
+  const detail::TerminalWeights terminal{Eigen::Vector3d(10, 10, 10), 0.0};
+  detail::ShootingNlp nlp;
+  nlp.configure(p, steps, terminal, 1e-6);
   const size_t pairs = nlp.clearance_rows().pairs.size();
   ASSERT_GT(pairs, 2u);
-  std::mt19937_64 rng(29);
-  std::uniform_real_distribution<double> u(-0.8, 0.8);
-  auto hessian = [&](const std::vector<double>& x, bool new_x) {
+  auto hessian = [](detail::ShootingNlp& of, const std::vector<double>& x, bool new_x) {
     Ipopt::Index nv, m, nnz_j, nnz_h;
     Ipopt::TNLP::IndexStyleEnum style;
-    nlp.get_nlp_info(nv, m, nnz_j, nnz_h, style);
+    of.get_nlp_info(nv, m, nnz_j, nnz_h, style);
     std::vector<double> lambda(static_cast<size_t>(m)), values(static_cast<size_t>(nnz_h));
     for (size_t i = 0; i < lambda.size(); ++i) lambda[i] = 0.1 + 0.01 * static_cast<double>(i % 17);
-    nlp.eval_h(nv, x.data(), new_x, 0.7, m, lambda.data(), true, nnz_h, nullptr, nullptr, values.data());
+    of.eval_h(nv, x.data(), new_x, 0.7, m, lambda.data(), true, nnz_h, nullptr, nullptr, values.data());
     return values;
   };
-  auto evaluate_g = [&](const std::vector<double>& x) {
+  auto evaluate_g = [](detail::ShootingNlp& of, const std::vector<double>& x) {
     Ipopt::Index nv, m, nnz_j, nnz_h;
     Ipopt::TNLP::IndexStyleEnum style;
-    nlp.get_nlp_info(nv, m, nnz_j, nnz_h, style);
+    of.get_nlp_info(nv, m, nnz_j, nnz_h, style);
     std::vector<double> g(static_cast<size_t>(m));
-    nlp.eval_g(nv, x.data(), true, m, g.data());
+    of.eval_g(nv, x.data(), true, m, g.data());
   };
+  // What an NLP in the same state that has evaluated nothing yet gives at x.
+  auto fresh = [&](const std::vector<char>& posed, const std::vector<double>& start, const std::vector<double>& x) {
+    detail::ShootingNlp other;
+    other.configure(p, steps, terminal, 1e-6);
+    if (!posed.empty()) other.pose_rows(posed);
+    other.set_start(start);
+    return hessian(other, x, true);
+  };
+  std::mt19937_64 rng(29);
+  std::uniform_real_distribution<double> u(-0.8, 0.8);
   std::vector<double> x1(static_cast<size_t>(nlp.variable_count())), x2 = x1;
   for (double& v : x1) v = u(rng);
   for (double& v : x2) v = u(rng);
 
-  evaluate_g(x1);
-  const std::vector<double> at_x1 = hessian(x1, false);
-  EXPECT_EQ(at_x1, hessian(x1, true));
-  evaluate_g(x2);
-  const std::vector<double> at_x2 = hessian(x2, false);
-  EXPECT_EQ(at_x2, hessian(x2, true));
+  evaluate_g(nlp, x1);
+  const std::vector<double> at_x1 = hessian(nlp, x1, false);
+  EXPECT_EQ(at_x1, fresh({}, p.start_rad, x1));
+  evaluate_g(nlp, x2);
+  const std::vector<double> at_x2 = hessian(nlp, x2, false);
+  EXPECT_EQ(at_x2, fresh({}, p.start_rad, x2));
   EXPECT_NE(at_x1, at_x2);
 
   // The rows of the last two steps only: fewer samples, so every sample's place changes.
   std::vector<char> posed(static_cast<size_t>(steps) * pairs, 0);
   std::fill(posed.begin() + 2 * static_cast<std::ptrdiff_t>(pairs), posed.end(), 1);
   nlp.pose_rows(posed);
-  const std::vector<double> fewer_rows = hessian(x2, false);
-  EXPECT_EQ(fewer_rows, hessian(x2, true));
+  EXPECT_EQ(hessian(nlp, x2, false), fresh(posed, p.start_rad, x2));
+
+  // Every row again, and another X_0: the first step's samples along the motion move with it.
+  nlp.pose_rows({});
+  evaluate_g(nlp, x2);
+  const std::vector<double> other_start = {0.1, 0.3, 0.1, 0.1};
+  nlp.set_start(other_start);
+  EXPECT_EQ(hessian(nlp, x2, false), fresh({}, other_start, x2));
 }
+
+// The padding's promise for a pair, tried on random motions of the Panda at its velocity limits:
 // when every sample of a step keeps margin + padding (the first, the first-sample bound), the dense
 // motion keeps the margin between the two spheres.
 TEST(Padding, SelfPairSamplesThatKeepItKeepTheMotionClear) {

@@ -35,6 +35,8 @@ struct PlanJsonOptions {
 // The same, with the service's overrides; also reports the result for logs and metrics.
 struct PlanJsonOutcome {
   JsonResponse response;
+  // Both unset for a request refused before planning: by the parser, or by the planner's own
+  // check_request() (start or target refused, an invalid problem), as parse_plan_request refuses it.
   std::optional<Method> method;  // set once the request parsed
   std::optional<PlanResult> result;  // set when the planner ran (trajectory arrays cleared)
 };

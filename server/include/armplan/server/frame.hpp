@@ -3,9 +3,9 @@
 // A frame is a 4-byte little-endian length, then that many bytes. Both ends are on one machine.
 //
 // A job is two frames to the worker (metadata, request body); the worker answers with a receipt
-// as soon as it has read them, then, once it has planned, possibly a notice (an empty frame: the
-// answer is near, it is being written; it names the worker's CPU), then two frames (metadata,
-// response body).
+// as soon as it has read them, then, once it has planned, possibly a notice (the worker's CPU in
+// decimal, or -1: the answer is near, it is being written), then two frames (metadata, a JSON
+// object, and the response body).
 
 #include <chrono>
 #include <cstdint>
@@ -24,7 +24,7 @@ inline constexpr std::uint32_t kMaxFrameBytes = 64u << 20;
 inline constexpr std::chrono::microseconds kAnswerSpin{300};
 
 // Reads one whole frame, waiting at most until `deadline`; frames above `max_bytes` are an error.
-// Until `spin_until` it waits without sleeping (yielding the CPU between looks).
+// Until `spin_until` it waits without sleeping (and without yielding: read_answer, why).
 FrameStatus read_frame(int fd, std::string& payload, std::chrono::steady_clock::time_point deadline,
                        std::uint32_t max_bytes = kMaxFrameBytes, std::chrono::steady_clock::time_point spin_until = {});
 
