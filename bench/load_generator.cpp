@@ -203,7 +203,7 @@ int main(int argc, char** argv) {
     std::printf("%s\n", out.dump().c_str());
   } else {
     std::printf("concurrency %d: %d answers (%d ok, %d lost) in %.2f s: %.2f plans/s; client p50 %.1f p90 %.1f p99 %.1f ms; "
-                "solve p50 %.1f ms; queue p50 %.1f ms; overhead p50 %.2f ms (%.2f%% of solve); "
+                "solve p50 %.1f ms; queue p50 %.3f ms; overhead p50 %.2f ms (%.2f%% of solve); "
                 "edge (round trip - total_ms - queue_ms) p50 %.3f p90 %.3f ms\n",
                 a.concurrency, static_cast<int>(samples.size()), by_status[200], by_status[0], wall_s,
                 out["throughput_rps"].get<double>(), percentile(client, 50), percentile(client, 90),

@@ -130,6 +130,9 @@ bool send_all(int fd, const char* data, std::size_t size, Clock::time_point dead
 }
 
 // One request for cpp-httplib: reads come from the canonical request, writes go to the socket.
+// cpp-httplib writes a response's head and its body separately; they are gathered (up to
+// kGatherBytes) and sent in one send() by flush(), so that the client wakes once for the whole
+// answer and the server makes one system call instead of two.
 class RequestStream final : public httplib::Stream {
  public:
   RequestStream(int fd, std::string request, Clock::time_point write_deadline, int stop_fd)
@@ -146,7 +149,18 @@ class RequestStream final : public httplib::Stream {
     return static_cast<ssize_t>(n);
   }
   ssize_t write(const char* ptr, std::size_t size) override {
+    if (pending_.size() + size <= kGatherBytes) {
+      pending_.append(ptr, size);
+      return static_cast<ssize_t>(size);
+    }
+    if (!flush()) return -1;
     return send_all(fd_, ptr, size, write_deadline_, stop_fd_) ? static_cast<ssize_t>(size) : -1;
+  }
+  // Sends what write() gathered; false if the connection failed (or the write deadline passed).
+  bool flush() {
+    const bool sent = send_all(fd_, pending_.data(), pending_.size(), write_deadline_, stop_fd_);
+    pending_.clear();
+    return sent;
   }
   void get_remote_ip_and_port(std::string& ip, int& port) const override { address(false, ip, port); }
   void get_local_ip_and_port(std::string& ip, int& port) const override { address(true, ip, port); }
@@ -172,8 +186,10 @@ class RequestStream final : public httplib::Stream {
     ip = text;
   }
 
+  static constexpr std::size_t kGatherBytes = 64 * 1024;
   int fd_;
   std::string request_;
+  std::string pending_;
   std::size_t position_ = 0;
   Clock::time_point write_deadline_;
   int stop_fd_;
@@ -531,7 +547,8 @@ void HardenedServer::serve_connection(int fd) {
     close_requested = false;
     bool connection_closed = false;
     RequestStream stream(fd, std::move(request), Clock::now() + limits_.write_timeout, stop_fd_);
-    const bool written = process_request(stream, last, connection_closed, nullptr);
+    const bool processed = process_request(stream, last, connection_closed, nullptr);
+    const bool written = stream.flush() && processed;
     if (!written || last || connection_closed || close_requested) return;
   }
 }

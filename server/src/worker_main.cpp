@@ -4,6 +4,7 @@
 // Why a process and not a thread (docs/design.md): a process contains a crash -- the server
 // answers that one request and respawns -- and Debian's MUMPS, the fallback linear solver, is not
 // reentrant.
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <unistd.h>
@@ -26,14 +27,19 @@ namespace {
 
 constexpr int kChannelFd = 3;
 
-// Resident memory of this process, bytes (0 if unknown).
+// Resident memory of this process, bytes (0 if unknown). Read after every plan, before the answer
+// goes out: one pread of a file kept open (its text is made anew at each read from offset 0), not
+// fopen/fscanf/fclose (~25 us of every answer's latency here).
 long resident_bytes() {
-  long pages_total = 0, pages_resident = 0;
-  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
-    if (std::fscanf(f, "%ld %ld", &pages_total, &pages_resident) != 2) pages_resident = 0;
-    std::fclose(f);
-  }
-  return pages_resident * ::sysconf(_SC_PAGESIZE);
+  static const int statm = ::open("/proc/self/statm", O_RDONLY | O_CLOEXEC);
+  static const long page_bytes = ::sysconf(_SC_PAGESIZE);
+  char text[128];
+  const ssize_t n = statm < 0 ? -1 : ::pread(statm, text, sizeof text - 1, 0);
+  if (n <= 0) return 0;
+  text[n] = '\0';
+  long pages_total = 0, pages_resident = 0;  // "size resident shared ..."
+  if (std::sscanf(text, "%ld %ld", &pages_total, &pages_resident) != 2) return 0;
+  return pages_resident * page_bytes;
 }
 
 // Hands freed memory back to the system: tcmalloc keeps it in its page heap otherwise, glibc at

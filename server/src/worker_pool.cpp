@@ -127,9 +127,30 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
       return Admission::queue_full;
     light_queue_.push_back(job);
   }
+  if (light_queue_.size() + heavy_queue_.size() == 1) {
+    // Nothing else waits: if a worker that may take it is idle, the submitter runs the job there.
+    if (Slot* slot = claimable_slot(job->heavy)) {
+      (job->heavy ? heavy_queue_ : light_queue_).pop_back();
+      slot->planning = true;
+      ++running_;
+      for (size_t i = 0; i < slots_.size(); ++i)
+        if (slots_[i].get() == slot) job->claimed_slot = static_cast<int>(i);
+      return Admission::accepted;
+    }
+  }
   // Every dispatcher: a reserved one woken for a heavy job would leave it (and the wakeup) alone.
   queue_changed_.notify_all();
   return Admission::accepted;
+}
+
+WorkerPool::Slot* WorkerPool::claimable_slot(bool heavy) {
+  Slot* found = nullptr;
+  for (const auto& slot : slots_) {
+    if (slot->planning || slot->checking || (heavy && slot->reserved)) continue;
+    if (slot->reserved) return slot.get();
+    if (!found) found = slot.get();
+  }
+  return found;
 }
 
 int WorkerPool::idle_slots(bool reserved) const {
@@ -161,6 +182,25 @@ JobAnswer WorkerPool::queue_timeout_answer(const PlanJob& job) const {
 }
 
 JobAnswer WorkerPool::wait(const std::shared_ptr<PlanJob>& job) {
+  if (job->claimed_slot >= 0) {
+    Slot& slot = *slots_[static_cast<size_t>(job->claimed_slot)];
+    job->claimed_slot = -1;
+    JobAnswer answer = execute(slot, *job);
+    if (answer.recycle_worker) {
+      // Replaced before the answer goes out (a dispatcher does it after): the slot is this
+      // thread's until release(), and the replacement must be there before the next job.
+      reap(slot, true, nullptr);
+      metrics_.count_worker_restart("recycled");
+      respawn(slot);
+    }
+    {
+      std::lock_guard<std::mutex> lock(job->mutex);
+      job->answer = answer;
+      job->state = PlanJob::State::done;
+    }
+    release(slot);
+    return answer;
+  }
   {
     std::unique_lock<std::mutex> lock(job->mutex);
     const bool started = job->changed.wait_until(lock, job->deadline, [&] { return job->state != PlanJob::State::queued; });
@@ -188,18 +228,25 @@ void WorkerPool::dispatch_loop(size_t index) {
     std::shared_ptr<PlanJob> job;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      while (!stopping_ && !next_queue_for(slot)) {
+      // While a submitter holds the slot (a job that skipped the queue), it is not this thread's.
+      while (!stopping_ && (slot.planning || !next_queue_for(slot))) {
         // Idle: every idle_check_interval (however often other jobs' notifications wake us), look at
         // the worker, so that one that died idle is reaped, no longer counted alive and replaced
         // before a job needs it.
         queue_changed_.wait_until(lock, next_check);
-        if (Clock::now() < next_check || stopping_ || next_queue_for(slot)) continue;
+        if (Clock::now() < next_check || stopping_ || (!slot.planning && next_queue_for(slot))) continue;
+        if (slot.planning) {
+          next_check = Clock::now() + config_.idle_check_interval;
+          continue;
+        }
+        slot.checking = true;
         lock.unlock();
         check_idle_worker(slot);
         next_check = Clock::now() + config_.idle_check_interval;
         lock.lock();
+        slot.checking = false;
       }
-      std::deque<std::shared_ptr<PlanJob>>* queue = next_queue_for(slot);
+      std::deque<std::shared_ptr<PlanJob>>* queue = slot.planning ? nullptr : next_queue_for(slot);
       if (!queue) return;  // stopping, and nothing left for this slot
       job = queue->front();
       queue->pop_front();
@@ -216,18 +263,7 @@ void WorkerPool::dispatch_loop(size_t index) {
       }
     }
     if (!cancelled) {
-      JobAnswer answer;
-      bool stopping;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        stopping = stopping_;
-      }
-      if (stopping && Clock::now() >= job->deadline) {
-        answer = server_answer(api::ErrorCode::shutting_down, "the server is shutting down", job->request_id);
-      } else {
-        answer = run_on_worker(slot, *job);
-      }
-      answer.ready_at = Clock::now();
+      JobAnswer answer = execute(slot, *job);
       const bool recycle = answer.recycle_worker;
       {
         std::lock_guard<std::mutex> lock(job->mutex);
@@ -244,15 +280,33 @@ void WorkerPool::dispatch_loop(size_t index) {
         respawn(slot);
       }
     }
-    // Under the mutex, and notified on every path: wait_idle() tests running_ under it, so a
-    // change made outside it could fall between its test and its sleep and never wake it.
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      --running_;
-      slot.planning = false;
-    }
-    queue_changed_.notify_all();  // wait_idle() listens too
+    release(slot);
   }
+}
+
+JobAnswer WorkerPool::execute(Slot& slot, PlanJob& job) {
+  bool stopping;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping = stopping_;
+  }
+  JobAnswer answer = stopping && Clock::now() >= job.deadline
+                         ? server_answer(api::ErrorCode::shutting_down, "the server is shutting down", job.request_id)
+                         : run_on_worker(slot, job);
+  answer.ready_at = Clock::now();
+  return answer;
+}
+
+void WorkerPool::release(Slot& slot) {
+  // Under the mutex, and notified on every path: wait_idle() and stop() test running_ and the
+  // slots under it, so a change made outside it could fall between a test and its sleep and
+  // never wake it. Every dispatcher: the slot's own may have jobs waiting for it.
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    --running_;
+    slot.planning = false;
+  }
+  queue_changed_.notify_all();
 }
 
 void WorkerPool::check_idle_worker(Slot& slot) {
@@ -417,6 +471,14 @@ void WorkerPool::stop() {
   }
   for (auto& slot : slots_)
     if (slot->dispatcher.joinable()) slot->dispatcher.join();
+  {
+    // Jobs that skipped the queue run on their submitters' threads; they end by their backstop,
+    // as a dispatcher's do.
+    std::unique_lock<std::mutex> lock(mutex_);
+    queue_changed_.wait(lock, [&] {
+      return std::none_of(slots_.begin(), slots_.end(), [](const auto& slot) { return slot->planning; });
+    });
+  }
   for (auto& slot : slots_) reap(*slot, false, nullptr);
   slots_.clear();
 }

@@ -676,6 +676,94 @@ TEST(WorkerPool, AJobForAWorkerThatDiedBeforeItTookItGoesToItsReplacement) {
   EXPECT_EQ(pool.alive(), 1);
 }
 
+std::shared_ptr<PlanJob> pool_job(const json& request, const std::string& request_id) {
+  auto job = std::make_shared<PlanJob>();
+  job->body = request.dump();
+  job->request_id = request_id;
+  job->method = request.value("method", "");
+  job->arrival = Clock::now();
+  job->deadline = job->arrival + std::chrono::seconds(120);
+  return job;
+}
+
+// A job that finds nothing waiting and a worker idle skips the queue and is planned on its
+// submitter's thread; the others wait for a dispatcher. Many submitters at once mix the two: every
+// job gets its own answer once, and the pool ends idle, with every slot given back.
+TEST(WorkerPool, JobsThatSkipTheQueueAndJobsThatWaitAreEachAnsweredOnce) {
+  PoolConfig config;
+  config.worker_executable = ARMPLAN_WORKER_PATH;
+  config.workers = 2;
+  Metrics metrics;
+  WorkerPool pool(config, metrics);
+  std::string error;
+  ASSERT_TRUE(pool.start(error)) << error;
+  const json request = example("seed-direct.json");
+  constexpr int kThreads = 5, kJobsEach = 3;
+  std::vector<std::future<std::vector<std::pair<std::string, JobAnswer>>>> threads;
+  for (int t = 0; t < kThreads; ++t)
+    threads.push_back(std::async(std::launch::async, [&, t] {
+      std::vector<std::pair<std::string, JobAnswer>> answers;
+      for (int i = 0; i < kJobsEach; ++i) {
+        const std::string id = "job-" + std::to_string(t) + "-" + std::to_string(i);
+        auto job = pool_job(request, id);
+        if (pool.submit(job) != WorkerPool::Admission::accepted) {
+          answers.emplace_back(id, JobAnswer{});
+          continue;
+        }
+        answers.emplace_back(id, pool.wait(job));
+      }
+      return answers;
+    }));
+  int answered = 0;
+  for (auto& f : threads)
+    for (const auto& [id, answer] : f.get()) {
+      ++answered;
+      EXPECT_EQ(answer.http_status, 200) << id << ": " << answer.body.substr(0, 300);
+      EXPECT_TRUE(answer.reached_worker) << id;
+      EXPECT_EQ(json::parse(answer.body).value("request_id", ""), id);
+    }
+  EXPECT_EQ(answered, kThreads * kJobsEach);
+  EXPECT_TRUE(pool.wait_idle(seconds_from_now(5 * slowdown())));
+  EXPECT_EQ(pool.busy(), 0);
+  EXPECT_EQ(pool.queue_depth(), 0);
+  EXPECT_EQ(pool.alive(), 2);
+  // Every slot is free again: two jobs at once both skip the queue and are planned side by side.
+  auto a = pool_job(request, "after-1"), b = pool_job(request, "after-2");
+  ASSERT_EQ(pool.submit(a), WorkerPool::Admission::accepted);
+  auto other = std::async(std::launch::async, [&] {
+    EXPECT_EQ(pool.submit(b), WorkerPool::Admission::accepted);
+    return pool.wait(b);
+  });
+  EXPECT_EQ(pool.wait(a).http_status, 200);
+  EXPECT_EQ(other.get().http_status, 200);
+}
+
+// stop() while a job that skipped the queue is being planned on its submitter's thread waits for
+// that plan, as it does for a dispatcher's (it used to close the worker's channel under it: a 500).
+TEST(WorkerPool, StopWaitsForAJobPlannedOnItsSubmittersThread) {
+  PoolConfig config;
+  config.worker_executable = ARMPLAN_WORKER_PATH;
+  Metrics metrics;
+  WorkerPool pool(config, metrics);
+  std::string error;
+  ASSERT_TRUE(pool.start(error)) << error;
+  auto job = pool_job(example("seed-mpc.json"), "in-flight");
+  auto answer = std::async(std::launch::async, [&] {
+    EXPECT_EQ(pool.submit(job), WorkerPool::Admission::accepted);
+    return pool.wait(job);
+  });
+  const auto until = seconds_from_now(60);
+  while (pool.busy() == 0 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_EQ(pool.busy(), 1) << "the worker never took the job";
+  EXPECT_EQ(pool.queue_depth(), 0) << "the job waited in the queue instead of skipping it";
+  pool.stop();
+  const JobAnswer a = answer.get();
+  EXPECT_EQ(a.http_status, 200) << a.body.substr(0, 300);
+  EXPECT_TRUE(a.reached_worker);
+  EXPECT_EQ(pool.alive(), 0);
+}
+
 // Metadata from a worker with a member of the wrong type used to throw inside a dispatcher thread,
 // which ended the whole server (std::terminate). Now a malformed answer is that worker's failure:
 // its request gets a JSON 500, the worker is replaced, and the server goes on serving.

@@ -10,6 +10,10 @@
 //
 // Each worker slot has a dispatcher thread that takes jobs from the queue, hands them to its
 // process over a socket and waits for the answer until the job's deadline plus a grace period.
+// A job that arrives while nothing waits and a worker that may take it is idle skips the queue and
+// the dispatcher: the thread that submitted it hands it to that worker itself (in wait()), which
+// saves waking a dispatcher (~0.1 ms of queue_ms at concurrency 1 on a 2-core machine) and the
+// handoff back; it jumps no one, since it is only done when no job waits.
 // A worker that crashes, exits, hangs or answers garbage costs at most the job it holds: that job
 // gets a JSON error, the process is replaced, and the restart is counted. One that dies idle costs
 // no job: an idle dispatcher notices and replaces it, and a job that finds it dead before the
@@ -87,6 +91,13 @@ struct PlanJob {
   std::condition_variable changed;
   State state = State::queued;
   JobAnswer answer;
+
+ private:
+  friend class WorkerPool;
+  // Set by submit() (under the pool's mutex) when the job skipped the queue: the idle worker slot
+  // it holds (an index), which wait() then runs it on; -1 otherwise. Only the submitting thread
+  // reads it.
+  int claimed_slot = -1;
 };
 
 class WorkerPool {
@@ -100,10 +111,12 @@ class WorkerPool {
   bool start(std::string& error);
 
   enum class Admission { accepted, queue_full, heavy_queue_full, stopped };
+  // Call wait() from the same thread after an accepted submit (it may run the job there).
   Admission submit(const std::shared_ptr<PlanJob>& job);
 
   // Blocks until the job is answered. A job still queued at its deadline is taken out of the
-  // queue and answered 504 without being solved.
+  // queue and answered 504 without being solved. A job that skipped the queue is planned here,
+  // on the calling thread.
   JobAnswer wait(const std::shared_ptr<PlanJob>& job);
 
   // True once every queued and running job is answered, or false at `deadline`.
@@ -127,11 +140,23 @@ class WorkerPool {
     std::thread dispatcher;
     Clock::time_point next_spawn_attempt;  // while pid < 0: when an idle check may spawn again
     bool reserved = false;                 // plans light jobs only
-    bool planning = false;                 // guarded by mutex_: holds a job
+    // Guarded by mutex_. planning: holds a job (its dispatcher's, or a submitter's that skipped the
+    // queue); checking: its dispatcher is looking at the idle worker. Whoever sets either owns the
+    // slot's process and channel until it clears it.
+    bool planning = false;
+    bool checking = false;
   };
   // The queue this slot takes its next job from, or null; under mutex_.
   std::deque<std::shared_ptr<PlanJob>>* next_queue_for(const Slot& slot);
   int idle_slots(bool reserved) const;  // slots (reserved or not) holding no job; under mutex_
+  // An idle slot that may take a job of this lane (reserved ones first for light jobs), or null;
+  // under mutex_.
+  Slot* claimable_slot(bool heavy);
+  // Runs a job its caller holds `slot` for (the shutting-down answer when the server stops past
+  // the job's deadline), stamped ready.
+  JobAnswer execute(Slot& slot, PlanJob& job);
+  // Gives the slot back after a job (its holder replaced a worker to be recycled first).
+  void release(Slot& slot);
   JobAnswer queue_timeout_answer(const PlanJob& job) const;
   bool spawn(Slot& slot, std::string& error);
   void reap(Slot& slot, bool kill_first, std::string* how);
