@@ -31,8 +31,9 @@ constexpr int kChannelFd = 3;
 // goes out: one pread of a file kept open (its text is made anew at each read from offset 0), not
 // fopen/fscanf/fclose (~25 us of every answer's latency here).
 long resident_bytes() {
-  static const int statm = ::open("/proc/self/statm", O_RDONLY | O_CLOEXEC);
+  static int statm = -1;  // opened again at the next plan if it could not be (too many files, say)
   static const long page_bytes = ::sysconf(_SC_PAGESIZE);
+  if (statm < 0) statm = ::open("/proc/self/statm", O_RDONLY | O_CLOEXEC);
   char text[128];
   const ssize_t n = statm < 0 ? -1 : ::pread(statm, text, sizeof text - 1, 0);
   if (n <= 0) return 0;

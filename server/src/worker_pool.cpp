@@ -144,13 +144,19 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
 }
 
 WorkerPool::Slot* WorkerPool::claimable_slot(bool heavy) {
-  Slot* found = nullptr;
+  // Light jobs: a reserved slot before one that also takes heavy jobs; either way a slot with a
+  // worker before one whose replacement could not be started (that one would try to spawn first).
+  Slot* best = nullptr;
+  int best_rank = 4;
   for (const auto& slot : slots_) {
     if (slot->planning || slot->checking || (heavy && slot->reserved)) continue;
-    if (slot->reserved) return slot.get();
-    if (!found) found = slot.get();
+    const int rank = (slot->pid < 0 ? 2 : 0) + (slot->reserved ? 0 : 1);
+    if (rank < best_rank) {
+      best = slot.get();
+      best_rank = rank;
+    }
   }
-  return found;
+  return best;
 }
 
 int WorkerPool::idle_slots(bool reserved) const {
@@ -185,10 +191,21 @@ JobAnswer WorkerPool::wait(const std::shared_ptr<PlanJob>& job) {
   if (job->claimed_slot >= 0) {
     Slot& slot = *slots_[static_cast<size_t>(job->claimed_slot)];
     job->claimed_slot = -1;
+    ++skipped_queue_;
+    // The slot goes back whatever happens here: this is a connection's thread, whose handler
+    // turns an exception (out of memory) into a 500 and goes on, and a slot never given back
+    // would be lost to every later job and hold drains and stop() forever.
+    struct Release {
+      WorkerPool& pool;
+      Slot& slot;
+      ~Release() { pool.release(slot); }
+    } release_at_exit{*this, slot};
     JobAnswer answer = execute(slot, *job);
     if (answer.recycle_worker) {
-      // Replaced before the answer goes out (a dispatcher does it after): the slot is this
-      // thread's until release(), and the replacement must be there before the next job.
+      // Replaced before the answer goes out (a dispatcher does it after; here the slot is this
+      // thread's until it is given back, and the replacement must be there before the next job):
+      // the answer waits for the kill and the spawn, a few ms after a large plan, which its
+      // handoff in Server-Timing shows.
       reap(slot, true, nullptr);
       metrics_.count_worker_restart("recycled");
       respawn(slot);
@@ -198,7 +215,6 @@ JobAnswer WorkerPool::wait(const std::shared_ptr<PlanJob>& job) {
       job->answer = answer;
       job->state = PlanJob::State::done;
     }
-    release(slot);
     return answer;
   }
   {
@@ -218,6 +234,7 @@ JobAnswer WorkerPool::wait(const std::shared_ptr<PlanJob>& job) {
       if (it != queue->end()) queue->erase(it);
     }
   }
+  idle_changed_.notify_all();  // the queue may be empty now (wait_idle)
   return queue_timeout_answer(*job);
 }
 
@@ -300,13 +317,18 @@ JobAnswer WorkerPool::execute(Slot& slot, PlanJob& job) {
 void WorkerPool::release(Slot& slot) {
   // Under the mutex, and notified on every path: wait_idle() and stop() test running_ and the
   // slots under it, so a change made outside it could fall between a test and its sleep and
-  // never wake it. Every dispatcher: the slot's own may have jobs waiting for it.
+  // never wake it. The dispatchers only when jobs wait (the slot's own may be the one to take
+  // them): after a job that skipped the queue there is nothing for them, and waking each idle
+  // one would cost the planners' CPUs a wakeup apiece.
+  bool jobs_wait;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     --running_;
     slot.planning = false;
+    jobs_wait = !light_queue_.empty() || !heavy_queue_.empty() || stopping_;
   }
-  queue_changed_.notify_all();
+  idle_changed_.notify_all();
+  if (jobs_wait) queue_changed_.notify_all();
 }
 
 void WorkerPool::check_idle_worker(Slot& slot) {
@@ -447,7 +469,7 @@ int WorkerPool::heavy_queue_depth() const {
 
 bool WorkerPool::wait_idle(Clock::time_point deadline) {
   std::unique_lock<std::mutex> lock(mutex_);
-  return queue_changed_.wait_until(lock, deadline,
+  return idle_changed_.wait_until(lock, deadline,
                                    [&] { return light_queue_.empty() && heavy_queue_.empty() && running_ == 0; });
 }
 
@@ -475,7 +497,7 @@ void WorkerPool::stop() {
     // Jobs that skipped the queue run on their submitters' threads; they end by their backstop,
     // as a dispatcher's do.
     std::unique_lock<std::mutex> lock(mutex_);
-    queue_changed_.wait(lock, [&] {
+    idle_changed_.wait(lock, [&] {
       return std::none_of(slots_.begin(), slots_.end(), [](const auto& slot) { return slot->planning; });
     });
   }

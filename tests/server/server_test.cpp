@@ -693,6 +693,7 @@ TEST(WorkerPool, JobsThatSkipTheQueueAndJobsThatWaitAreEachAnsweredOnce) {
   PoolConfig config;
   config.worker_executable = ARMPLAN_WORKER_PATH;
   config.workers = 2;
+  config.idle_check_interval = std::chrono::milliseconds(1);  // idle checks among the claims
   Metrics metrics;
   WorkerPool pool(config, metrics);
   std::string error;
@@ -700,8 +701,19 @@ TEST(WorkerPool, JobsThatSkipTheQueueAndJobsThatWaitAreEachAnsweredOnce) {
   const json request = example("seed-direct.json");
   constexpr int kThreads = 5, kJobsEach = 3;
   std::vector<std::future<std::vector<std::pair<std::string, JobAnswer>>>> threads;
+  // All submit their first job at once: two find a worker idle, the others wait in the queue.
+  std::mutex start_mutex;
+  std::condition_variable start_changed;
+  int ready = 0;
+  bool go = false;
   for (int t = 0; t < kThreads; ++t)
     threads.push_back(std::async(std::launch::async, [&, t] {
+      {
+        std::unique_lock<std::mutex> lock(start_mutex);
+        ++ready;
+        start_changed.notify_all();
+        start_changed.wait(lock, [&] { return go; });
+      }
       std::vector<std::pair<std::string, JobAnswer>> answers;
       for (int i = 0; i < kJobsEach; ++i) {
         const std::string id = "job-" + std::to_string(t) + "-" + std::to_string(i);
@@ -714,6 +726,12 @@ TEST(WorkerPool, JobsThatSkipTheQueueAndJobsThatWaitAreEachAnsweredOnce) {
       }
       return answers;
     }));
+  {
+    std::unique_lock<std::mutex> lock(start_mutex);
+    start_changed.wait(lock, [&] { return ready == kThreads; });
+    go = true;
+    start_changed.notify_all();
+  }
   int answered = 0;
   for (auto& f : threads)
     for (const auto& [id, answer] : f.get()) {
@@ -723,11 +741,15 @@ TEST(WorkerPool, JobsThatSkipTheQueueAndJobsThatWaitAreEachAnsweredOnce) {
       EXPECT_EQ(json::parse(answer.body).value("request_id", ""), id);
     }
   EXPECT_EQ(answered, kThreads * kJobsEach);
+  const long skipped = pool.jobs_skipped_queue();
+  EXPECT_GT(skipped, 0) << "no job skipped the queue";
+  EXPECT_LT(skipped, kThreads * kJobsEach) << "no job went through a dispatcher";
+  // Idle: every job given its slot back (a slot kept would keep its job counted running).
   EXPECT_TRUE(pool.wait_idle(seconds_from_now(5 * slowdown())));
   EXPECT_EQ(pool.busy(), 0);
   EXPECT_EQ(pool.queue_depth(), 0);
   EXPECT_EQ(pool.alive(), 2);
-  // Every slot is free again: two jobs at once both skip the queue and are planned side by side.
+  // And two more at once, after all that.
   auto a = pool_job(request, "after-1"), b = pool_job(request, "after-2");
   ASSERT_EQ(pool.submit(a), WorkerPool::Admission::accepted);
   auto other = std::async(std::launch::async, [&] {
@@ -756,9 +778,9 @@ TEST(WorkerPool, StopWaitsForAJobPlannedOnItsSubmittersThread) {
   while (pool.busy() == 0 && std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   ASSERT_EQ(pool.busy(), 1) << "the worker never took the job";
-  EXPECT_EQ(pool.queue_depth(), 0) << "the job waited in the queue instead of skipping it";
   pool.stop();
   const JobAnswer a = answer.get();
+  EXPECT_EQ(pool.jobs_skipped_queue(), 1) << "the job did not skip the queue";
   EXPECT_EQ(a.http_status, 200) << a.body.substr(0, 300);
   EXPECT_TRUE(a.reached_worker);
   EXPECT_EQ(pool.alive(), 0);

@@ -130,6 +130,9 @@ class WorkerPool {
   int alive() const { return alive_.load(); }
   int configured() const { return config_.workers; }
 
+  // Jobs that skipped the queue (planned on their submitters' threads) since start().
+  long jobs_skipped_queue() const { return skipped_queue_.load(); }
+
   // For tests: the process id of each worker slot (-1 while it has none).
   std::vector<pid_t> worker_pids() const;
 
@@ -170,12 +173,15 @@ class WorkerPool {
   PoolConfig config_;
   Metrics& metrics_;
   std::vector<std::unique_ptr<Slot>> slots_;
-  mutable std::mutex mutex_;  // guards the queues, stopping_, running_, the slots' pid/fd (worker_pids) and planning
-  std::condition_variable queue_changed_;
+  // Guards the queues, stopping_, running_, the slots' pid/fd (worker_pids), planning and checking.
+  mutable std::mutex mutex_;
+  std::condition_variable queue_changed_;  // the dispatchers: jobs to take, or stopping
+  std::condition_variable idle_changed_;   // wait_idle() and stop(): a job ended or left the queue
   std::deque<std::shared_ptr<PlanJob>> light_queue_, heavy_queue_;
   bool stopping_ = false;
   int running_ = 0;  // jobs taken from the queue and not yet answered
   std::atomic<int> busy_{0}, alive_{0};
+  std::atomic<long> skipped_queue_{0};
 };
 
 }  // namespace armplan::server
