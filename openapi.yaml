@@ -503,7 +503,8 @@ paths:
             Server-Timing:
               description: |
                 Where the round trip went (W3C Server Timing, durations in ms): validate (body to
-                admission: parsing, checks, the plan's size), queue (= timing.queue_ms), exchange (the
+                admission: parsing, checks, the plan's size), queue (= timing.queue_ms: admission to a
+                worker's start), exchange (the
                 frames to the worker process and back, with its work), worker (the worker's part: parse,
                 plan, serialise), plan (= timing.total_ms), handoff (from the answer's arrival to the
                 connection's thread). Also on the plan's error answers once a worker answered.
@@ -1649,7 +1650,9 @@ components:
               description: mpc only; per applied step.
               $ref: '#/components/schemas/Numbers'
             queue_ms:
-              description: Service only; time the request waited for a worker (ms), not part of total_ms.
+              description: >-
+                Service only; time the request waited for a worker (ms), from its admission once
+                validated (validation is in Server-Timing's validate); not part of total_ms.
               type: number
               minimum: 0
       if:

@@ -151,7 +151,8 @@ int main(int argc, char** argv) {
   std::vector<double> client, solve, queue, overhead, edge;
   // The edge taken apart by the server's Server-Timing: validation; the frames to the worker and back
   // (exchange - worker); the worker's JSON (worker - plan); the hop back to the HTTP thread; and the
-  // rest, outside the handler (HTTP reading and writing on both sides, the dispatcher's hop).
+  // rest, outside the handler (HTTP reading and writing on both sides). queue_ms runs from admission,
+  // after validation, so these parts add up to the edge.
   std::map<std::string, std::vector<double>> parts;
   for (const Sample& s : samples) {
     ++by_status[s.status];

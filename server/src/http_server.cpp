@@ -291,9 +291,11 @@ void PlanServer::dispatch_plan(std::string body, httplib::Response& res, PlanRec
   job->method = record.method;
   const double work = plan_work(parsed->plan);
   job->heavy = work > config_.heavy_work;
-  job->arrival = record.arrival;
+  // The budget runs from the request's arrival; its wait for a worker (queue_ms) from here, once
+  // it is validated (validation is the edge's, in Server-Timing's validate).
   job->deadline = record.arrival + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(limit_ms));
   const Clock::time_point validated_at = Clock::now();
+  job->arrival = validated_at;
   const WorkerPool::Admission admission = pool_->submit(job);
   if (admission != WorkerPool::Admission::accepted) {
     refuse(res, admission_refusal(admission, record.request_id, work), record);

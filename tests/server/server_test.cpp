@@ -225,6 +225,29 @@ TEST(Server, PlansTheSeedWithBothMethods) {
   }
 }
 
+// timing.queue_ms is the wait for a worker, from the request's admission; it used to run from the
+// request's arrival and so held its validation too (which Server-Timing reports as validate, and
+// which the edge, round trip - total_ms - queue_ms, then left out). With a worker idle there is no
+// wait, while validating 100 obstacles takes a while.
+TEST(Server, QueueMsIsTheWaitForAWorkerNotTheValidation) {
+  Running s(test_config(2, 8));
+  json request = example("seed-direct.json");
+  request["obstacles"] = json::array();
+  for (int i = 0; i < 100; ++i)
+    request["obstacles"].push_back({{"center", {0.1 * i, 5.0, 10.0}}, {"radius", 0.05}});
+  const httplib::Result r = s.post(request);
+  expect_plan_holds(request, r);
+  std::map<std::string, double> t;
+  std::istringstream items(r->get_header_value("Server-Timing"));
+  for (std::string item; std::getline(items, item, ',');) {
+    const size_t at = item.find(";dur=");
+    ASSERT_NE(at, std::string::npos) << item;
+    t[item.substr(item.find_first_not_of(' '), at - item.find_first_not_of(' '))] = std::stod(item.substr(at + 5));
+  }
+  EXPECT_NEAR(t["queue"], body_of(r)["timing"]["queue_ms"].get<double>(), 1e-3);
+  EXPECT_LT(t["queue"], t["validate"]) << r->get_header_value("Server-Timing");
+}
+
 // Workers whose armplan_ldl fails every factorisation: each solve is repeated with MUMPS, the plan
 // still holds and says so, and /metrics counts the fallbacks.
 TEST(Server, LinearSolverFallbacksAreReportedAndCounted) {

@@ -82,7 +82,8 @@ struct PlanJob {
   std::string request_id;
   std::string method;  // known from validation, for metrics
   bool heavy = false;  // its lane in the fair queue
-  Clock::time_point arrival;
+  Clock::time_point arrival;   // its admission to the pool: queue_ms runs from here
+  // The end of its time budget (from the request's arrival at the server).
   Clock::time_point deadline;
 
   // Guarded by mutex.
