@@ -196,6 +196,21 @@ bool process_ended(pid_t pid) {
   return paren == std::string::npos || paren + 2 >= stat.size() || stat[paren + 2] == 'Z';
 }
 
+// A plan answer's Server-Timing header, item by item (name -> duration in ms); an item that is not
+// "name;dur=ms" fails the test.
+std::map<std::string, double> server_timing_of(const httplib::Result& r) {
+  std::map<std::string, double> t;
+  std::istringstream items(r->get_header_value("Server-Timing"));
+  for (std::string item; std::getline(items, item, ',');) {
+    const size_t at = item.find(";dur=");
+    EXPECT_NE(at, std::string::npos) << item;
+    if (at == std::string::npos) continue;
+    const size_t name = item.find_first_not_of(' ');
+    t[item.substr(name, at - name)] = std::stod(item.substr(at + 5));
+  }
+  return t;
+}
+
 TEST(Server, PlansTheSeedWithBothMethods) {
   Running s(test_config(2, 8));
   for (const char* name : {"seed-direct.json", "seed-mpc.json"}) {
@@ -208,13 +223,7 @@ TEST(Server, PlansTheSeedWithBothMethods) {
     EXPECT_GE(body["timing"].value("queue_ms", -1.0), 0.0);
     EXPECT_GT(body["timing"].value("solve_ms", 0.0), 0.0);
     // Server-Timing takes the round trip apart; its parts nest and agree with the body's timing.
-    std::map<std::string, double> t;
-    std::istringstream items(r->get_header_value("Server-Timing"));
-    for (std::string item; std::getline(items, item, ',');) {
-      const size_t at = item.find(";dur=");
-      ASSERT_NE(at, std::string::npos) << item;
-      t[item.substr(item.find_first_not_of(' '), at - item.find_first_not_of(' '))] = std::stod(item.substr(at + 5));
-    }
+    std::map<std::string, double> t = server_timing_of(r);
     for (const char* part : {"validate", "queue", "exchange", "worker", "plan", "handoff"}) EXPECT_TRUE(t.count(part)) << part;
     EXPECT_NEAR(t["plan"], body["timing"]["total_ms"].get<double>(), 1e-3);
     EXPECT_NEAR(t["queue"], body["timing"]["queue_ms"].get<double>(), 1e-3);
@@ -237,15 +246,9 @@ TEST(Server, QueueMsIsTheWaitForAWorkerNotTheValidation) {
     request["obstacles"].push_back({{"center", {0.1 * i, 5.0, 10.0}}, {"radius", 0.05}});
   const httplib::Result r = s.post(request);
   expect_plan_holds(request, r);
-  std::map<std::string, double> t;
-  std::istringstream items(r->get_header_value("Server-Timing"));
-  for (std::string item; std::getline(items, item, ',');) {
-    const size_t at = item.find(";dur=");
-    ASSERT_NE(at, std::string::npos) << item;
-    t[item.substr(item.find_first_not_of(' '), at - item.find_first_not_of(' '))] = std::stod(item.substr(at + 5));
-  }
-  EXPECT_NEAR(t["queue"], body_of(r)["timing"]["queue_ms"].get<double>(), 1e-3);
-  EXPECT_LT(t["queue"], t["validate"]) << r->get_header_value("Server-Timing");
+  const std::map<std::string, double> t = server_timing_of(r);
+  EXPECT_NEAR(t.at("queue"), body_of(r)["timing"]["queue_ms"].get<double>(), 1e-3);
+  EXPECT_LT(t.at("queue"), t.at("validate")) << r->get_header_value("Server-Timing");
 }
 
 // Workers whose armplan_ldl fails every factorisation: each solve is repeated with MUMPS, the plan
