@@ -295,7 +295,7 @@ void PlanServer::dispatch_plan(std::string body, httplib::Response& res, PlanRec
   // it is validated (validation is the edge's, in Server-Timing's validate).
   job->deadline = record.arrival + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(limit_ms));
   const Clock::time_point validated_at = Clock::now();
-  job->arrival = validated_at;
+  job->admitted_at = validated_at;
   const WorkerPool::Admission admission = pool_->submit(job);
   if (admission != WorkerPool::Admission::accepted) {
     refuse(res, admission_refusal(admission, record.request_id, work), record);

@@ -129,12 +129,11 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
   }
   if (light_queue_.size() + heavy_queue_.size() == 1) {
     // Nothing else waits: if a worker that may take it is idle, the submitter runs the job there.
-    if (Slot* slot = claimable_slot(job->heavy)) {
+    if (const int index = claimable_slot(job->heavy); index >= 0) {
       (job->heavy ? heavy_queue_ : light_queue_).pop_back();
-      slot->planning = true;
+      slots_[static_cast<size_t>(index)]->planning = true;
       ++running_;
-      for (size_t i = 0; i < slots_.size(); ++i)
-        if (slots_[i].get() == slot) job->claimed_slot = static_cast<int>(i);
+      job->claimed_slot = index;
       return Admission::accepted;
     }
   }
@@ -143,16 +142,16 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
   return Admission::accepted;
 }
 
-WorkerPool::Slot* WorkerPool::claimable_slot(bool heavy) {
+int WorkerPool::claimable_slot(bool heavy) const {
   // Light jobs: a reserved slot before one that also takes heavy jobs; either way a slot with a
   // worker before one whose replacement could not be started (that one would try to spawn first).
-  Slot* best = nullptr;
-  int best_rank = 4;
-  for (const auto& slot : slots_) {
-    if (slot->planning || slot->checking || (heavy && slot->reserved)) continue;
-    const int rank = (slot->pid < 0 ? 2 : 0) + (slot->reserved ? 0 : 1);
+  int best = -1, best_rank = 4;
+  for (size_t i = 0; i < slots_.size(); ++i) {
+    const Slot& slot = *slots_[i];
+    if (slot.planning || slot.checking || (heavy && slot.reserved)) continue;
+    const int rank = (slot.pid < 0 ? 2 : 0) + (slot.reserved ? 0 : 1);
     if (rank < best_rank) {
-      best = slot.get();
+      best = static_cast<int>(i);
       best_rank = rank;
     }
   }
@@ -175,7 +174,7 @@ std::deque<std::shared_ptr<PlanJob>>* WorkerPool::next_queue_for(const Slot& slo
 }
 
 JobAnswer WorkerPool::queue_timeout_answer(const PlanJob& job) const {
-  const double queue_ms = ms_between(job.arrival, Clock::now());
+  const double queue_ms = ms_between(job.admitted_at, Clock::now());
   metrics_.observe_queue_timeout();
   JobAnswer a = server_answer(api::ErrorCode::time_limit_exceeded,
                               "the time limit passed before a worker could start on the request (it was " +
@@ -367,7 +366,7 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
   constexpr int kMaxDeliveries = 3;
   for (int delivery = 1;; ++delivery) {
     const Clock::time_point now = Clock::now();
-    const double queue_ms = ms_between(job.arrival, now);
+    const double queue_ms = ms_between(job.admitted_at, now);
     const double left_ms = ms_between(now, job.deadline);
     if (left_ms <= 0) return queue_timeout_answer(job);
     std::string error;

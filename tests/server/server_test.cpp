@@ -691,8 +691,8 @@ TEST(WorkerPool, AJobForAWorkerThatDiedBeforeItTookItGoesToItsReplacement) {
   job->body = example("seed-direct.json").dump();
   job->request_id = "after-a-death";
   job->method = "direct";
-  job->arrival = Clock::now();
-  job->deadline = job->arrival + std::chrono::seconds(60);
+  job->admitted_at = Clock::now();
+  job->deadline = job->admitted_at + std::chrono::seconds(60);
   ASSERT_EQ(pool.submit(job), WorkerPool::Admission::accepted);
   const JobAnswer answer = pool.wait(job);
   EXPECT_EQ(answer.http_status, 200) << answer.body.substr(0, 300);
@@ -707,8 +707,8 @@ std::shared_ptr<PlanJob> pool_job(const json& request, const std::string& reques
   job->body = request.dump();
   job->request_id = request_id;
   job->method = request.value("method", "");
-  job->arrival = Clock::now();
-  job->deadline = job->arrival + std::chrono::seconds(120);
+  job->admitted_at = Clock::now();
+  job->deadline = job->admitted_at + std::chrono::seconds(120);
   return job;
 }
 

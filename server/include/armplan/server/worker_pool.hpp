@@ -12,8 +12,8 @@
 // process over a socket and waits for the answer until the job's deadline plus a grace period.
 // A job that arrives while nothing waits and a worker that may take it is idle skips the queue and
 // the dispatcher: the thread that submitted it hands it to that worker itself (in wait()), which
-// saves waking a dispatcher (~0.1 ms of queue_ms at concurrency 1 on a 2-core machine) and the
-// handoff back; it jumps no one, since it is only done when no job waits.
+// saves waking a dispatcher and the handoff back (~0.07 ms of a plan's round trip at concurrency 1
+// on a 2-core machine); it jumps no one, since it is only done when no job waits.
 // A worker that crashes, exits, hangs or answers garbage costs at most the job it holds: that job
 // gets a JSON error, the process is replaced, and the restart is counted. One that dies idle costs
 // no job: an idle dispatcher notices and replaces it, and a job that finds it dead before the
@@ -82,9 +82,8 @@ struct PlanJob {
   std::string request_id;
   std::string method;  // known from validation, for metrics
   bool heavy = false;  // its lane in the fair queue
-  Clock::time_point arrival;   // its admission to the pool: queue_ms runs from here
-  // The end of its time budget (from the request's arrival at the server).
-  Clock::time_point deadline;
+  Clock::time_point admitted_at;  // after validation: queue_ms runs from here
+  Clock::time_point deadline;     // the end of its time budget (from the request's arrival)
 
   // Guarded by mutex.
   enum class State { queued, running, done, cancelled };
@@ -131,7 +130,7 @@ class WorkerPool {
   int alive() const { return alive_.load(); }
   int configured() const { return config_.workers; }
 
-  // Jobs that skipped the queue (planned on their submitters' threads) since start().
+  // For tests: jobs that skipped the queue (planned on their submitters' threads) since start().
   long jobs_skipped_queue() const { return skipped_queue_.load(); }
 
   // For tests: the process id of each worker slot (-1 while it has none).
@@ -153,9 +152,9 @@ class WorkerPool {
   // The queue this slot takes its next job from, or null; under mutex_.
   std::deque<std::shared_ptr<PlanJob>>* next_queue_for(const Slot& slot);
   int idle_slots(bool reserved) const;  // slots (reserved or not) holding no job; under mutex_
-  // An idle slot that may take a job of this lane (reserved ones first for light jobs), or null;
-  // under mutex_.
-  Slot* claimable_slot(bool heavy);
+  // The index of an idle slot that may take a job of this lane (reserved ones first for light
+  // jobs), or -1; under mutex_.
+  int claimable_slot(bool heavy) const;
   // Runs a job its caller holds `slot` for (the shutting-down answer when the server stops past
   // the job's deadline), stamped ready.
   JobAnswer execute(Slot& slot, PlanJob& job);
