@@ -26,9 +26,7 @@ PlanJsonOutcome plan_json(std::string_view body, Planner& planner, const PlanJso
     if (options.time_limit_ms) request->solver.time_limit_ms = *options.time_limit_ms;
     PlanResult result = planner.plan(*request);
     if (options.on_planned) options.on_planned();
-    const PlanStatus st = result.status;
-    if (st == PlanStatus::invalid_problem || st == PlanStatus::start_out_of_limits ||
-        st == PlanStatus::start_in_collision || st == PlanStatus::target_in_collision) {
+    if (is_refusal(result.status)) {
       // Refused before any solve (check_request): reported as the parser would have, with no
       // planner outcome (no method, no linear solver) for logs and metrics.
       return PlanJsonOutcome{error_response(error_from_result(result, *request)), std::nullopt, std::nullopt};

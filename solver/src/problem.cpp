@@ -1,5 +1,6 @@
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 #include "armplan/solver/collision.hpp"
 #include "armplan/solver/planner.hpp"
@@ -44,10 +45,17 @@ bool is_plan(PlanStatus status) {
          status == PlanStatus::step_limit;
 }
 
+bool is_refusal(PlanStatus status) {
+  return status == PlanStatus::invalid_problem || status == PlanStatus::start_out_of_limits ||
+         status == PlanStatus::start_in_collision || status == PlanStatus::target_in_collision;
+}
+
 namespace {
 
+// Every refusal of check_request() is made here, so that is_refusal() holds for each.
 PlanResult refusal(const PlanRequest& request, PlanStatus status, std::string message, int index = -1,
                    int body = -1) {
+  if (!is_refusal(status)) throw std::logic_error("refusal with a status that is_refusal() does not name");
   PlanResult r;
   r.method = request.method;
   r.status = status;

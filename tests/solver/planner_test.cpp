@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
+#include <vector>
 
 #include "common/catalogue.hpp"
 #include "common/plan_checks.hpp"
@@ -55,6 +57,29 @@ TEST(Planner, RefusesStartAndTargetInCollision) {
   result = Planner().plan(r);
   EXPECT_EQ(result.status, PlanStatus::start_in_collision);
   EXPECT_EQ(result.violation->index, 0);
+}
+
+// The api reports a refusal as the parser would (no method, no planner outcome): is_refusal() must
+// name every status check_request() refuses with, and none a solve ends with.
+TEST(Planner, IsRefusalNamesExactlyTheStatusesOfCheckRequest) {
+  std::vector<PlanRequest> refused(4, testing::seed_request(Method::direct));
+  refused[0].problem.dt_s = 0.0;
+  refused[1].problem.start_rad[1] = 2.5;
+  refused[2].problem.obstacles.insert(refused[2].problem.obstacles.begin(), Obstacle{{0.42, -0.62, 0.85}, 0.05});
+  refused[3].problem.obstacles.push_back({refused[3].problem.target_m, 0.05});
+  std::vector<PlanStatus> seen;
+  for (const PlanRequest& r : refused) {
+    const std::optional<PlanResult> result = check_request(r);
+    ASSERT_TRUE(result);
+    EXPECT_TRUE(is_refusal(result->status)) << to_string(result->status);
+    seen.push_back(result->status);
+  }
+  EXPECT_EQ(seen, (std::vector<PlanStatus>{PlanStatus::invalid_problem, PlanStatus::start_out_of_limits,
+                                           PlanStatus::start_in_collision, PlanStatus::target_in_collision}));
+  for (PlanStatus s : {PlanStatus::optimal, PlanStatus::acceptable, PlanStatus::reached, PlanStatus::step_limit,
+                       PlanStatus::infeasible, PlanStatus::iteration_limit, PlanStatus::time_limit,
+                       PlanStatus::numerical_failure})
+    EXPECT_FALSE(is_refusal(s)) << to_string(s);
 }
 
 TEST(Planner, InfeasibleSaysWhichConstraintAndWhere) {

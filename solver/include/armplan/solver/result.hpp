@@ -33,6 +33,8 @@ const char* to_string(Method method);
 const char* to_string(LinearSolver solver);
 // True for the statuses that come with a usable plan.
 bool is_plan(PlanStatus status);
+// True for the statuses check_request() refuses a request with, before anything is solved.
+bool is_refusal(PlanStatus status);
 
 // The most violated constraint of an iterate, for infeasible and failed solves.
 struct ConstraintViolation {
