@@ -17,7 +17,7 @@ add_library(armplan_solver STATIC
   src/heap.cpp)
 target_include_directories(armplan_solver PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(armplan_solver PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT PkgConfig::URDFDOM)
+target_link_libraries(armplan_solver PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT PkgConfig::URDFDOM ${CMAKE_DL_LIBS})
 target_compile_features(armplan_solver PUBLIC cxx_std_17)
 armplan_warnings(armplan_solver)
 

@@ -14,7 +14,7 @@ set_target_properties(hsl PROPERTIES OUTPUT_NAME hsl
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 target_link_libraries(hsl PRIVATE armplan_kkt)
-# Only the four entry points leave the library; references inside it bind inside it.
+# Only the five entry points leave the library; references inside it bind inside it.
 target_link_options(hsl PRIVATE "LINKER:--exclude-libs,ALL" "LINKER:--no-undefined" "LINKER:-Bsymbolic")
 armplan_warnings(hsl)
 

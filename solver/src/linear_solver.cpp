@@ -1,5 +1,9 @@
 #include "linear_solver.hpp"
 
+#include <dlfcn.h>
+
+#include <algorithm>
+
 #include "armplan/solver/planner.hpp"
 
 // Ipopt 3.11's linear-solver loader (libipopt, declared in coin/HSLLoader.h, which needs Ipopt's
@@ -26,6 +30,34 @@ const std::string& armplan_ldl_unavailable() {
   }();
   return reason;
 }
+
+namespace {
+
+using SetDeadline = void (*)(long long);
+
+// libhsl.so as Ipopt's loader opened it (RTLD_NOLOAD: found, not loaded again); null without it.
+SetDeadline deadline_entry() {
+  static const SetDeadline entry = []() -> SetDeadline {
+    if (!armplan_ldl_unavailable().empty()) return nullptr;
+    void* hsl = dlopen("libhsl.so", RTLD_NOW | RTLD_NOLOAD);
+    if (hsl == nullptr) return nullptr;
+    return reinterpret_cast<SetDeadline>(dlsym(hsl, "armplan_kkt_set_deadline"));
+  }();
+  return entry;
+}
+
+}  // namespace
+
+FactorDeadline::FactorDeadline(std::chrono::steady_clock::time_point deadline) {
+  if (SetDeadline set = deadline_entry())
+    set(std::max<long long>(1, std::chrono::duration_cast<std::chrono::nanoseconds>(deadline.time_since_epoch()).count()));
+}
+
+FactorDeadline::~FactorDeadline() {
+  if (SetDeadline set = deadline_entry()) set(0);
+}
+
+bool FactorDeadline::available() { return deadline_entry() != nullptr; }
 
 // MUMPS (Debian's, sequential) keeps global state: two solves in two threads of one process crash.
 // Every MUMPS solve holds this lock, so a Planner is safe in threads whatever its linear solver; in

@@ -4,6 +4,7 @@
 // problem's length, and which Ipopt outcomes a broken factorisation ends in.
 
 #include <IpIpoptApplication.hpp>
+#include <chrono>
 #include <mutex>
 #include <string>
 
@@ -14,6 +15,20 @@ namespace armplan::detail {
 // Empty when Ipopt can use armplan's libhsl.so (MA27 entry points), else why not. Loaded once
 // per process, thread-safely.
 const std::string& armplan_ldl_unavailable();
+
+// Scopes a deadline for the armplan_ldl factorisations of the calling thread (libhsl.so's
+// armplan_kkt_set_deadline, found once with dlsym): Ipopt's callbacks stop a solve between
+// evaluations, but one factorisation of a degenerate KKT system can take seconds. Without the
+// entry point (another libhsl.so), it does nothing.
+class FactorDeadline {
+ public:
+  explicit FactorDeadline(std::chrono::steady_clock::time_point deadline);
+  ~FactorDeadline();
+  FactorDeadline(const FactorDeadline&) = delete;
+  FactorDeadline& operator=(const FactorDeadline&) = delete;
+  // Whether libhsl.so's deadline entry point was found (tests).
+  static bool available();
+};
 
 // The solver a plan asking for `settings.linear_solver` gets: MUMPS where armplan_ldl cannot load.
 LinearSolver effective_linear_solver(const SolverSettings& settings);

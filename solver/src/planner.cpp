@@ -105,8 +105,11 @@ struct Planner::Impl {
     std::unique_lock<std::mutex> lock(detail::mumps_lock(), std::defer_lock);
     if (linear_solver == LinearSolver::mumps) lock.lock();
     const Clock::time_point t0 = Clock::now();
-    out.ipopt = reoptimize ? app->ReOptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)))
-                           : app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
+    {
+      const detail::FactorDeadline factor_deadline(deadline);
+      out.ipopt = reoptimize ? app->ReOptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)))
+                             : app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(GetRawPtr(nlp)));
+    }
     out.solve_ms = ms_since(t0);
     if (lock.owns_lock()) lock.unlock();
     built_with = linear_solver;

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -127,6 +128,40 @@ TEST_F(HslEntry, ExactlyTheSizesNeededFactoriseAndSolve) {
   factor(x);
   ASSERT_EQ(info_[0], 0);
   EXPECT_LT(residual(solve(x)), 1e-8);
+}
+
+// armplan_kkt_set_deadline (the planner finds it with dlsym): past its time the calling thread's
+// factorisations fail fatally (INFO(1) = -11) and leave nothing a solve would read; 0 lifts it; a
+// deadline not reached changes nothing.
+TEST_F(HslEntry, AFactorisationPastTheDeadlineFailsAndItsArraysAreRefused) {
+  using SetDeadline = void(long long);
+  auto* set_deadline = reinterpret_cast<SetDeadline*>(dlsym(handle_, "armplan_kkt_set_deadline"));
+  ASSERT_NE(set_deadline, nullptr);
+  Arrays free_run = arrays(2 * reals_needed_, 2 * ints_needed_);
+  factor(free_run);
+  ASSERT_EQ(info_[0], 0);
+  const std::vector<double> expected = solve(free_run);
+
+  set_deadline(1);  // 1 ns after the clock's epoch: long past
+  Arrays x = arrays(2 * reals_needed_, 2 * ints_needed_);
+  factor(x);
+  EXPECT_EQ(info_[0], -11);
+  EXPECT_TRUE(all_nan(solve(x)));
+
+  const long long in_an_hour = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                   (std::chrono::steady_clock::now() + std::chrono::hours(1)).time_since_epoch())
+                                   .count();
+  set_deadline(in_an_hour);
+  Arrays y = arrays(2 * reals_needed_, 2 * ints_needed_);
+  factor(y);
+  ASSERT_EQ(info_[0], 0);
+  EXPECT_EQ(solve(y), expected);
+
+  set_deadline(0);
+  Arrays z = arrays(2 * reals_needed_, 2 * ints_needed_);
+  factor(z);
+  ASSERT_EQ(info_[0], 0);
+  EXPECT_EQ(solve(z), expected);
 }
 
 TEST_F(HslEntry, ASolveAfterATooSmallAIsRefused) {

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -80,6 +81,36 @@ TEST(Planner, IsRefusalNamesExactlyTheStatusesOfCheckRequest) {
                        PlanStatus::infeasible, PlanStatus::iteration_limit, PlanStatus::time_limit,
                        PlanStatus::numerical_failure})
     EXPECT_FALSE(is_refusal(s)) << to_string(s);
+}
+
+// A ur5e problem with 64 samples a step whose KKT fronts grow to thousands (found by an
+// independent sweep): single factorisations took seconds, and the plan 33 s against a 2 s limit,
+// for Ipopt's callbacks only run between them. armplan_ldl's factorisations now stop at the
+// deadline too (libhsl.so's armplan_kkt_set_deadline).
+TEST(Planner, TheTimeLimitHoldsInsideALongFactorisation) {
+  PlanRequest r;
+  r.method = Method::direct;
+  r.problem.arm = ur5e_arm();
+  r.problem.start_rad = {-0.273198, -1.834236, 1.528862, -1.835393, -1.441927, -0.264817};
+  r.problem.target_m = {-0.751646, -0.179375, 0.453639};
+  r.problem.obstacles.push_back(Obstacle{{-0.559529, -0.194918, 0.448821}, 0.1488});
+  Obstacle box;
+  box.kind = Obstacle::Kind::box;
+  box.center_m = {-0.688197, -0.14636, 0.601714};
+  box.size_m = {0.170741, 0.205389, 0.248204};
+  box.orientation = Eigen::Quaterniond(-0.24456347990347863, 0.29511605644504374, 0.044186560780181634,
+                                       0.9225739891045303).normalized();
+  r.problem.obstacles.push_back(box);
+  r.problem.dt_s = 0.261;
+  r.direct.terminal_time_s = 4.08;
+  r.problem.collision.substeps = 64;
+  r.problem.collision.self_collision = false;
+  r.solver.time_limit_ms = 1000;
+  const auto t0 = std::chrono::steady_clock::now();
+  const PlanResult result = Planner().plan(r);
+  const double elapsed_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(result.status, PlanStatus::time_limit) << result.message;
+  EXPECT_LT(elapsed_ms, r.solver.time_limit_ms + 50.0 * slowdown());
 }
 
 TEST(Planner, InfeasibleSaysWhichConstraintAndWhere) {

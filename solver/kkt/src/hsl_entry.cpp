@@ -1,6 +1,7 @@
 // libhsl.so: the Fortran entry points of MA27 that Ipopt 3.11's linear-solver loader resolves
-// (ma27id_, ma27ad_, ma27bd_, ma27cd_), implemented by armplan's own LDL' (ldl.hpp). Only these
-// four symbols are exported (everything else is built with hidden visibility). They are never
+// (ma27id_, ma27ad_, ma27bd_, ma27cd_), implemented by armplan's own LDL' (ldl.hpp), and
+// armplan_kkt_set_deadline, which armplan's planner finds with dlsym (Ipopt never calls it). Only
+// these five symbols are exported (everything else is built with hidden visibility). They are never
 // called from inside the library: libipopt exports loader stubs with the same names, and a call
 // by name could bind to those.
 #include "armplan/kkt/ldl.hpp"
@@ -33,4 +34,10 @@ ARMPLAN_HSL_EXPORT void ma27bd_(int* n, int* nz, const int* irn, const int* jcn,
 ARMPLAN_HSL_EXPORT void ma27cd_(int* n, double* a, int* la, int* iw, int* liw, double* /*w*/, int* /*maxfrt*/,
                                 double* rhs, int* /*iw1*/, int* /*nsteps*/, int* /*icntl*/, double* /*cntl*/) {
   armplan::kkt::ma27_solve(*n, a, *la, iw, *liw, rhs);
+}
+
+// The calling thread's factorisations stop once std::chrono::steady_clock passes `steady_clock_ns`
+// (0: never), failing with INFO(1) = -11: a plan's time limit holds inside a long factorisation.
+ARMPLAN_HSL_EXPORT void armplan_kkt_set_deadline(long long steady_clock_ns) {
+  armplan::kkt::set_factor_deadline(steady_clock_ns);
 }

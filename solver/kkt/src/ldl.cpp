@@ -1,5 +1,6 @@
 // The frontal LDL' factorisation with threshold 1x1/2x2 pivoting and delayed pivots (see ldl.hpp).
 #include <algorithm>
+#include <chrono>
 #include <climits>
 #include <cmath>
 #include <new>
@@ -15,6 +16,8 @@ constexpr int kHeader = 6;
 constexpr double kBunchParlettAlpha = 0.6404;  // (1 + sqrt(17)) / 8
 constexpr double kDetRelative = 1e-14;  // a 2x2 block whose determinant cancels to this is refused
 constexpr int kNotAssembled = INT_MAX;
+// Operations (entries updated or scanned) between two readings of the clock for the deadline.
+constexpr std::int64_t kOperationsPerClockReading = 1 << 16;
 
 }  // namespace
 
@@ -82,7 +85,7 @@ class Factoriser {
  public:
   Factoriser(int n, const LdlOptions& o, Sink& out, FactorStats& stats, FactorWorkspace::Impl& w)
       : n_(n), u_(std::clamp(o.pivot_threshold, 0.0, 0.5)), ztol_(std::max(0.0, o.zero_tolerance)),
-        out_(out), stats_(stats), w_(w) {
+        deadline_ns_(o.deadline_ns), out_(out), stats_(stats), w_(w) {
     stats_ = FactorStats{};
     stats_.rank = n;
     for (int k = 0; k < kHeader; ++k) out_.integer(0);
@@ -123,8 +126,11 @@ class Factoriser {
   // marking the candidate: the pair is then found from the partner's side, or later; that affects
   // which stable pivot is taken, never stability, and the final Bunch-Parlett step always
   // completes the factorisation.
-  void eliminate(int p, bool all_assembled) {
+  // False when the deadline passed (LdlOptions::deadline_ns): the factorisation is abandoned.
+  bool eliminate(int p, bool all_assembled) {
     stats_.max_front = std::max(stats_.max_front, size_);
+    operations_ += size_;
+    if (deadline_passed()) return false;
     while (size_ > 0) {
       bool done = false;
       for (size_t k = 0; k < w_.pending.size() && !done; ++k) {
@@ -136,10 +142,12 @@ class Factoriser {
           w_.dirty[c] = 0;
         }
       }
+      if (deadline_passed()) return false;
       if (done) continue;
-      if (!all_assembled) return;
+      if (!all_assembled) return true;
       forced_pivot(p);
     }
+    return true;
   }
 
   // The header is what solve() trusts: written only when the whole factor fit. Otherwise its first
@@ -260,6 +268,7 @@ class Factoriser {
   }
 
   bool try_pivot(int c, int p) {
+    operations_ += size_;
     const double* cc = column(c);
     double g = 0.0;
     const int m = nonzero_rows(c, g);
@@ -310,6 +319,7 @@ class Factoriser {
   void forced_pivot(int p) {
     ++stats_.forced;
     const int f = size_;
+    operations_ += static_cast<std::int64_t>(f) * f;
     int i0 = 0, r0 = -1, t0 = -1;
     double a0 = -1.0, b0 = 0.0;
     for (int j = 0; j < f; ++j) {
@@ -370,6 +380,7 @@ class Factoriser {
     double* l = w_.l1.data();
     for (int k = 0; k < m; ++k) l[k] = cs[rows[k]] * dinv;
     write_rows(header, m, 1);
+    operations_ += static_cast<std::int64_t>(m) * m;
     // Schur update where the pivot's column is non-zero: F(i, j) -= l(i) * F(s, j).
     for (int kj = 0; kj < m; ++kj) {
       const int j = rows[kj];
@@ -408,6 +419,7 @@ class Factoriser {
       ++m;
     }
     write_rows(header, m, 2);
+    operations_ += 2 * static_cast<std::int64_t>(m) * m;
     for (int kj = 0; kj < m; ++kj) {
       const int j = rows[kj];
       const double c1 = cs[j], c2 = ct[j];
@@ -422,6 +434,17 @@ class Factoriser {
 
   int n_;
   double u_, ztol_;
+  // Reads the clock once every kOperationsPerClockReading entries updated or scanned (a few tens
+  // of microseconds), and at the start.
+  bool deadline_passed() {
+    if (deadline_ns_ == 0 || operations_ < next_reading_) return false;
+    next_reading_ = operations_ + kOperationsPerClockReading;
+    const auto now = std::chrono::steady_clock::now().time_since_epoch();
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(now).count() > deadline_ns_;
+  }
+
+  std::int64_t deadline_ns_ = 0;
+  std::int64_t operations_ = 0, next_reading_ = 0;
   Sink& out_;
   FactorStats& stats_;
   FactorWorkspace::Impl& w_;
@@ -476,10 +499,11 @@ FactorSize factorize_assembled(const Assembly& assembly, const double* values, c
   for (int p = 0; p < n; ++p) {
     const int b = assembly.start[p];
     fz.assemble(p, assembly.order[p], assembly.other.data() + b, w.value.data() + b, assembly.start[p + 1] - b);
-    fz.eliminate(p, p + 1 == n);
+    // Past the deadline the header stays unwritten (the constructor's 0): solve() refuses these arrays.
+    if (!fz.eliminate(p, p + 1 == n)) return {out.reals(), out.ints(), false, true};
   }
   fz.finish();
-  return {out.reals(), out.ints(), out.fits()};
+  return {out.reals(), out.ints(), out.fits(), false};
 }
 
 void invalidate(int* ints, std::int64_t ints_size) {

@@ -12,6 +12,11 @@ namespace {
 
 constexpr int kOutOfMemory = -9;   // our code for std::bad_alloc; Ipopt treats it as fatal
 constexpr int kBadPivotOrder = -8; // IKEEP does not hold a permutation
+constexpr int kDeadlinePassed = -11;  // set_factor_deadline's time passed; Ipopt treats it as fatal
+
+// The calling thread's deadline for its factorisations (set_factor_deadline): Ipopt's MA27
+// interface has no argument that could carry it.
+thread_local std::int64_t t_factor_deadline_ns = 0;
 
 int clamp_int(std::int64_t v) { return static_cast<int>(std::min<std::int64_t>(v, INT_MAX)); }
 
@@ -205,10 +210,15 @@ void ma27_factor(int n, int nz, const int* irn, const int* jcn, double* a, int l
     options.pivot_threshold = std::max(cntl[0], cntl[3]);
     options.zero_tolerance = cntl[2];
     options.front_hint = ikeep[2 * n];  // the analysis' largest front
+    options.deadline_ns = t_factor_deadline_ns;
     FactorStats stats;
     // The values are read (into the entry buckets) before the factor overwrites A.
     const FactorSize size = factorize_assembled(cache.assembly, a, options, a, la, iw, liw, stats, cache.workspace);
     if (cache.workspace.bytes() > kKeptWorkspaceBytes) cache.workspace.release();
+    if (size.deadline_passed) {
+      info[0] = kDeadlinePassed;
+      return;
+    }
     // -4 before -3: Ipopt grows the other array by its factor in either case.
     if (size.reals > la) {
       info[0] = -4;
@@ -236,6 +246,8 @@ void ma27_factor(int n, int nz, const int* irn, const int* jcn, double* a, int l
     info[0] = kOutOfMemory;
   }
 }
+
+void set_factor_deadline(std::int64_t steady_clock_ns) { t_factor_deadline_ns = steady_clock_ns; }
 
 void ma27_solve(int n, const double* a, int la, const int* iw, int liw, double* rhs) {
   if (!solve(a, la, iw, liw, n, rhs)) std::fill(rhs, rhs + n, std::numeric_limits<double>::quiet_NaN());

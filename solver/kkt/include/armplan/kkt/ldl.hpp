@@ -69,6 +69,11 @@ struct LdlOptions {
   double pivot_threshold = 0.01;  // u in [0, 0.5]
   double zero_tolerance = 0.0;    // a fully-summed column with all |entries| <= this is a zero pivot
   int front_hint = 0;             // expected largest front (saves regrowing the dense front)
+  // std::chrono::steady_clock time (ns since its epoch) past which a factorisation stops, its
+  // factor unwritten (FactorSize::deadline_passed); 0: none. The clock is read every ~64 k
+  // operations (tens of microseconds): a front that grows to thousands (degenerate rows) makes one
+  // factorisation take seconds, longer than a plan's whole time limit.
+  std::int64_t deadline_ns = 0;
 };
 
 struct FactorStats {
@@ -86,6 +91,7 @@ struct FactorStats {
 struct FactorSize {
   std::int64_t reals = 0, ints = 0;
   bool fits = false;
+  bool deadline_passed = false;  // stopped at LdlOptions::deadline_ns: no factor, sizes meaningless
 };
 
 // The pattern-only part of a factorisation in a given order: every entry bucketed by the assembly
@@ -154,5 +160,9 @@ void ma27_analyse(int n, int nz, const int* irn, const int* jcn, int* ikeep, int
 void ma27_factor(int n, int nz, const int* irn, const int* jcn, double* a, int la, int* iw, int liw,
                  const int* ikeep, int* maxfrt, const double* cntl, int* info);
 void ma27_solve(int n, const double* a, int la, const int* iw, int liw, double* rhs);
+// The calling thread's later ma27_factor calls stop once std::chrono::steady_clock passes this
+// (ns since its epoch; 0: never), with INFO(1) = -11, which Ipopt treats as a fatal error: a
+// factorisation is the one part of a solve Ipopt's callbacks cannot interrupt.
+void set_factor_deadline(std::int64_t steady_clock_ns);
 
 }  // namespace armplan::kkt
