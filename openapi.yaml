@@ -1475,7 +1475,11 @@ components:
           enum: [multi_start, zero_controls]
           default: multi_start
         max_starts:
-          description: multi_start tries at most this many initial guesses.
+          description: >-
+            multi_start tries at most this many initial guesses. When every start fails short of the
+            time limit and the arm could stay at rest (zero controls break no constraint), one more,
+            zero_controls_every_row, starts from rest with every clearance row posed; a plan that
+            still fails then is a numerical_failure, never infeasible (a feasible motion exists).
           type: integer
           minimum: 1
           maximum: 16
@@ -1821,7 +1825,7 @@ components:
       required: [name, status, ipopt_status, iterations, cost, solve_ms]
       properties:
         name:
-          description: zero_controls, ik_path_0, ...
+          description: zero_controls, ik_path_0, ..., and zero_controls_every_row (see solver.max_starts).
           type: string
         status:
           description: How this start's solve ended (a plan status or a failure status).

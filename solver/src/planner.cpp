@@ -255,14 +255,14 @@ struct Planner::Impl {
     bool have_failure = false;
     double best_cost = 0.0;
     const int n = problem.arm.joint_count();
-    for (size_t g = 0; g < guesses.size(); ++g) {
-      const SolveOutcome o = solve_screened(problem, start, steps, terminal, guesses[g].z, settings, deadline, uniform_in_time);
+    auto try_start = [&](const detail::InitialGuess& guess, const SolverSettings& with) {
+      const SolveOutcome o = solve_screened(problem, start, steps, terminal, guess.z, with, deadline, uniform_in_time);
       r.iterations += o.iterations;
       r.solve_ms += o.solve_ms;
       r.fallbacks += o.fallbacks;
       r.solves += o.solves;
       r.interrupted_solves += o.interrupted_solves;
-      StartReport report{guesses[g].name, o.status, detail::ipopt_status_name(o.ipopt), o.iterations, 0.0, o.solve_ms};
+      StartReport report{guess.name, o.status, detail::ipopt_status_name(o.ipopt), o.iterations, 0.0, o.solve_ms};
       if (is_plan(o.status)) {
         PlanResult candidate;
         // Clearances are the winner's only (plan_direct): the cost decides.
@@ -272,7 +272,7 @@ struct Planner::Impl {
           best_cost = candidate.cost;
           r.have_plan = true;
           r.chosen = o;
-          r.chosen_start = static_cast<int>(g);
+          r.chosen_start = static_cast<int>(r.reports.size());
           on_better(std::move(candidate));
         }
       } else if (!r.have_plan && (o.status == PlanStatus::time_limit || !have_failure ||
@@ -281,8 +281,29 @@ struct Planner::Impl {
         have_failure = true;
       }
       r.reports.push_back(std::move(report));
-      if (o.status == PlanStatus::time_limit) break;
-    }
+      return o.status;
+    };
+    for (const detail::InitialGuess& guess : guesses)
+      if (try_start(guess, settings) == PlanStatus::time_limit) return r;
+    // Every start failed, short of the time limit. Screening poses only the rows a guess brings
+    // near, so a first solve can cut through obstacles it never saw, and the solve resumed with
+    // their rows, started deep inside them, end "locally infeasible" (an independent sweep: 10 of
+    // 200 random PUMA problems, in each of which the arm could have stayed where it was). Where
+    // the arm may stay at rest (zero controls break no row), one more start from there with every
+    // row posed: a point that satisfies every constraint from Ipopt's first iteration. Where it
+    // may and still no plan is found, the problem is not infeasible: the solver failed.
+    if (r.have_plan || !settings.screen_clearance_rows || is_seed_formulation(problem) || Clock::now() >= deadline)
+      return r;
+    const detail::InitialGuess rest{"zero_controls_every_row", detail::zero_controls_guess(start, steps).z};
+    nlp->configure(problem, steps, terminal, settings.obstacle_margin_m);
+    nlp->set_start(start);
+    if (detail::worst_violation(problem, nlp->clearance_rows(), nlp->start_clearance(), start, nlp->previous_control(),
+                                rest.z.data(), steps, kFeasibilityTolerance))
+      return r;
+    SolverSettings every_row = settings;
+    every_row.screen_clearance_rows = false;
+    try_start(rest, every_row);
+    if (!r.have_plan && r.chosen.status == PlanStatus::infeasible) r.chosen.status = PlanStatus::numerical_failure;
     return r;
   }
 

@@ -113,6 +113,39 @@ TEST(Planner, TheTimeLimitHoldsInsideALongFactorisation) {
   EXPECT_LT(elapsed_ms, r.solver.time_limit_ms + 50.0 * slowdown());
 }
 
+// Found by an independent sweep (10 of 200 random PUMA problems): screening posed only the rows
+// the guess came near, the first solve cut through a box it never saw, and the solve resumed with
+// its rows, started inside it, ended "locally infeasible", although the arm could have stayed
+// where it was. Where standing still breaks no row, a failed set of starts gets one more, from
+// rest with every row posed.
+TEST(Planner, WhereTheArmMayStayAtRestFailedStartsAreFollowedByOneFromRestWithEveryRow) {
+  PlanRequest r;
+  r.method = Method::direct;
+  r.problem.arm = puma560_arm();
+  r.problem.start_rad = {1.215869, 0.403688, 0.117545};
+  r.problem.target_m = {-0.196728, -0.244059, 0.831626};
+  r.problem.obstacles.push_back(Obstacle{{-0.177614, -0.415954, 1.073657}, 0.0766});
+  Obstacle box;
+  box.kind = Obstacle::Kind::box;
+  box.center_m = {-0.250619, -0.344759, 0.86886};
+  box.size_m = {0.17321, 0.085999, 0.133205};
+  r.problem.obstacles.push_back(box);
+  r.problem.obstacles.push_back(Obstacle{{-0.15872, -0.325011, 0.981867}, 0.0894});
+  r.problem.collision.self_collision = false;
+  r.problem.dt_s = 0.244;
+  r.direct.terminal_time_s = 7.99;
+  r.solver.max_starts = 1;
+  r = testing::with_test_time_limit(r);
+  const PlanResult result = Planner().plan(r);
+  ASSERT_EQ(result.status, PlanStatus::optimal) << result.message;
+  ASSERT_EQ(result.starts.size(), 2u);
+  EXPECT_EQ(result.starts[0].name, "ik_path_0");
+  EXPECT_EQ(result.starts[0].status, PlanStatus::infeasible);
+  EXPECT_EQ(result.starts[1].name, "zero_controls_every_row");
+  EXPECT_EQ(result.chosen_start, 1);
+  for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << why;
+}
+
 TEST(Planner, InfeasibleSaysWhichConstraintAndWhere) {
   // The arm cannot move, and the start sits inside the safety margin of a sphere: X_1 = X_0 cannot
   // satisfy the obstacle constraint (the seed's formulation: the whole arm's start would be refused).
