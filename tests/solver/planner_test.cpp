@@ -18,6 +18,26 @@ namespace {
 // Under the sanitizers the solver runs ~30x slower; bounds on elapsed time scale with it.
 double slowdown() { return std::getenv("ARMPLAN_TEST_SANITIZED") ? 30.0 : 1.0; }
 
+// A direct request for `arm` from `start` to `target` (the problems found by an independent sweep).
+PlanRequest direct_request(const Arm& arm, std::vector<double> start, const Eigen::Vector3d& target) {
+  PlanRequest r;
+  r.method = Method::direct;
+  r.problem.arm = arm;
+  r.problem.start_rad = std::move(start);
+  r.problem.target_m = target;
+  return r;
+}
+
+Obstacle box_obstacle(const Eigen::Vector3d& center, const Eigen::Vector3d& size,
+                      const Eigen::Quaterniond& orientation = Eigen::Quaterniond::Identity()) {
+  Obstacle box;
+  box.kind = Obstacle::Kind::box;
+  box.center_m = center;
+  box.size_m = size;
+  box.orientation = orientation;
+  return box;
+}
+
 TEST(Planner, SameRequestSamePlanBitForBit) {
   for (Method m : {Method::direct, Method::mpc}) {
     const PlanRequest request = testing::seed_request(m);
@@ -88,19 +108,13 @@ TEST(Planner, IsRefusalNamesExactlyTheStatusesOfCheckRequest) {
 // for Ipopt's callbacks only run between them. armplan_ldl's factorisations now stop at the
 // deadline too (libhsl.so's armplan_kkt_set_deadline).
 TEST(Planner, TheTimeLimitHoldsInsideALongFactorisation) {
-  PlanRequest r;
-  r.method = Method::direct;
-  r.problem.arm = ur5e_arm();
-  r.problem.start_rad = {-0.273198, -1.834236, 1.528862, -1.835393, -1.441927, -0.264817};
-  r.problem.target_m = {-0.751646, -0.179375, 0.453639};
+  PlanRequest r = direct_request(ur5e_arm(), {-0.273198, -1.834236, 1.528862, -1.835393, -1.441927, -0.264817},
+                                 {-0.751646, -0.179375, 0.453639});
   r.problem.obstacles.push_back(Obstacle{{-0.559529, -0.194918, 0.448821}, 0.1488});
-  Obstacle box;
-  box.kind = Obstacle::Kind::box;
-  box.center_m = {-0.688197, -0.14636, 0.601714};
-  box.size_m = {0.170741, 0.205389, 0.248204};
-  box.orientation = Eigen::Quaterniond(-0.24456347990347863, 0.29511605644504374, 0.044186560780181634,
-                                       0.9225739891045303).normalized();
-  r.problem.obstacles.push_back(box);
+  r.problem.obstacles.push_back(box_obstacle({-0.688197, -0.14636, 0.601714}, {0.170741, 0.205389, 0.248204},
+                                             Eigen::Quaterniond(-0.24456347990347863, 0.29511605644504374,
+                                                                0.044186560780181634, 0.9225739891045303)
+                                                 .normalized()));
   r.problem.dt_s = 0.261;
   r.direct.terminal_time_s = 4.08;
   r.problem.collision.substeps = 64;
@@ -119,17 +133,9 @@ TEST(Planner, TheTimeLimitHoldsInsideALongFactorisation) {
 // where it was. Where standing still breaks no row, a failed set of starts gets one more, from
 // rest with every row posed.
 TEST(Planner, WhereTheArmMayStayAtRestFailedStartsAreFollowedByOneFromRestWithEveryRow) {
-  PlanRequest r;
-  r.method = Method::direct;
-  r.problem.arm = puma560_arm();
-  r.problem.start_rad = {1.215869, 0.403688, 0.117545};
-  r.problem.target_m = {-0.196728, -0.244059, 0.831626};
+  PlanRequest r = direct_request(puma560_arm(), {1.215869, 0.403688, 0.117545}, {-0.196728, -0.244059, 0.831626});
   r.problem.obstacles.push_back(Obstacle{{-0.177614, -0.415954, 1.073657}, 0.0766});
-  Obstacle box;
-  box.kind = Obstacle::Kind::box;
-  box.center_m = {-0.250619, -0.344759, 0.86886};
-  box.size_m = {0.17321, 0.085999, 0.133205};
-  r.problem.obstacles.push_back(box);
+  r.problem.obstacles.push_back(box_obstacle({-0.250619, -0.344759, 0.86886}, {0.17321, 0.085999, 0.133205}));
   r.problem.obstacles.push_back(Obstacle{{-0.15872, -0.325011, 0.981867}, 0.0894});
   r.problem.collision.self_collision = false;
   r.problem.dt_s = 0.244;
