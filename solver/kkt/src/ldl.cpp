@@ -3,6 +3,7 @@
 #include <chrono>
 #include <climits>
 #include <cmath>
+#include <limits>
 #include <new>
 
 #include "armplan/kkt/ldl.hpp"
@@ -18,6 +19,11 @@ constexpr double kDetRelative = 1e-14;  // a 2x2 block whose determinant cancels
 constexpr int kNotAssembled = INT_MAX;
 // Operations (entries updated or scanned) between two readings of the clock for the deadline.
 constexpr std::int64_t kOperationsPerClockReading = 1 << 16;
+// Work counted for the deadline: fronts this wide (the candidates' scans, where the tests that
+// fail are most of the work) and pivots with more rows than this (their Schur updates).
+constexpr int kWideFront = 64;
+constexpr int kNarrowPivot = 16;
+struct DeadlinePassed {};
 
 }  // namespace
 
@@ -85,7 +91,8 @@ class Factoriser {
  public:
   Factoriser(int n, const LdlOptions& o, Sink& out, FactorStats& stats, FactorWorkspace::Impl& w)
       : n_(n), u_(std::clamp(o.pivot_threshold, 0.0, 0.5)), ztol_(std::max(0.0, o.zero_tolerance)),
-        deadline_ns_(o.deadline_ns), out_(out), stats_(stats), w_(w) {
+        deadline_ns_(o.deadline_ns), next_reading_(o.deadline_ns != 0 ? 0 : std::numeric_limits<std::int64_t>::max()),
+        out_(out), stats_(stats), w_(w) {
     stats_ = FactorStats{};
     stats_.rank = n;
     for (int k = 0; k < kHeader; ++k) out_.integer(0);
@@ -126,11 +133,10 @@ class Factoriser {
   // marking the candidate: the pair is then found from the partner's side, or later; that affects
   // which stable pivot is taken, never stability, and the final Bunch-Parlett step always
   // completes the factorisation.
-  // False when the deadline passed (LdlOptions::deadline_ns): the factorisation is abandoned.
-  bool eliminate(int p, bool all_assembled) {
+  // Throws DeadlinePassed once LdlOptions::deadline_ns has passed (see count()).
+  void eliminate(int p, bool all_assembled) {
     stats_.max_front = std::max(stats_.max_front, size_);
-    operations_ += size_;
-    if (deadline_passed()) return false;
+    if (size_ > kWideFront) count(static_cast<std::int64_t>(size_) * static_cast<std::int64_t>(w_.pending.size()));
     while (size_ > 0) {
       bool done = false;
       for (size_t k = 0; k < w_.pending.size() && !done; ++k) {
@@ -142,12 +148,10 @@ class Factoriser {
           w_.dirty[c] = 0;
         }
       }
-      if (deadline_passed()) return false;
       if (done) continue;
-      if (!all_assembled) return true;
+      if (!all_assembled) return;
       forced_pivot(p);
     }
-    return true;
   }
 
   // The header is what solve() trusts: written only when the whole factor fit. Otherwise its first
@@ -268,7 +272,6 @@ class Factoriser {
   }
 
   bool try_pivot(int c, int p) {
-    operations_ += size_;
     const double* cc = column(c);
     double g = 0.0;
     const int m = nonzero_rows(c, g);
@@ -319,7 +322,7 @@ class Factoriser {
   void forced_pivot(int p) {
     ++stats_.forced;
     const int f = size_;
-    operations_ += static_cast<std::int64_t>(f) * f;
+    count(static_cast<std::int64_t>(f) * f);
     int i0 = 0, r0 = -1, t0 = -1;
     double a0 = -1.0, b0 = 0.0;
     for (int j = 0; j < f; ++j) {
@@ -380,7 +383,6 @@ class Factoriser {
     double* l = w_.l1.data();
     for (int k = 0; k < m; ++k) l[k] = cs[rows[k]] * dinv;
     write_rows(header, m, 1);
-    operations_ += static_cast<std::int64_t>(m) * m;
     // Schur update where the pivot's column is non-zero: F(i, j) -= l(i) * F(s, j).
     for (int kj = 0; kj < m; ++kj) {
       const int j = rows[kj];
@@ -390,6 +392,7 @@ class Factoriser {
       w_.dirty[j] = 1;
     }
     retire(s);
+    if (m > kNarrowPivot) count(static_cast<std::int64_t>(m) * m);
   }
 
   void pivot2(int s, int t, int p) {
@@ -419,7 +422,6 @@ class Factoriser {
       ++m;
     }
     write_rows(header, m, 2);
-    operations_ += 2 * static_cast<std::int64_t>(m) * m;
     for (int kj = 0; kj < m; ++kj) {
       const int j = rows[kj];
       const double c1 = cs[j], c2 = ct[j];
@@ -430,21 +432,31 @@ class Factoriser {
     if (s > t) std::swap(s, t);
     retire(t);
     retire(s);
+    if (m > kNarrowPivot) count(2 * static_cast<std::int64_t>(m) * m);
   }
 
   int n_;
   double u_, ztol_;
-  // Reads the clock once every kOperationsPerClockReading entries updated or scanned (a few tens
-  // of microseconds), and at the start.
-  bool deadline_passed() {
-    if (deadline_ns_ == 0 || operations_ < next_reading_) return false;
+  // The deadline is read after every kOperationsPerClockReading entries updated or scanned (tens
+  // of microseconds). Only the work of wide fronts and long pivot rows is counted: a seed plan's
+  // fronts of 10-20 never read the clock (their factorisations take microseconds), a degenerate
+  // system's fronts of thousands do.
+  void count(std::int64_t operations) {
+    operations_ += operations;
+    if (__builtin_expect(operations_ >= next_reading_, 0)) read_clock();
+  }
+ public:
+  // Throws DeadlinePassed past the deadline.
+  __attribute__((noinline, cold)) void read_clock() {
     next_reading_ = operations_ + kOperationsPerClockReading;
     const auto now = std::chrono::steady_clock::now().time_since_epoch();
-    return std::chrono::duration_cast<std::chrono::nanoseconds>(now).count() > deadline_ns_;
+    if (std::chrono::duration_cast<std::chrono::nanoseconds>(now).count() > deadline_ns_) throw DeadlinePassed{};
   }
 
+ private:
   std::int64_t deadline_ns_ = 0;
-  std::int64_t operations_ = 0, next_reading_ = 0;
+  std::int64_t next_reading_ = 0;  // never, without a deadline
+  std::int64_t operations_ = 0;
   Sink& out_;
   FactorStats& stats_;
   FactorWorkspace::Impl& w_;
@@ -496,11 +508,18 @@ FactorSize factorize_assembled(const Assembly& assembly, const double* values, c
   LdlOptions o = options;
   o.front_hint = std::clamp(o.front_hint, 0, n);
   Factoriser fz(n, o, out, stats, w);
-  for (int p = 0; p < n; ++p) {
-    const int b = assembly.start[p];
-    fz.assemble(p, assembly.order[p], assembly.other.data() + b, w.value.data() + b, assembly.start[p + 1] - b);
-    // Past the deadline the header stays unwritten (the constructor's 0): solve() refuses these arrays.
-    if (!fz.eliminate(p, p + 1 == n)) return {out.reals(), out.ints(), false, true};
+  try {
+    // Once at the start (a factorisation begun past the deadline fails at once), then as work is counted.
+    if (o.deadline_ns != 0) fz.read_clock();
+    for (int p = 0; p < n; ++p) {
+      const int b = assembly.start[p];
+      fz.assemble(p, assembly.order[p], assembly.other.data() + b, w.value.data() + b, assembly.start[p + 1] - b);
+      fz.eliminate(p, p + 1 == n);
+    }
+  } catch (const DeadlinePassed&) {
+    // The header stays unwritten (the constructor's 0): solve() refuses these arrays. The
+    // workspace is left between two pivots; the next factorisation starts it afresh.
+    return {out.reals(), out.ints(), false, true};
   }
   fz.finish();
   return {out.reals(), out.ints(), out.fits(), false};

@@ -70,9 +70,10 @@ struct LdlOptions {
   double zero_tolerance = 0.0;    // a fully-summed column with all |entries| <= this is a zero pivot
   int front_hint = 0;             // expected largest front (saves regrowing the dense front)
   // std::chrono::steady_clock time (ns since its epoch) past which a factorisation stops, its
-  // factor unwritten (FactorSize::deadline_passed); 0: none. The clock is read every ~64 k
-  // operations (tens of microseconds): a front that grows to thousands (degenerate rows) makes one
-  // factorisation take seconds, longer than a plan's whole time limit.
+  // factor unwritten (FactorSize::deadline_passed); 0: none. The clock is read at the start and
+  // then every ~64 k operations of wide fronts and long pivot rows (tens of microseconds): a front
+  // that grows to thousands (degenerate rows) makes one factorisation take seconds, longer than a
+  // plan's whole time limit, while the seed's fronts of 10-20 take microseconds.
   std::int64_t deadline_ns = 0;
 };
 
