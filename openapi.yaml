@@ -1478,8 +1478,10 @@ components:
           description: >-
             multi_start tries at most this many initial guesses. When every start fails short of the
             time limit and the arm could stay at rest (zero controls break no constraint), one more,
-            zero_controls_every_row, starts from rest with every clearance row posed; a plan that
-            still fails then is a numerical_failure, never infeasible (a feasible motion exists).
+            zero_controls_every_row, starts from rest with every clearance row posed (whatever the
+            strategy, except in the seed's formulation). If it fails too, the plan is reported as
+            solver_failed rather than infeasible (a feasible motion exists), or as
+            time_limit_exceeded when that start ran out of time.
           type: integer
           minimum: 1
           maximum: 16

@@ -291,12 +291,13 @@ struct Planner::Impl {
     // 200 random PUMA problems, in each of which the arm could have stayed where it was). Where
     // the arm may stay at rest (zero controls break no row), one more start from there with every
     // row posed: a point that satisfies every constraint from Ipopt's first iteration. Where it
-    // may and still no plan is found, the problem is not infeasible: the solver failed.
+    // may and still no plan is found, the problem is not infeasible: the solver failed (or ran out
+    // of time, which that start may take).
     if (r.have_plan || !settings.screen_clearance_rows || is_seed_formulation(problem) || Clock::now() >= deadline)
       return r;
     const detail::InitialGuess rest{"zero_controls_every_row", detail::zero_controls_guess(start, steps).z};
-    nlp->configure(problem, steps, terminal, settings.obstacle_margin_m);
-    nlp->set_start(start);
+    // The NLP still holds this problem's rows and start from the last start's solve (every start
+    // configures the same problem, steps and margin); posed = {} checks every row.
     if (detail::worst_violation(problem, nlp->clearance_rows(), nlp->start_clearance(), start, nlp->previous_control(),
                                 rest.z.data(), steps, kFeasibilityTolerance))
       return r;

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -233,6 +235,63 @@ TEST(Ldl, RandomPositiveDefinite) {
     const Triplets t = to_triplets(a, rng);
     EXPECT_EQ(ipopt_sequence(t, Eigen::VectorXd::Ones(n)).negative, 0);
   }
+}
+
+// A factorisation stopped at its deadline partway (a dense front of 400: tens of milliseconds,
+// stopped after 2) leaves the thread's workspace between two pivots: every later factorisation on
+// the thread, of another matrix and of the same one, is what it was before, bit for bit.
+TEST(Ldl, AFactorisationStoppedAtItsDeadlineLeavesTheNextOnesAsTheyWere) {
+  std::mt19937_64 rng(41);
+  const int n = 400;
+  Dense big = random_sparse(rng, n, 1.0);
+  for (int i = 0; i < n; ++i) big(i, i) = (i % 2 ? 1.0 : -1.0) * (2.0 + i % 7);  // indefinite
+  const Triplets tb = to_triplets(big, rng);
+  const Dense small_kkt = random_kkt(rng, 30, 12, false, true);
+  const Triplets ts = to_triplets(small_kkt, rng);
+  const Eigen::VectorXd bb = Eigen::VectorXd::LinSpaced(n, 1.0, 2.0);
+  const Eigen::VectorXd bs = Eigen::VectorXd::LinSpaced(42, -1.0, 1.0);
+  const Outcome big_before = ipopt_sequence(tb, bb), small_before = ipopt_sequence(ts, bs);
+  ASSERT_EQ(big_before.flag, 0);
+  ASSERT_EQ(small_before.flag, 0);
+
+  // Analysed first, so that only the factorisation runs against the deadline.
+  int icntl[30];
+  double cntl[5];
+  ma27_defaults(icntl, cntl);
+  const int nz = static_cast<int>(tb.irn.size());
+  std::vector<int> ikeep(3 * static_cast<size_t>(n));
+  int nsteps = 0, info[20], maxfrt = 0;
+  double ops = 0.0;
+  ma27_analyse(n, nz, tb.irn.data(), tb.jcn.data(), ikeep.data(), &nsteps, 0, cntl, info, &ops);
+  ASSERT_EQ(info[0], 0);
+  const int la = std::max(nz, 5 * info[4]), liw = 5 * info[5];
+  std::vector<double> a(static_cast<size_t>(la), 0.0);
+  std::vector<int> iw(static_cast<size_t>(liw), 0);
+  const auto factor = [&] {
+    std::fill(a.begin(), a.end(), 0.0);
+    std::copy(tb.val.begin(), tb.val.end(), a.begin());
+    const auto t0 = std::chrono::steady_clock::now();
+    ma27_factor(n, nz, tb.irn.data(), tb.jcn.data(), a.data(), la, iw.data(), liw, ikeep.data(), &maxfrt, cntl, info);
+    return std::chrono::steady_clock::now() - t0;
+  };
+  const auto whole = factor();
+  ASSERT_EQ(info[0], 0);
+  const auto deadline = std::chrono::steady_clock::now() + whole / 10;
+  set_factor_deadline(std::chrono::duration_cast<std::chrono::nanoseconds>(deadline.time_since_epoch()).count());
+  const auto stopped_after = factor();
+  set_factor_deadline(0);
+  ASSERT_EQ(info[0], -11);
+  EXPECT_LT(stopped_after, whole * 3 / 4) << "given a tenth of the time, it should stop well before the end";
+  std::vector<double> x(bb.data(), bb.data() + n);
+  ma27_solve(n, a.data(), la, iw.data(), liw, x.data());
+  EXPECT_TRUE(std::isnan(x[0])) << "no factor may be read from the arrays of a stopped factorisation";
+
+  const Outcome small_after = ipopt_sequence(ts, bs), big_after = ipopt_sequence(tb, bb);
+  ASSERT_EQ(small_after.flag, 0);
+  ASSERT_EQ(big_after.flag, 0);
+  EXPECT_EQ(small_after.x, small_before.x);
+  EXPECT_EQ(big_after.x, big_before.x);
+  EXPECT_EQ(big_after.negative, big_before.negative);
 }
 
 TEST(Ldl, RandomIndefinite) {

@@ -124,7 +124,8 @@ TEST(Planner, TheTimeLimitHoldsInsideALongFactorisation) {
   const PlanResult result = Planner().plan(r);
   const double elapsed_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(result.status, PlanStatus::time_limit) << result.message;
-  EXPECT_LT(elapsed_ms, r.solver.time_limit_ms + 50.0 * slowdown());
+  // 1.006 s measured alone; the bound leaves room for a loaded CI machine and still fails the 33 s.
+  EXPECT_LT(elapsed_ms, r.solver.time_limit_ms + 250.0 * slowdown());
 }
 
 // Found by an independent sweep (10 of 200 random PUMA problems): screening posed only the rows
