@@ -113,26 +113,18 @@ double certified_distance(const Obstacle& o, double value) {
 
 namespace {
 
-// A centre this close to a rotation's axis is taken as on it (kept within `slack`, below).
-constexpr double kOnAxisM = 1e-9;
-
 // Sum over the body's joints of rate(joint) times its lever arm. Walking back from the body's
-// frame, the centre is known in every frame up to the nearest joint-driven rotation (only constant
-// transforms lie between), so that rotation's lever is the centre's exact distance from its axis.
-// A centre on that axis (a sphere on a wrist's axis) does not move as it turns, so the chain stays
-// rigid past it: the next rotation's lever is exact too, and so on (the centre stays within
-// `slack` of `local`: a rotation about an axis within d of the centre moves it at most 2 d; the
-// ur5e's wrist spheres, on two axes at once, had a bound of 0.42 m/s relative to the forearm for a
-// distance that never changes). Beyond the first rotation the centre is off, `lever` bounds the
-// distance from each rotation's origin to the centre (its distance from that rotation's origin,
-// plus the translations between them).
+// frame, the centre is known exactly in every frame up to the nearest joint-driven rotation (only
+// constant transforms lie between), so that rotation's lever is the centre's exact distance from its
+// axis (0 for a body on the axis: a column turning about itself does not move); beyond it `lever`
+// bounds the distance from each rotation's origin to the centre (its distance from the nearest
+// rotation's origin, plus the translations between them).
 // A prismatic joint moves the centre at its own rate (lever 1), and bounds the lever of the rotations
 // before it by its extent. Only the transforms from `from_transform` on count: the motion relative to
 // that frame.
 template <typename Rate>
 double lever_weighted_sum(const Arm& arm, const CollisionBody& body, Rate&& rate, int from_transform = 0) {
-  Eigen::Vector3d local = body.center_m;  // the centre in frame i + 1 (within slack), while the chain is rigid
-  double slack = 0.0;
+  Eigen::Vector3d local = body.center_m;  // the centre in frame i + 1, while the chain is rigid
   bool rigid = true;
   double lever = 0.0, sum = 0.0;
   for (int i = body.frame - 1; i >= from_transform; --i) {
@@ -140,7 +132,7 @@ double lever_weighted_sum(const Arm& arm, const CollisionBody& body, Rate&& rate
     const int a = t.axis == Axis::x ? 0 : t.axis == Axis::y ? 1 : 2;
     if (t.kind == ElementaryTransform::Kind::translation && t.joint >= 0) {
       sum += rate(t.joint);
-      lever = (rigid ? local.norm() + slack : lever) + translation_extent(arm, t);
+      lever = (rigid ? local.norm() : lever) + translation_extent(arm, t);
       rigid = false;
     } else if (t.kind == ElementaryTransform::Kind::translation) {
       if (rigid) {
@@ -153,14 +145,9 @@ double lever_weighted_sum(const Arm& arm, const CollisionBody& body, Rate&& rate
     } else if (rigid) {
       Eigen::Vector3d off_axis = local;
       off_axis[a] = 0.0;
-      const double off = off_axis.norm();
-      sum += rate(t.joint) * (off + slack);
-      if (off + slack <= kOnAxisM) {
-        slack += 2.0 * off;
-      } else {
-        lever = local.norm() + slack;
-        rigid = false;
-      }
+      sum += rate(t.joint) * off_axis.norm();
+      lever = local.norm();
+      rigid = false;
     } else {
       sum += rate(t.joint) * lever;
     }

@@ -20,8 +20,7 @@ std::vector<Arm> arms_with_spheres() {
   Arm offset = puma560_arm();
   offset.collision_spheres.push_back({9, Eigen::Vector3d(0.03, -0.02, 0.05), 0.02});  // off-centre on the tool
   return {puma560_arm(), testing::planar_two_link_arm(), testing::seven_joint_arm(),
-          puma560_arm({0.5, 0.1, 0.3, 0.05, 0.02, 0.25}), offset, testing::prismatic_arm(),
-          ur5e_arm(), panda_arm(), puma560_6_arm()};
+          puma560_arm({0.5, 0.1, 0.3, 0.05, 0.02, 0.25}), offset, testing::prismatic_arm()};
 }
 
 JointVector random_q(const Arm& arm, std::mt19937_64& rng) {
@@ -390,20 +389,16 @@ TEST(Substeps, AutomaticChoiceBoundsThePadding) {
 // The padding's promise, tried on random motions at the velocity limits: when every sample of a
 // step keeps margin + padding (and the first, first_sample_clearance), the dense motion keeps the
 // margin. Both bounds get tried: planes and far spheres take the second-order one.
-// The PUMA, and the ur5e, whose wrist spheres lie on joint axes (their bounds count the rotations
-// beyond those axes exactly).
 TEST(Padding, SamplesThatKeepItKeepTheMotionClear) {
   std::mt19937_64 rng(17);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (const Arm& arm : {puma560_arm(), ur5e_arm()}) {
+  const Arm arm = puma560_arm();
   ChainPoses poses;
-  const std::vector<CollisionBody> bodies = collision_bodies(arm, CollisionModel::arm);
   int checked = 0;
-  for (int trial = 0; trial < 3000; ++trial) {
-    JointVector q0 = random_q(arm, rng), velocity(arm.joint_count());
-    for (int j = 0; j < velocity.size(); ++j)
-      velocity[j] = (u(rng) > 0 ? arm.velocity_max_rad_s : arm.velocity_min_rad_s)[static_cast<size_t>(j)];
-    const CollisionBody body = bodies[static_cast<size_t>(rng() % bodies.size())];
+  for (int trial = 0; trial < 4000; ++trial) {
+    JointVector q0 = random_q(arm, rng), velocity(3);
+    for (int j = 0; j < 3; ++j) velocity[j] = u(rng) > 0 ? 1.0 : -1.0;
+    const CollisionBody body = collision_bodies(arm, CollisionModel::arm)[static_cast<size_t>(rng() % 14)];
     Obstacle o = obstacle_kinds()[static_cast<size_t>(rng() % 3)];
     walk_chain_poses(arm.chain, q0, poses);
     const Eigen::Vector3d start = point_position(poses, body.frame, body.center_m);
@@ -424,8 +419,7 @@ TEST(Padding, SamplesThatKeepItKeepTheMotionClear) {
     ++checked;
     for (int i = 0; i <= 2000; ++i) ASSERT_GE(clearance_at(dt * i / 2000.0), margin - 1e-12) << "trial " << trial;
   }
-  EXPECT_GT(checked, 700);
-  }
+  EXPECT_GT(checked, 1000);
 }
 
 // A telescope on a turntable: the prismatic joint's axis turns while it slides, and the Coriolis

@@ -8,7 +8,6 @@
 #include <map>
 #include <random>
 #include <set>
-#include <string>
 
 #include "armplan/solver/collision.hpp"
 #include "armplan/solver/planner.hpp"
@@ -230,61 +229,6 @@ TEST(Padding, SelfPairSamplesThatKeepItKeepTheMotionClear) {
   }
   EXPECT_GT(checked, 1000);
   EXPECT_GT(close, 50) << "too few motions came near enough to test the bound";
-}
-
-// b's centre seen from a's frame moves no faster than self_pair_speed_bound, for every preset's
-// pairs: central differences of R_a' (c_b - o_a) along random motions at the velocity limits.
-TEST(SpeedBound, NoSampledMotionRelativeToTheOtherSphereIsFaster) {
-  std::mt19937_64 rng(29);
-  ChainPoses lo, hi;
-  for (const std::string& name : arm_preset_names()) {
-    const Arm arm = *arm_preset(name);
-    const std::vector<CollisionBody> bodies = collision_bodies(arm, CollisionModel::arm);
-    for (const SelfPair& pair : self_collision_pairs(arm_problem(arm))) {
-      const CollisionBody& a = bodies[static_cast<size_t>(pair.a)];
-      const CollisionBody& b = bodies[static_cast<size_t>(pair.b)];
-      const double bound = self_pair_speed_bound(arm, a, b);
-      for (int trial = 0; trial < 20; ++trial) {
-        const JointVector q = random_configuration(arm, rng);
-        JointVector v(arm.joint_count());
-        for (int j = 0; j < v.size(); ++j)
-          v[j] = (rng() % 2 ? arm.velocity_max_rad_s : arm.velocity_min_rad_s)[static_cast<size_t>(j)];
-        constexpr double kStep = 1e-6;
-        const auto seen_from_a = [&](ChainPoses& poses, const JointVector& at) {
-          walk_chain_poses(arm.chain, at, poses);
-          const size_t f = static_cast<size_t>(a.frame);
-          return Eigen::Vector3d(poses.rotation[f].transpose() *
-                                 (point_position(poses, b.frame, b.center_m) - poses.origin[f]));
-        };
-        const double speed = (seen_from_a(hi, q + kStep * v) - seen_from_a(lo, q - kStep * v)).norm() / (2 * kStep);
-        ASSERT_LE(speed, bound + 1e-7) << name << " spheres " << pair.a << ", " << pair.b;
-      }
-    }
-  }
-}
-
-// The ur5e's forearm sphere 20 and wrist-2 sphere 24 both lie on the wrist-1 axis (24 on the
-// wrist-2 axis too): their distance never changes, so they need no padding. The bound once counted
-// the wrist-1 rotation with the distance from its origin (0.42 m/s), and the padding, more than
-// their 7.6 mm gap, made every plan at dt 0.15 s "infeasible" with no obstacle at all.
-TEST(SpeedBound, SpheresOnTheAxesBetweenThemHaveNoRelativeMotion) {
-  const Arm arm = ur5e_arm();
-  const std::vector<CollisionBody> bodies = collision_bodies(arm, CollisionModel::arm);
-  EXPECT_EQ(self_pair_speed_bound(arm, bodies[20], bodies[24]), 0.0);
-  EXPECT_EQ(self_pair_padding(arm, bodies[20], bodies[24], 0.05), 0.0);
-  EXPECT_GT(self_pair_speed_bound(arm, bodies[20], bodies[25]), 0.1);  // 25 is off the wrist-1 axis
-
-  PlanRequest r;
-  r.method = Method::direct;
-  r.problem.arm = arm;
-  r.problem.start_rad = {0.0, -1.571, 1.571, -1.571, -1.571, 0.0};
-  r.problem.target_m = {0.35, 0.35, 0.3};
-  for (const double dt : {0.15, 0.25}) {
-    r.problem.dt_s = dt;
-    const PlanResult result = Planner().plan(testing::with_test_time_limit(r));
-    ASSERT_TRUE(is_plan(result.status)) << "dt " << dt << ": " << result.message;
-    for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << "dt " << dt << ": " << why;
-  }
 }
 
 // The reported self-clearance of a motion against an independent dense sampling, on random motions

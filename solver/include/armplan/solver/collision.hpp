@@ -78,11 +78,8 @@ double certified_distance(const Obstacle& obstacle, double value);
 // Largest speed (m/s) of the body's centre for any configuration and any joint velocities within
 // the arm's limits: the sum over the joint rotations that move it of |q_dot|max times an upper
 // bound on the centre's distance from that rotation's axis: exact for the nearest one (only
-// constant transforms lie between) and for every one before it as long as the centre lies on the
-// axes in between (turning about them leaves it where it is: 1e-9 m counts as on, kept in the
-// bound), else the distance from the nearest one's origin plus the lengths of the translations
-// between. The second-order bound is unchanged: the centre's motion is that of a chain without the
-// rotations it lies on, whose bound this is, and their speeds stay in w_b.
+// constant transforms lie between), else the distance from the nearest one's origin plus the
+// lengths of the translations between.
 double body_speed_bound(const Arm& arm, const CollisionBody& body);
 
 // Sum (rad/s) of the largest speeds of the joint rotations that turn the body.
