@@ -155,6 +155,37 @@ double lever_weighted_sum(const Arm& arm, const CollisionBody& body, Rate&& rate
   return sum;
 }
 
+// A centre this close to a rotation's axis counts as on it (within fixed_point_spread).
+constexpr double kOnAxisM = 1e-9;
+
+}  // namespace
+
+double fixed_point_spread(const Arm& arm, const CollisionBody& body, int from_transform) {
+  Eigen::Vector3d local = body.center_m;  // where the centre is in frame i + 1, within `spread`
+  double spread = 0.0;
+  for (int i = body.frame - 1; i >= from_transform; --i) {
+    const ElementaryTransform& t = arm.chain.transforms[static_cast<size_t>(i)];
+    const int a = t.axis == Axis::x ? 0 : t.axis == Axis::y ? 1 : 2;
+    if (t.kind == ElementaryTransform::Kind::translation) {
+      if (t.joint >= 0) return std::numeric_limits<double>::infinity();
+      local[a] += t.value_m;
+    } else if (t.joint < 0) {
+      local = Eigen::AngleAxisd(t.offset_rad, Eigen::Vector3d::Unit(a)) * local;
+    } else {
+      Eigen::Vector3d off_axis = local;
+      off_axis[a] = 0.0;
+      // The centre is within off + spread of the axis, so turning moves it at most twice that;
+      // `local` stays where it was (any angle would do as well).
+      const double off = off_axis.norm() + spread;
+      if (off > kOnAxisM) return std::numeric_limits<double>::infinity();
+      spread += 2.0 * off;
+    }
+  }
+  return spread;
+}
+
+namespace {
+
 // How far the body's centre can move while the joints move linearly by dq (any dq, within the
 // limits or not, for a revolute arm; a prismatic joint's lever counts its farthest extension within
 // its limits, so with prismatic joints the joints must stay within them).
@@ -239,6 +270,9 @@ double self_pair_closest(const Arm& arm, const CollisionBody& a, const Collision
   ChainPoses poses;
   walk_chain_poses(arm.chain, JointVector::Zero(arm.joint_count()), poses);
   const Eigen::Vector3d pa = point_position(poses, a.frame, a.center_m);
+  const double spread = fixed_point_spread(arm, b, a.frame);
+  if (std::isfinite(spread))  // the same distance at every configuration, within 2 spreads
+    return (pa - point_position(poses, b.frame, b.center_m)).norm() - 2.0 * spread - a.radius_m - b.radius_m;
   const ReachFrom r = reach_from(arm, b, a.frame);
   const double gap = r.frame < 0 ? (pa - point_position(poses, b.frame, b.center_m)).norm()
                                  : (pa - poses.origin[static_cast<size_t>(r.frame)]).norm() - r.reach_m;
@@ -282,6 +316,10 @@ namespace {
 // many obstacles or spacings are tried.
 struct BodyBounds {
   double speed, turn_rate, prismatic_speed;
+  // How far the centre may be from where a sample saw it whatever the joints do (2 x
+  // fixed_point_spread for a centre rigid in the frame the motion is seen from, where speed and
+  // turn rate are then 0): the padding's floor.
+  double wobble_m = 0.0;
 };
 
 BodyBounds bounds_of(const Arm& arm, const CollisionBody& body) {
@@ -302,7 +340,7 @@ double curvature_bound(const BodyBounds& b, const CollisionBody& body, const Obs
 double padding_with(const BodyBounds& b, const CollisionBody& body, const Obstacle& obstacle, double tau_s) {
   const double first_order = b.speed * tau_s / 2.0;
   const double second_order = curvature_bound(b, body, obstacle, tau_s) * tau_s * tau_s / 8.0;
-  return std::min(first_order, second_order);
+  return b.wobble_m + std::min(first_order, second_order);
 }
 
 }  // namespace
@@ -316,7 +354,7 @@ namespace {
 double first_sample_with(const BodyBounds& b, const CollisionBody& body, const Obstacle& obstacle, double tau_s,
                          double margin_m, double d0_m) {
   const double regular = margin_m + padding_with(b, body, obstacle, tau_s);
-  const double first_order = b.speed * tau_s + 2.0 * margin_m - d0_m;
+  const double first_order = b.wobble_m + b.speed * tau_s + 2.0 * margin_m - d0_m;
   double second_order = std::numeric_limits<double>::infinity();
   const double k = curvature_bound(b, body, obstacle, tau_s);
   if (std::isfinite(k) && k > 0.0) {
@@ -331,7 +369,13 @@ double first_sample_with(const BodyBounds& b, const CollisionBody& body, const O
 
 // Self pairs. In a's frame, a is a still sphere obstacle and b a body moved by the transforms
 // between them only: its speed and turn rate count those joints alone, and the bounds above apply.
+// A b that does not move in a's frame (every joint between them turns about an axis through its
+// centre: the ur5e's wrist-2 sphere seen from the forearm) has a constant distance to a, so its
+// bounds are 0 but for the spread: the lever bound would count the rotations' distance from their
+// origins (0.42 m/s for that pair, whose 7.6 mm gap a padding of ~2 cm then closed at most time steps).
 BodyBounds relative_bounds(const Arm& arm, const CollisionBody& a, const CollisionBody& b) {
+  const double spread = fixed_point_spread(arm, b, a.frame);
+  if (std::isfinite(spread)) return {0.0, 0.0, 0.0, 2.0 * spread};
   return {self_pair_speed_bound(arm, a, b), turn_rate_from(arm, b, a.frame),
           prismatic_rate_from(arm, b, a.frame, [&](int joint) { return max_speed(arm, joint); })};
 }

@@ -8,6 +8,7 @@
 #include <map>
 #include <random>
 #include <set>
+#include <string>
 
 #include "armplan/solver/collision.hpp"
 #include "armplan/solver/planner.hpp"
@@ -189,9 +190,10 @@ TEST(ShootingNlp, HessianAtTheLastPointIsTheHessianOfAFreshWalk) {
 // The padding's promise for a pair, tried on random motions of the Panda at its velocity limits:
 // when every sample of a step keeps margin + padding (the first, the first-sample bound), the dense
 // motion keeps the margin between the two spheres.
+// The Panda, and the ur5e, whose wrist-2 sphere does not move relative to the forearm's spheres.
 TEST(Padding, SelfPairSamplesThatKeepItKeepTheMotionClear) {
   std::mt19937_64 rng(23);
-  const Arm arm = panda_arm();
+  for (const Arm& arm : {panda_arm(), ur5e_arm()}) {
   const Problem p = arm_problem(arm);
   const std::vector<SelfPair> pairs = self_collision_pairs(p);
   const std::vector<CollisionBody> bodies = collision_bodies(arm, CollisionModel::arm);
@@ -229,6 +231,67 @@ TEST(Padding, SelfPairSamplesThatKeepItKeepTheMotionClear) {
   }
   EXPECT_GT(checked, 1000);
   EXPECT_GT(close, 50) << "too few motions came near enough to test the bound";
+  }
+}
+
+// A sphere whose centre lies on every joint axis between it and another sphere's frame keeps its
+// distance to that sphere: for every preset's pairs that fixed_point_spread calls fixed, the
+// independent kinematics at random configurations find the same clearance within 2 spreads, and
+// self_pair_closest below it.
+TEST(FixedPoint, ACentreOnTheAxesBetweenKeepsItsDistance) {
+  std::mt19937_64 rng(31);
+  int fixed = 0;
+  for (const std::string& name : arm_preset_names()) {
+    const Arm arm = *arm_preset(name);
+    const std::vector<CollisionBody> bodies = collision_bodies(arm, CollisionModel::arm);
+    for (const SelfPair& pair : self_collision_pairs(arm_problem(arm))) {
+      const CollisionBody& a = bodies[static_cast<size_t>(pair.a)];
+      const CollisionBody& b = bodies[static_cast<size_t>(pair.b)];
+      const double spread = fixed_point_spread(arm, b, a.frame);
+      if (!std::isfinite(spread)) continue;
+      ++fixed;
+      const double at_zero = reference_pair_clearance(arm, pair, std::vector<double>(static_cast<size_t>(arm.joint_count()), 0.0));
+      for (int trial = 0; trial < 50; ++trial) {
+        const double d = reference_pair_clearance(arm, pair, as_vector(random_configuration(arm, rng)));
+        ASSERT_NEAR(d, at_zero, 2.0 * spread + 1e-12) << name << " spheres " << pair.a << ", " << pair.b;
+        ASSERT_LE(self_pair_closest(arm, a, b), d + 1e-12);
+      }
+    }
+  }
+  EXPECT_GE(fixed, 9);  // the ur5e's wrist-2 sphere against 7 forearm and upper-arm spheres, the Panda's 2
+}
+
+// The ur5e's forearm sphere 20 and wrist-2 sphere 24 both lie on the wrist-1 axis (24 on the
+// wrist-2 axis too): their distance never changes. The speed bound counts the wrist-1 rotation with
+// the distance from its origin (0.42 m/s), and its padding, more than their 7.6 mm gap, once made
+// every plan at dt 0.15 or 0.25 s "infeasible" with no obstacle at all. Off the axis by more than
+// rounding, the centre moves.
+TEST(FixedPoint, SpheresOnTheAxesBetweenThemNeedNoPaddingAndThePlansAreFeasible) {
+  const Arm arm = ur5e_arm();
+  const std::vector<CollisionBody> bodies = collision_bodies(arm, CollisionModel::arm);
+  EXPECT_EQ(fixed_point_spread(arm, bodies[24], bodies[20].frame), 0.0);
+  EXPECT_EQ(self_pair_padding(arm, bodies[20], bodies[24], 0.05), 0.0);
+  EXPECT_NEAR(self_pair_closest(arm, bodies[20], bodies[24]), 0.00755, 5e-5);
+  EXPECT_FALSE(std::isfinite(fixed_point_spread(arm, bodies[25], bodies[20].frame)));  // off the wrist-1 axis
+  EXPECT_GT(self_pair_padding(arm, bodies[20], bodies[25], 0.05), 0.001);
+  CollisionBody nudged = bodies[24];
+  nudged.center_m.x() += 4e-10;  // off both axes by rounding: kept in the spread
+  EXPECT_GT(fixed_point_spread(arm, nudged, bodies[20].frame), 7e-10);
+  EXPECT_GT(self_pair_padding(arm, bodies[20], nudged, 0.05), 1e-9);
+  nudged.center_m.x() += 1e-6;
+  EXPECT_FALSE(std::isfinite(fixed_point_spread(arm, nudged, bodies[20].frame)));
+
+  PlanRequest r;
+  r.method = Method::direct;
+  r.problem.arm = arm;
+  r.problem.start_rad = {0.0, -1.571, 1.571, -1.571, -1.571, 0.0};
+  r.problem.target_m = {0.35, 0.35, 0.3};
+  for (const double dt : {0.15, 0.25}) {
+    r.problem.dt_s = dt;
+    const PlanResult result = Planner().plan(testing::with_test_time_limit(r));
+    ASSERT_TRUE(is_plan(result.status)) << "dt " << dt << ": " << result.message;
+    for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << "dt " << dt << ": " << why;
+  }
 }
 
 // The reported self-clearance of a motion against an independent dense sampling, on random motions

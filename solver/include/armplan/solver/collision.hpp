@@ -150,6 +150,12 @@ struct SelfPair {
 };
 std::vector<SelfPair> self_collision_pairs(const Problem& problem);
 double self_pair_speed_bound(const Arm& arm, const CollisionBody& a, const CollisionBody& b);
+// How far (m) the body's centre can be from one point of frame `from_transform` (the frame after
+// that many of the chain's transforms) at any configuration, where every joint-driven transform
+// between is a rotation about an axis through the centre (1e-9 m counts as through: it is kept in
+// the spread); infinity where a joint moves it. A self pair whose b is such a point has a constant
+// distance: its padding is 2 spreads, not the speed bound's (self_pair_padding, self_pair_closest).
+double fixed_point_spread(const Arm& arm, const CollisionBody& body, int from_transform);
 // Clearance beyond the margin a sample of the pair keeps, samples tau_s apart (sample_padding's).
 double self_pair_padding(const Arm& arm, const CollisionBody& a, const CollisionBody& b, double tau_s);
 // The first sample after a start whose pair clearance is d0_m (first_sample_clearance's).
