@@ -1108,7 +1108,9 @@ components:
         substeps:
           description: |
             Samples per step of the continuous constraints; absent, the fewest that keep every body's
-            padding at or below 2 cm (at most 64). Ignored when continuous is false.
+            padding at or below 2 cm (at most 64), and for a body closer than 4 cm to an obstacle (or to
+            another body) at the start, as many of those as keep its padding within half that
+            clearance, so that the arm may stay where it is. Ignored when continuous is false.
           type: integer
           minimum: 1
           maximum: 64

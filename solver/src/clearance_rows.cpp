@@ -23,6 +23,22 @@ ClearanceRows make_clearance_rows(const Problem& problem, double margin_m) {
   rows.margin_m = margin_m;
   rows.dt_s = problem.dt_s;
   const bool automatic = rows.continuous && problem.collision.substeps == 0;
+  // Each pair's padding limit (automatic_padding_limit) from its clearance at the start.
+  ChainPoses start_poses;
+  const bool have_start = static_cast<int>(problem.start_rad.size()) == problem.arm.joint_count();
+  if (automatic && have_start)
+    walk_chain_poses(problem.arm.chain,
+                     Eigen::Map<const Eigen::VectorXd>(problem.start_rad.data(),
+                                                       static_cast<Eigen::Index>(problem.start_rad.size())),
+                     start_poses);
+  const auto padding_limit = [&](const ClearancePair& pair) {
+    if (!have_start) return kAutoSubstepPaddingM;
+    const CollisionBody& b = rows.bodies[static_cast<size_t>(pair.body)];
+    const CollisionBody& other = rows.bodies[static_cast<size_t>(pair.is_self() ? pair.other : pair.body)];
+    return automatic_padding_limit(pair_clearance(problem, rows, pair, point_position(start_poses, b.frame, b.center_m),
+                                                  point_position(start_poses, other.frame, other.center_m)),
+                                   margin_m);
+  };
   for (size_t b = 0; b < rows.bodies.size(); ++b) {
     const BodyReach reach = body_reach(problem.arm, rows.bodies[b]);
     for (size_t o = 0; o < problem.obstacles.size(); ++o) {
@@ -30,8 +46,9 @@ ClearanceRows make_clearance_rows(const Problem& problem, double margin_m) {
       const Obstacle& obstacle = problem.obstacles[o];
       int samples = rows.samples_per_step;
       if (automatic) {
+        const double limit = padding_limit({static_cast<int>(b), static_cast<int>(o)});
         for (samples = 1; samples < rows.substeps; ++samples)
-          if (sample_padding(problem.arm, body, obstacle, problem.dt_s / samples) <= kAutoSubstepPaddingM) break;
+          if (sample_padding(problem.arm, body, obstacle, problem.dt_s / samples) <= limit) break;
       }
       const double padding = rows.continuous ? sample_padding(problem.arm, body, obstacle, problem.dt_s / samples) : 0.0;
       // Nothing within reach of the anchor comes closer than this (a signed distance is 1-Lipschitz).
@@ -46,8 +63,9 @@ ClearanceRows make_clearance_rows(const Problem& problem, double margin_m) {
     const ClearancePair pair{self.a, -1, self.b};
     int samples = rows.samples_per_step;
     if (automatic) {
+      const double limit = padding_limit(pair);
       for (samples = 1; samples < rows.substeps; ++samples)
-        if (padding_of(problem, rows, pair, problem.dt_s / samples) <= kAutoSubstepPaddingM) break;
+        if (padding_of(problem, rows, pair, problem.dt_s / samples) <= limit) break;
     }
     const double padding = rows.continuous ? padding_of(problem, rows, pair, problem.dt_s / samples) : 0.0;
     const double closest = self_pair_closest(problem.arm, rows.bodies[static_cast<size_t>(self.a)],

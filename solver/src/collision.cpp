@@ -402,6 +402,10 @@ double self_pair_first_sample_clearance(const Arm& arm, const CollisionBody& a, 
   return first_sample_with(relative_bounds(arm, a, b), b, as_obstacle(a), tau_s, margin_m, d0_m);
 }
 
+double automatic_padding_limit(double start_clearance_m, double margin_m) {
+  return std::min(kAutoSubstepPaddingM, std::max(0.0, (start_clearance_m - margin_m) / 2.0));
+}
+
 int substeps_for(const Problem& problem) {
   const CollisionSettings& c = problem.collision;
   if (!c.continuous) return 0;

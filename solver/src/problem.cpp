@@ -117,20 +117,34 @@ int nlp_steps(const PlanRequest& request) {
 // Clearance rows of an NLP of `steps` steps before screening: steps x samples per step x bodies x obstacles.
 // Rows per step of the self pairs that could get them. make_clearance_rows keeps a pair whose
 // closest approach is within margin + its padding, with its own sample count m_p (the fewest within
-// kAutoSubstepPaddingM, at most M; M with fixed substeps) rounded up to a divisor of the grid it
+// automatic_padding_limit, at most M; M with fixed substeps) rounded up to a divisor of the grid it
 // picks, which has the fewest rows of all grids, grid M among them: so the rows are at most the sum
 // of m_p rounded up to divisors of M.
 double near_self_rows(const Problem& p, int substeps, double margin_m) {
   const std::vector<CollisionBody> bodies = collision_bodies(p.arm, p.collision.model);
   const bool automatic = p.collision.continuous && p.collision.substeps == 0;
+  ChainPoses start;
+  const bool have_start = static_cast<int>(p.start_rad.size()) == p.arm.joint_count();
+  if (automatic && have_start)
+    walk_chain_poses(p.arm.chain,
+                     Eigen::Map<const Eigen::VectorXd>(p.start_rad.data(), static_cast<Eigen::Index>(p.start_rad.size())),
+                     start);
   double rows = 0.0;
   for (const SelfPair& pair : self_collision_pairs(p)) {
     const CollisionBody& a = bodies[static_cast<size_t>(pair.a)];
     const CollisionBody& b = bodies[static_cast<size_t>(pair.b)];
     int samples = p.collision.continuous ? substeps : 1;
     if (automatic) {
+      // The same limit as make_clearance_rows takes from the pair's clearance at the start.
+      const double limit =
+          have_start ? automatic_padding_limit((point_position(start, a.frame, a.center_m) -
+                                                point_position(start, b.frame, b.center_m))
+                                                       .norm() -
+                                                   a.radius_m - b.radius_m,
+                                               margin_m)
+                     : kAutoSubstepPaddingM;
       for (samples = 1; samples < substeps; ++samples)
-        if (self_pair_padding(p.arm, a, b, p.dt_s / samples) <= kAutoSubstepPaddingM) break;
+        if (self_pair_padding(p.arm, a, b, p.dt_s / samples) <= limit) break;
     }
     const double padding = p.collision.continuous ? self_pair_padding(p.arm, a, b, p.dt_s / samples) : 0.0;
     if (self_pair_closest(p.arm, a, b) > margin_m + padding + 1e-9) continue;

@@ -153,6 +153,34 @@ TEST(Planner, WhereTheArmMayStayAtRestFailedStartsAreFollowedByOneFromRestWithEv
   for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << why;
 }
 
+// A floor a millimetre (and half a millimetre) below the arm's lowest sphere at the seed's start.
+// A row needs margin + padding at every sample, so with the padding of one sample per step (2.3 mm
+// for that sphere) the arm could not stay where it was, and both methods were refused "infeasible":
+// that pair's samples are now as close as the problem's spacing allows, its padding below the gap.
+TEST(Planner, AStartAMillimetreAboveAFloorMayStayThere) {
+  const PlanRequest seed = testing::seed_request(Method::direct);
+  double lowest = INFINITY;
+  for (const CollisionSphere& s : seed.problem.arm.collision_spheres)
+    lowest = std::min(lowest, testing::reference_point(seed.problem.arm.chain, s.frame, s.center_m, seed.problem.start_rad).z() - s.radius_m);
+  for (const double gap_m : {0.001, 0.0005}) {
+    for (const Method method : {Method::direct, Method::mpc}) {
+      PlanRequest r = testing::seed_request(method);
+      Obstacle floor;
+      floor.kind = Obstacle::Kind::plane;
+      floor.center_m = Eigen::Vector3d(0.0, 0.0, lowest - gap_m);
+      floor.normal = Eigen::Vector3d::UnitZ();
+      r.problem.obstacles = {floor};
+      r.solver.max_starts = 1;
+      r = testing::with_test_time_limit(r);
+      const PlanResult result = Planner().plan(r);
+      ASSERT_TRUE(is_plan(result.status)) << "gap " << gap_m << ": " << result.message;
+      for (const std::string& why : testing::plan_violations(r, result)) ADD_FAILURE() << "gap " << gap_m << ": " << why;
+      ASSERT_TRUE(result.min_clearance_m);
+      EXPECT_NEAR(*result.min_clearance_m, gap_m, 1e-4);  // at the start, whence the arm rises
+    }
+  }
+}
+
 TEST(Planner, InfeasibleSaysWhichConstraintAndWhere) {
   // The arm cannot move, and the start sits inside the safety margin of a sphere: X_1 = X_0 cannot
   // satisfy the obstacle constraint (the seed's formulation: the whole arm's start would be refused).

@@ -4,7 +4,11 @@
 #include <IpIpoptApplication.hpp>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <limits>
+#include <optional>
+#include <random>
 
 #include "armplan/solver/planner.hpp"
 #include "clearance_rows.hpp"
@@ -136,6 +140,70 @@ TEST(Screening, AFreeGuessThatLeadsIntoObstaclesEndsClear) {
   ASSERT_TRUE(result.min_clearance_m);
   EXPECT_GE(*result.min_clearance_m, 0.0);
   EXPECT_GT(result.solves, 1) << "the first solve should have been free of rows and gone through the wall";
+}
+
+
+// Obstacles of every kind 0.3 to 10 mm from a sphere of the arm at random starts: each pair's
+// padding is within automatic_padding_limit of its clearance at the start, unless it already has
+// the problem's samples per step (substeps_for), and where no pair is held back so, staying at rest (zero
+// controls) breaks no row. With the padding of kAutoSubstepPaddingM alone a start that close could
+// not stay where it was.
+TEST(ClearanceRows, AnArmAtRestNearAnObstacleBreaksNoRowOfItsStart) {
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  constexpr double kMargin = 1e-6;
+  int near = 0, at_rest = 0;
+  for (const Arm& arm : {puma560_arm(), ur5e_arm()}) {
+    const std::vector<CollisionBody> bodies = collision_bodies(arm, CollisionModel::arm);
+    for (int trial = 0; trial < 400; ++trial) {
+      Problem p;
+      p.arm = arm;
+      p.collision.self_collision = trial % 5 == 0;  // random configurations of the ur5e often touch themselves
+      p.dt_s = trial % 2 ? 0.2 : 0.1;
+      const JointVector q = testing::random_configuration(arm, rng);
+      p.start_rad.assign(q.data(), q.data() + q.size());
+      const CollisionBody& body = bodies[static_cast<size_t>(rng() % bodies.size())];
+      const Eigen::Vector3d centre = testing::reference_point(arm.chain, body.frame, body.center_m, p.start_rad);
+      const double gap = std::array<double, 4>{0.0003, 0.001, 0.003, 0.01}[static_cast<size_t>(trial % 4)];
+      Obstacle o;
+      if (trial % 3 == 0) {
+        const Eigen::Vector3d dir = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+        o.kind = Obstacle::Kind::plane;
+        o.center_m = centre + dir * (body.radius_m + gap);
+        o.normal = -dir;
+      } else if (trial % 3 == 1) {
+        const Eigen::Vector3d dir = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+        o.center_m = centre + dir * (body.radius_m + gap + 0.05);
+        o.radius_m = 0.05;
+      } else {
+        const Eigen::Vector3d dir = Eigen::Vector3d::Unit(static_cast<int>(rng() % 3)) * (rng() % 2 ? 1.0 : -1.0);
+        o.kind = Obstacle::Kind::box;
+        o.center_m = centre + dir * (body.radius_m + gap + 0.05);
+        o.size_m = Eigen::Vector3d::Constant(0.1);
+      }
+      p.obstacles = {o};
+      const detail::ClearanceRows rows = detail::make_clearance_rows(p, kMargin);
+      const std::vector<double> d0 = detail::pair_clearances(p, rows, p.start_rad);
+      if (*std::min_element(d0.begin(), d0.end()) <= kMargin) continue;  // another sphere is closer still
+      bool held_back = false;
+      for (size_t i = 0; i < rows.pairs.size(); ++i) {
+        const double limit = automatic_padding_limit(d0[i], kMargin);
+        if (rows.padding_m[i] <= limit) continue;
+        ASSERT_GE(rows.pair_samples[i], substeps_for(p)) << "pair " << i << " could have had more samples";
+        held_back = true;
+      }
+      ++near;
+      if (held_back) continue;
+      ++at_rest;
+      const int steps = 5;
+      const std::vector<double> rest = detail::zero_controls_guess(p.start_rad, steps).z;
+      const std::optional<ConstraintViolation> broken = detail::worst_violation(
+          p, rows, d0, p.start_rad, std::vector<double>(p.start_rad.size(), 0.0), rest.data(), steps, 1e-12);
+      EXPECT_FALSE(broken) << "trial " << trial << ": " << broken->kind << " by " << broken->amount;
+    }
+  }
+  EXPECT_GT(near, 120);  // 151 and 61 of them with this seed
+  EXPECT_GT(at_rest, 40);
 }
 
 }  // namespace

@@ -39,6 +39,13 @@ namespace armplan {
 // (body, obstacle) pair's padding at or below this.
 inline constexpr double kAutoSubstepPaddingM = 0.02;
 inline constexpr int kMaxSubsteps = 64;
+// The padding the automatic choice keeps one pair's samples within: kAutoSubstepPaddingM, or, for
+// a pair whose clearance at the start (m) leaves less than twice that beyond the margin, half of
+// what it leaves, as far as the problem's samples per step (substeps_for) allow. A row needs
+// margin + padding at every sample whatever the motion, so with a padding wider than the start's
+// clearance the arm could not stay where it is, and a start a millimetre from a table was
+// refused "infeasible" (the padding shrinks as samples get closer: both bounds grow with the spacing).
+double automatic_padding_limit(double start_clearance_m, double margin_m);
 // Largest number of clearance rows (steps x samples x bodies x obstacles) one NLP may have.
 inline constexpr double kMaxClearanceRows = 400000;
 
