@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -98,6 +99,13 @@ struct Planner::Impl {
                           LinearSolver linear_solver, Clock::time_point deadline, detail::StartKind start_kind,
                           bool reoptimize) {
     SolveOutcome out;
+    // Nothing of Ipopt's own start (the analysis and first factorisation of a large KKT system
+    // take hundreds of milliseconds) is begun past the deadline.
+    if (Clock::now() >= deadline) {
+      out.ipopt = Ipopt::User_Requested_Stop;
+      out.status = PlanStatus::time_limit;
+      return out;
+    }
     nlp->set_start(start);
     nlp->set_deadline(deadline);
     options.apply(*app, settings, linear_solver, start_kind, nlp->steps(), is_seed_formulation(problem));
@@ -119,7 +127,9 @@ struct Planner::Impl {
     // An interrupted solve is neither a plan nor a failure: pose_broken_rows resumes it.
     out.interrupted = nlp->interrupted() && out.status != PlanStatus::time_limit &&
                       nlp->solution().size() == static_cast<size_t>(nlp->variable_count());
-    if (out.interrupted) return out;
+    // Past the deadline the answer is the time limit: its last iterate is not checked row by row
+    // (on a problem of hundreds of thousands of rows that took 35 ms beyond the limit).
+    if (out.interrupted || out.status == PlanStatus::time_limit) return out;
     if (nlp->solution().size() == static_cast<size_t>(nlp->variable_count())) {
       // The rows posed; those left out are screen()'s to check (they are not this solve's claim).
       out.violation = detail::worst_violation(problem, nlp->clearance_rows(), nlp->start_clearance(), start,
@@ -243,6 +253,9 @@ struct Planner::Impl {
     bool have_plan = false;
     int chosen_start = -1;
     std::vector<StartReport> reports;
+    // Set when every start failed and staying at rest breaks a clearance row of the first step:
+    // the start is nearer a body than the padding its samples need (explain_rest_breaks).
+    std::optional<ConstraintViolation> rest_breaks;
     int iterations = 0, fallbacks = 0, solves = 0, interrupted_solves = 0;
     double solve_ms = 0.0;
   };
@@ -298,14 +311,31 @@ struct Planner::Impl {
     const detail::InitialGuess rest{"zero_controls_every_row", detail::zero_controls_guess(start, steps).z};
     // The NLP still holds this problem's rows and start from the last start's solve (every start
     // configures the same problem, steps and margin); posed = {} checks every row.
-    if (detail::worst_violation(problem, nlp->clearance_rows(), nlp->start_clearance(), start, nlp->previous_control(),
-                                rest.z.data(), steps, kFeasibilityTolerance))
+    if (std::optional<ConstraintViolation> broken =
+            detail::worst_violation(problem, nlp->clearance_rows(), nlp->start_clearance(), start,
+                                    nlp->previous_control(), rest.z.data(), steps, kFeasibilityTolerance)) {
+      if (broken->step == 1 && (broken->kind == "obstacle" || broken->kind == "self_collision")) r.rest_breaks = broken;
       return r;
+    }
     SolverSettings every_row = settings;
     every_row.screen_clearance_rows = false;
     try_start(rest, every_row);
     if (!r.have_plan && r.chosen.status == PlanStatus::infeasible) r.chosen.status = PlanStatus::numerical_failure;
     return r;
+  }
+
+  // An infeasible plan whose start the arm could not even stay at, by the rows of its first step:
+  // the start is nearer a body than the padding of the samples after it, which assumes the
+  // fastest motion the limits allow (docs/design.md, automatic_padding_limit). Said, so that the
+  // refusal points at what to change.
+  static void explain_rest_breaks(PlanResult& r, const std::optional<ConstraintViolation>& v) {
+    if (!v || r.status != PlanStatus::infeasible) return;
+    std::ostringstream msg;
+    msg << "; staying at the start breaks a clearance row too (sphere " << v->body << " must keep " << v->amount
+        << " m more from " << (v->kind == "obstacle" ? "obstacle " : "sphere ") << v->index
+        << " than the start has: the padding between its samples, for the fastest motion, is wider): a start "
+           "farther from it, or more collision.substeps";
+    r.message += msg.str();
   }
 
   PlanResult plan_direct(const PlanRequest& request, Clock::time_point t_begin, Clock::time_point deadline);
@@ -335,6 +365,7 @@ PlanResult Planner::Impl::plan_direct(const PlanRequest& request, Clock::time_po
   } else {
     best.violation = starts.chosen.violation;
     detail::describe_failure(best, best.ipopt_status.c_str());
+    explain_rest_breaks(best, starts.rest_breaks);
   }
   best.iterations = starts.iterations;
   best.solve_ms = starts.solve_ms;
@@ -385,6 +416,7 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
   const size_t stage_vars = static_cast<size_t>(2 * n);
   bool failed = false;
   SolveOutcome failure;
+  std::optional<ConstraintViolation> rest_breaks;  // step 0's, as best_of_starts found it
 
   for (int step = 0; !reached && step < mpc.max_steps; ++step) {
     SolveOutcome out;
@@ -399,6 +431,7 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
       result.interrupted_solves += starts.interrupted_solves;
       result.starts = std::move(starts.reports);
       result.chosen_start = starts.chosen_start;
+      rest_breaks = starts.rest_breaks;
       out = starts.chosen;
       out.iterations = starts.iterations;
       out.solve_ms = starts.solve_ms;
@@ -464,6 +497,7 @@ PlanResult Planner::Impl::plan_mpc(const PlanRequest& request, Clock::time_point
     result.status = failure.status == PlanStatus::optimal ? PlanStatus::numerical_failure : failure.status;
     result.violation = failure.violation;
     detail::describe_failure(result, result.ipopt_status.c_str());
+    if (result.failed_step == 0) explain_rest_breaks(result, rest_breaks);
     std::ostringstream msg;
     msg << "mpc step " << result.failed_step << ": " << result.message;
     result.message = msg.str();

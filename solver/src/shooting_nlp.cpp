@@ -335,6 +335,7 @@ void ShootingNlp::update_kinematics(const Ipopt::Number* x) {
 }
 
 bool ShootingNlp::eval_f(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt::Number& obj_value) {
+  if (past_deadline()) return false;
   if (new_x) update_kinematics(x);
   double f = constant_cost_;
   for (int k = 0; k < steps_; ++k) {
@@ -349,6 +350,7 @@ bool ShootingNlp::eval_f(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
 }
 
 bool ShootingNlp::eval_grad_f(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt::Number* grad_f) {
+  if (past_deadline()) return false;
   if (new_x) update_kinematics(x);
   for (int k = 0; k < steps_; ++k) {
     const Ipopt::Number* a = x + 2 * n_ * k;
@@ -364,6 +366,7 @@ bool ShootingNlp::eval_grad_f(Ipopt::Index, const Ipopt::Number* x, bool new_x, 
 
 
 bool ShootingNlp::eval_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt::Index, Ipopt::Number* g) {
+  if (past_deadline()) return false;
   if (new_x) update_kinematics(x);
   const int per_step = rows_.rows_per_step();
   for (int k = 0; k < steps_; ++k) {
@@ -417,6 +420,7 @@ bool ShootingNlp::eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, I
     }
     return true;
   }
+  if (past_deadline()) return false;
   if (new_x) update_kinematics(x);
   for (int k = 0; k < steps_; ++k) {
     for (int j = 0; j < n_; ++j) {
@@ -467,6 +471,7 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
     }
     return true;
   }
+  if (past_deadline()) return false;
   if (new_x || !samples_current_) update_kinematics(x);
   const int pairs = static_cast<int>(rows_.pairs.size());
   int ordinal = 0;  // the samples in update_kinematics' order

@@ -183,6 +183,14 @@ class ShootingNlp : public Ipopt::TNLP {
 
   Clock::time_point deadline_ = Clock::time_point::max();
   bool deadline_hit_ = false;
+  // Ipopt's start (its first evaluations of a large problem, hundreds of milliseconds before any
+  // intermediate callback) cannot be stopped from the callback: an evaluation of values past the
+  // deadline fails instead (Ipopt then ends the solve, or cuts its step back until it does).
+  bool past_deadline() {
+    if (Clock::now() < deadline_) return false;
+    deadline_hit_ = true;
+    return true;
+  }
 
   std::vector<double> x_, z_lower_, z_upper_, lambda_;
 };

@@ -164,6 +164,33 @@ TEST_F(HslEntry, AFactorisationPastTheDeadlineFailsAndItsArraysAreRefused) {
   EXPECT_EQ(solve(z), expected);
 }
 
+// The analysis reads the same deadline: past it ma27ad_ fails fatally (INFO(1) = -11) and caches
+// nothing, so the next analysis of that pattern, with the deadline lifted, orders it afresh and
+// gives the order the fixture's did.
+TEST_F(HslEntry, AnAnalysisPastTheDeadlineFailsAndTheNextIsTheSame) {
+  using SetDeadline = void(long long);
+  auto* set_deadline = reinterpret_cast<SetDeadline*>(dlsym(handle_, "armplan_kkt_set_deadline"));
+  ASSERT_NE(set_deadline, nullptr);
+  const InequalityKkt other = inequality_kkt(9, 6, 7);  // a pattern the fixture did not analyse
+  int n = other.n, nz = other.nz(), liw = 2 * nz + 3 * n, iflag = 0, nsteps = 0;
+  std::vector<int> iw(static_cast<std::size_t>(liw)), iw1(2 * static_cast<std::size_t>(n)), ikeep(3 * static_cast<std::size_t>(n));
+  double ops = 0.0;
+  const auto analyse = [&](std::vector<int>& keep) {
+    ad_(&n, &nz, other.irn.data(), other.jcn.data(), iw.data(), &liw, keep.data(), iw1.data(), &nsteps, &iflag, icntl_,
+        cntl_, info_, &ops);
+  };
+  set_deadline(1);
+  analyse(ikeep);
+  EXPECT_EQ(info_[0], -11);
+  set_deadline(0);
+  std::vector<int> after(ikeep.size());
+  analyse(after);
+  ASSERT_EQ(info_[0], 0);
+  std::vector<int> fresh(ikeep.size());
+  analyse(fresh);  // from the cache now
+  EXPECT_EQ(after, fresh);
+}
+
 TEST_F(HslEntry, ASolveAfterATooSmallAIsRefused) {
   Arrays x = arrays(nz_, 2 * ints_needed_);  // room for the values, not for the factor
   factor(x);

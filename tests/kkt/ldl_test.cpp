@@ -497,6 +497,22 @@ TEST(Ldl, ReorderingIsBandwidthReducing) {
   EXPECT_LT(rcm.reals * 4, in_order.reals);
 }
 
+// With a deadline already past, the order and the estimate throw at once; with one ahead they are
+// what they are without.
+TEST(Ldl, TheAnalysisStopsAtItsDeadline) {
+  std::mt19937_64 rng(9);
+  const Triplets t = to_triplets(shooting_kkt(rng, 30, 3, 2, 0.0), rng, false);
+  const Coordinates c{t.n, static_cast<int>(t.irn.size()), t.irn.data(), t.jcn.data(), 1};
+  EXPECT_THROW(elimination_order(c, 1), AnalysisDeadlinePassed);
+  const std::vector<int> order = elimination_order(c);
+  EXPECT_THROW(estimate(c, order, 1), AnalysisDeadlinePassed);
+  const std::int64_t in_an_hour = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                      (std::chrono::steady_clock::now() + std::chrono::hours(1)).time_since_epoch())
+                                      .count();
+  EXPECT_EQ(elimination_order(c, in_an_hour), order);
+  EXPECT_EQ(estimate(c, order, in_an_hour).flops, estimate(c, order).flops);
+}
+
 TEST(Ldl, ConcurrentFactorisationsMatchSerial) {
   std::mt19937_64 rng(9);
   std::vector<Triplets> ts;

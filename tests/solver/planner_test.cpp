@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <optional>
+#include <random>
 #include <vector>
 
 #include "common/catalogue.hpp"
@@ -128,6 +129,75 @@ TEST(Planner, TheTimeLimitHoldsInsideALongFactorisation) {
   EXPECT_LT(elapsed_ms, r.solver.time_limit_ms + 250.0 * slowdown());
 }
 
+// Found by an independent sweep: an MPC step of 200 x 64 samples x 30 obstacles (384 k rows) took
+// 430 ms for a 200 ms limit, in work no callback could stop (the KKT analysis, Ipopt's first
+// evaluations, the last iterate's check). The analysis now reads the clock, evaluations past the
+// deadline fail, and nothing is begun past it. Under the sanitizers only the outcome is checked
+// (the setup before the solve, ~100 ms here, is not interrupted and runs 30x slower).
+TEST(Planner, TheTimeLimitHoldsOnAProblemOfHundredsOfThousandsOfRows) {
+  const auto sphere = [](Eigen::Vector3d c, double r) { return Obstacle{c, r}; };
+  const auto box = [](Eigen::Vector3d c, Eigen::Vector3d size, Eigen::Vector4d wxyz) {
+    return box_obstacle(c, size, Eigen::Quaterniond(wxyz[0], wxyz[1], wxyz[2], wxyz[3]).normalized());
+  };
+  const auto plane = [](Eigen::Vector3d point, Eigen::Vector3d normal) {
+    Obstacle o;
+    o.kind = Obstacle::Kind::plane;
+    o.center_m = point;
+    o.normal = normal.normalized();
+    return o;
+  };
+  PlanRequest r;
+  r.method = Method::mpc;
+  r.problem.arm = puma560_arm();
+  r.problem.start_rad = {-0.946683, -0.603515, -1.201636};
+  r.problem.target_m = {-0.268, -0.5971, 1.2039};
+  r.problem.obstacles = {
+      sphere({0.0738, -0.1538, 0.6225}, 0.0363),
+      box({-0.0990, -0.2031, 0.7061}, {0.1111, 0.1209, 0.0328}, {-0.5365, 0.1183, -0.1806, -0.8158}),
+      plane({-0.0704, 0.1098, 0.2237}, {-0.2720, 0.4240, 0.8638}),
+      sphere({-0.1559, -0.6221, 1.1920}, 0.0665),
+      box({-0.0334, -0.1385, 0.5380}, {0.1072, 0.1194, 0.1865}, {0.4166, 0.1289, -0.8986, 0.0479}),
+      sphere({-0.0418, -0.0646, 1.1746}, 0.0772),
+      box({0.2005, -0.6106, 1.1220}, {0.0713, 0.1825, 0.0424}, {0.5280, -0.7013, -0.4581, -0.1402}),
+      plane({-0.0133, 0.0854, 0.0989}, {-0.1016, 0.6503, 0.7528}),
+      sphere({-0.0374, -0.6297, 1.0115}, 0.0977),
+      box({-0.0441, -0.1643, 0.6938}, {0.1382, 0.1992, 0.0498}, {-0.4432, 0.8569, 0.1695, -0.2014}),
+      sphere({0.1775, -0.6409, 1.0359}, 0.0710),
+      box({-0.0728, -0.5612, 1.1131}, {0.0635, 0.1589, 0.0882}, {0.1337, -0.5408, 0.2414, -0.7946}),
+      plane({0.0408, -0.0798, -0.0673}, {-0.3638, 0.7121, 0.6004}),
+      sphere({0.1453, -0.6128, 1.0587}, 0.0228),
+      box({-0.0779, -0.6357, 0.9581}, {0.1117, 0.0253, 0.0838}, {0.2484, 0.6249, -0.7323, -0.1076}),
+      sphere({-0.2322, -0.4113, 1.1791}, 0.0664),
+      box({-0.0283, -0.6248, 1.1561}, {0.1125, 0.0471, 0.1710}, {0.0676, -0.0147, 0.3619, 0.9296}),
+      plane({-0.0493, 0.1080, 0.1567}, {-0.2507, 0.5496, 0.7969}),
+      sphere({0.0308, -0.6304, 1.0527}, 0.0314),
+      box({-0.1473, -0.6576, 1.1670}, {0.0847, 0.1509, 0.0560}, {-0.3719, -0.5679, 0.3150, -0.6633}),
+      sphere({-0.0876, -0.6674, 1.0650}, 0.0586),
+      box({0.2168, -0.1114, 1.4982}, {0.1652, 0.1600, 0.1542}, {0.3537, 0.6972, -0.3052, -0.5437}),
+      plane({-0.0481, -0.2021, 0.3631}, {-0.1151, -0.4831, 0.8680}),
+      sphere({0.1478, -0.7608, 0.9357}, 0.0444),
+      box({-0.0365, -0.6048, 1.0956}, {0.1141, 0.0836, 0.0464}, {-0.4300, -0.6900, 0.4879, 0.3179}),
+      sphere({-0.1253, -0.5206, 1.1151}, 0.0286),
+      box({0.0042, -0.6339, 0.9874}, {0.1636, 0.1059, 0.0723}, {-0.0291, 0.2236, 0.8794, -0.4194}),
+      plane({0.0322, -0.1939, 0.1586}, {0.1275, -0.7677, 0.6280}),
+      sphere({0.0807, -0.6424, 1.0480}, 0.0738),
+      box({0.0595, -0.2283, 0.8777}, {0.0667, 0.0946, 0.0990}, {-0.1342, 0.8257, -0.3953, -0.3794}),
+  };
+  r.problem.collision.model = CollisionModel::end_effector;
+  r.problem.collision.substeps = 64;
+  r.problem.dt_s = 0.05;
+  r.mpc.horizon = 200;
+  r.solver.time_limit_ms = 200;
+  ASSERT_GT(clearance_row_bound(r), 300000.0);
+  const auto t0 = std::chrono::steady_clock::now();
+  const PlanResult result = Planner().plan(r);
+  const double elapsed_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(result.status, PlanStatus::time_limit) << result.message;
+  if (slowdown() == 1.0) {
+    EXPECT_LT(elapsed_ms, r.solver.time_limit_ms + 50.0);
+  }
+}
+
 // Found by an independent sweep (10 of 200 random PUMA problems): screening posed only the rows
 // the guess came near, the first solve cut through a box it never saw, and the solve resumed with
 // its rows, started inside it, ended "locally infeasible", although the arm could have stayed
@@ -178,6 +248,19 @@ TEST(Planner, AStartAMillimetreAboveAFloorMayStayThere) {
       ASSERT_TRUE(result.min_clearance_m);
       EXPECT_NEAR(*result.min_clearance_m, gap_m, 1e-4);  // at the start, whence the arm rises
     }
+  }
+  // 0.1 mm would need more samples than the problem's: refused, and the refusal says why.
+  for (const Method method : {Method::direct, Method::mpc}) {
+    PlanRequest r = testing::seed_request(method);
+    Obstacle floor;
+    floor.kind = Obstacle::Kind::plane;
+    floor.center_m = Eigen::Vector3d(0.0, 0.0, lowest - 0.0001);
+    r.problem.obstacles = {floor};
+    r.solver.max_starts = 1;
+    const PlanResult result = Planner().plan(testing::with_test_time_limit(r));
+    ASSERT_EQ(result.status, PlanStatus::infeasible) << result.message;
+    EXPECT_NE(result.message.find("staying at the start breaks a clearance row too (sphere 3 must keep"), std::string::npos)
+        << result.message;
   }
 }
 

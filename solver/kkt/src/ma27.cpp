@@ -1,5 +1,6 @@
 // MA27's calling sequence on top of our frontal LDL' (see ldl.hpp for the conventions Ipopt relies on).
 #include <algorithm>
+#include <chrono>
 #include <climits>
 #include <cmath>
 #include <limits>
@@ -138,10 +139,10 @@ void ma27_analyse(int n, int nz, const int* irn, const int* jcn, int* ikeep, int
       }
       order = order_from(by_position.data(), n);
     } else {
-      order = elimination_order(pattern);
+      order = elimination_order(pattern, t_factor_deadline_ns);
     }
     // IKEEP: position of each variable, the order, and (third column) the largest front.
-    const SymbolicEstimate est = estimate(pattern, order);
+    const SymbolicEstimate est = estimate(pattern, order, t_factor_deadline_ns);
     for (int p = 0; p < n; ++p) {
       ikeep[order[p]] = p + 1;
       ikeep[n + p] = order[p] + 1;
@@ -168,6 +169,9 @@ void ma27_analyse(int n, int nz, const int* irn, const int* jcn, int* ikeep, int
   } catch (const std::bad_alloc&) {
     cache.pattern.clear();
     info[0] = kOutOfMemory;
+  } catch (const AnalysisDeadlinePassed&) {
+    cache.pattern.clear();
+    info[0] = kDeadlinePassed;
   }
 }
 
@@ -190,6 +194,12 @@ void ma27_factor(int n, int nz, const int* irn, const int* jcn, double* a, int l
   if (la < nz) {
     info[0] = -4;
     info[1] = nz;
+    return;
+  }
+  if (t_factor_deadline_ns != 0 &&
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+              .count() > t_factor_deadline_ns) {
+    info[0] = kDeadlinePassed;  // before the assembly map of a new pattern, which can take tens of ms
     return;
   }
   try {

@@ -1,11 +1,40 @@
 // The analysis' order (reverse Cuthill-McKee on the core, leaf chains interleaved) and the symbolic
 // estimate of the frontal factorisation.
 #include <algorithm>
+#include <chrono>
+#include <limits>
 
 #include "armplan/kkt/ldl.hpp"
 
 namespace armplan::kkt {
 namespace {
+
+// The analysis' clock: read at the start and after every kWorkPerReading vertices and entries
+// visited (a few milliseconds of work), throwing AnalysisDeadlinePassed once the deadline is past.
+// An analysis of a few hundred thousand rows takes hundreds of milliseconds in one call, where
+// Ipopt's callbacks cannot stop it.
+class Watch {
+ public:
+  explicit Watch(std::int64_t deadline_ns)
+      : deadline_ns_(deadline_ns), next_(deadline_ns != 0 ? 0 : std::numeric_limits<std::int64_t>::max()) {
+    count(0);
+  }
+  void count(std::int64_t work) {
+    done_ += work;
+    if (__builtin_expect(done_ >= next_, 0)) read();
+  }
+
+ private:
+  static constexpr std::int64_t kWorkPerReading = 1 << 16;
+  __attribute__((noinline, cold)) void read() {
+    next_ = done_ + kWorkPerReading;
+    const auto now = std::chrono::steady_clock::now().time_since_epoch();
+    if (std::chrono::duration_cast<std::chrono::nanoseconds>(now).count() > deadline_ns_) throw AnalysisDeadlinePassed{};
+  }
+  std::int64_t deadline_ns_ = 0;
+  std::int64_t next_ = 0;
+  std::int64_t done_ = 0;
+};
 
 struct Graph {
   std::vector<int> start;  // n + 1
@@ -13,7 +42,7 @@ struct Graph {
   int degree(int v) const { return start[v + 1] - start[v]; }
 };
 
-Graph build_graph(const Coordinates& p) {
+Graph build_graph(const Coordinates& p, Watch& watch) {
   const int n = p.n;
   Graph g;
   g.start.assign(static_cast<size_t>(n) + 1, 0);
@@ -25,11 +54,13 @@ Graph build_graph(const Coordinates& p) {
   int i = 0, j = 0;
   for (int e = 0; e < p.nz; ++e)
     if (valid(e, i, j)) ++g.start[i + 1], ++g.start[j + 1];
+  watch.count(p.nz);
   for (int v = 0; v < n; ++v) g.start[v + 1] += g.start[v];
   g.adj.resize(static_cast<size_t>(g.start[n]));
   std::vector<int> fill(g.start.begin(), g.start.end() - 1);
   for (int e = 0; e < p.nz; ++e)
     if (valid(e, i, j)) g.adj[fill[i]++] = j, g.adj[fill[j]++] = i;
+  watch.count(p.nz);
   // Sort and deduplicate each list, compacting in place.
   int out = 0;
   for (int v = 0; v < n; ++v) {
@@ -39,6 +70,7 @@ Graph build_graph(const Coordinates& p) {
     const int begin_out = out;
     for (auto it = b; it != last; ++it) g.adj[out++] = *it;
     g.start[v] = begin_out;
+    watch.count(1 + (en - b));
   }
   g.start[n] = out;
   g.adj.resize(static_cast<size_t>(out));
@@ -48,7 +80,7 @@ Graph build_graph(const Coordinates& p) {
 // Breadth-first level structure from `root`; returns the vertices in BFS order with neighbours
 // taken by increasing degree (Cuthill-McKee), and the depth of the last level.
 int bfs(const Graph& g, int root, std::vector<int>& mark, int stamp, std::vector<int>& visit,
-        std::vector<int>& level_of, std::vector<int>& scratch) {
+        std::vector<int>& level_of, std::vector<int>& scratch, Watch& watch) {
   visit.clear();
   visit.push_back(root);
   mark[root] = stamp;
@@ -70,12 +102,13 @@ int bfs(const Graph& g, int root, std::vector<int>& mark, int stamp, std::vector
     });
     for (int w : scratch) visit.push_back(w);
     if (!scratch.empty()) depth = std::max(depth, level_of[v] + 1);
+    watch.count(1 + g.degree(v));
   }
   return depth;
 }
 
 // Reverse Cuthill-McKee on g: order[p] is the vertex (of g) assembled p-th.
-std::vector<int> rcm(const Graph& g) {
+std::vector<int> rcm(const Graph& g, Watch& watch) {
   const int n = static_cast<int>(g.start.size()) - 1;
   std::vector<int> order;
   if (n <= 0) return order;
@@ -88,20 +121,21 @@ std::vector<int> rcm(const Graph& g) {
   std::vector<int> by_degree(static_cast<size_t>(n));
   for (int v = 0; v < n; ++v) by_degree[v] = v;
   std::stable_sort(by_degree.begin(), by_degree.end(), [&](int a, int b) { return g.degree(a) < g.degree(b); });
+  watch.count(n);
   for (int seed : by_degree) {
     if (done[seed]) continue;
     // Pseudo-peripheral root (George-Liu): restart from a minimum-degree vertex of the last level
     // while the eccentricity grows.
     int root = seed;
-    int depth = bfs(g, root, mark, ++stamp, visit, level_of, scratch);
+    int depth = bfs(g, root, mark, ++stamp, visit, level_of, scratch, watch);
     for (int round = 0; round < 8; ++round) {
       int candidate = -1;
       for (int v : visit)
         if (level_of[v] == depth && (candidate < 0 || g.degree(v) < g.degree(candidate))) candidate = v;
       if (candidate < 0 || candidate == root) break;
-      const int d = bfs(g, candidate, mark, ++stamp, visit, level_of, scratch);
+      const int d = bfs(g, candidate, mark, ++stamp, visit, level_of, scratch, watch);
       if (d <= depth) {
-        bfs(g, root, mark, ++stamp, visit, level_of, scratch);  // keep the better root's ordering
+        bfs(g, root, mark, ++stamp, visit, level_of, scratch, watch);  // keep the better root's ordering
         break;
       }
       root = candidate;
@@ -147,15 +181,17 @@ std::vector<char> classify(const Graph& g) {
 
 std::vector<int> rcm_order(const Coordinates& pattern) {
   if (pattern.n <= 0) return {};
-  return rcm(build_graph(pattern));
+  Watch no_deadline(0);
+  return rcm(build_graph(pattern, no_deadline), no_deadline);
 }
 
-std::vector<int> elimination_order(const Coordinates& pattern) {
+std::vector<int> elimination_order(const Coordinates& pattern, std::int64_t deadline_ns) {
   const int n = pattern.n;
   if (n <= 0) return {};
-  const Graph g = build_graph(pattern);
+  Watch watch(deadline_ns);
+  const Graph g = build_graph(pattern, watch);
   const std::vector<char> role = classify(g);
-  std::vector<int> plain = rcm(g);
+  std::vector<int> plain = rcm(g, watch);
   if (std::all_of(role.begin(), role.end(), [](char r) { return r == kCore; })) return plain;
 
   // The core keeps its place in RCM's order of the whole graph. Not RCM of the core alone: heads
@@ -207,14 +243,16 @@ std::vector<int> elimination_order(const Coordinates& pattern) {
   }
   // Never worse than plain RCM by the symbolic estimate (a head joining distant parts of the core
   // would pull them into the front together); ties keep RCM, so that its plans do not change.
-  if (estimate(pattern, order).flops < estimate(pattern, plain).flops) return order;
+  watch.count(n);
+  if (estimate(pattern, order, deadline_ns).flops < estimate(pattern, plain, deadline_ns).flops) return order;
   return plain;
 }
 
-SymbolicEstimate estimate(const Coordinates& p, const std::vector<int>& order) {
+SymbolicEstimate estimate(const Coordinates& p, const std::vector<int>& order, std::int64_t deadline_ns) {
   SymbolicEstimate est;
   const int n = p.n;
   if (n <= 0 || static_cast<int>(order.size()) != n) return est;
+  Watch watch(deadline_ns);
   std::vector<int> pos(static_cast<size_t>(n));
   for (int k = 0; k < n; ++k) pos[order[k]] = k;
   std::vector<int> first(pos);  // first assembly step at which a variable is in the front
@@ -224,6 +262,7 @@ SymbolicEstimate estimate(const Coordinates& p, const std::vector<int>& order) {
     first[i] = std::min(first[i], pos[j]);
     first[j] = std::min(first[j], pos[i]);
   }
+  watch.count(p.nz);
   std::vector<int> delta(static_cast<size_t>(n) + 1, 0);
   for (int v = 0; v < n; ++v) ++delta[first[v]], --delta[pos[v] + 1];
   int front = 0;

@@ -54,7 +54,11 @@ std::vector<int> rcm_order(const Coordinates& pattern);
 // front is then the core's plus the head's neighbours not yet in it, whatever the number of rows:
 // the cost is linear in the rows. Without leaves, or when the estimate (flops) is no better, it is
 // RCM's order, unchanged.
-std::vector<int> elimination_order(const Coordinates& pattern);
+// With a deadline (steady_clock ns since its epoch; 0: none), elimination_order and estimate read
+// the clock at their start and after every ~64 k vertices and entries visited, and throw
+// AnalysisDeadlinePassed once it has passed.
+struct AnalysisDeadlinePassed {};
+std::vector<int> elimination_order(const Coordinates& pattern, std::int64_t deadline_ns = 0);
 
 // Storage and work of the order if every variable could be eliminated as soon as it is assembled.
 struct SymbolicEstimate {
@@ -63,7 +67,7 @@ struct SymbolicEstimate {
   int max_front = 0;
   double flops = 0.0;
 };
-SymbolicEstimate estimate(const Coordinates& pattern, const std::vector<int>& order);
+SymbolicEstimate estimate(const Coordinates& pattern, const std::vector<int>& order, std::int64_t deadline_ns = 0);
 
 struct LdlOptions {
   double pivot_threshold = 0.01;  // u in [0, 0.5]
