@@ -29,7 +29,8 @@ struct ClearanceRows {
   std::vector<double> padding_m;  // per pair: sample_padding at its own spacing (0 at the steps only)
   // Per pair: its samples per step, a divisor of M. With the automatic choice each pair takes the
   // fewest that keep its padding within automatic_padding_limit (kAutoSubstepPaddingM but near
-  // the start; slow spheres near the base need fewer than the wrist's); a pair with M_p samples is sampled at every (M / M_p)-th point.
+  // the start; slow spheres near the base need fewer than the wrist's); a pair with M_p samples
+  // is sampled at every (M / M_p)-th point.
   std::vector<int> pair_samples;
   bool continuous = false;
   // continuous: M grid points per step at s = 1/M .. 1 (collision.substeps when given, else the
