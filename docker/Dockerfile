@@ -72,8 +72,12 @@ RUN ldconfig
 # The server's own variables (armplan-server --help). ARMPLAN_WORKERS is left to the deployment:
 # the default is the number of cores the kernel reports, which in a container is the host's, not
 # the container's CPU share -- set it to the CPUs the container may use (one worker = one core).
+# ARMPLAN_WORKER_NICE=2: in the container the workers share the CPUs with the server's own threads
+# alone, which then preempt planning as soon as a request or an answer wakes them (the edge's p90
+# with every core planning: docs/performance.md).
 ENV ARMPLAN_HOST=0.0.0.0 \
-    ARMPLAN_PORT=8080
+    ARMPLAN_PORT=8080 \
+    ARMPLAN_WORKER_NICE=2
 USER 10001:10001
 EXPOSE 8080
 # Liveness: /healthz answers 200 as long as the HTTP server runs (/readyz is readiness, see compose).

@@ -48,6 +48,9 @@ void add_options(CLI::App& app, ServerConfig& c) {
   option("--worker-memory-mib", c.worker_memory_mib, "ARMPLAN_WORKER_MEMORY_MIB",
          "after a plan, a worker above this resident memory returns memory; one still above is replaced (0: never)")
       ->check(CLI::Range(0, 1 << 20));
+  option("--worker-nice", c.worker_nice, "ARMPLAN_WORKER_NICE",
+         "added to each worker's niceness: the server's threads then preempt planning at once (0: the server's own)")
+      ->check(CLI::Range(0, 19));
   option("--drain-timeout-ms", c.drain_timeout_ms, "ARMPLAN_DRAIN_TIMEOUT_MS",
          "on SIGTERM/SIGINT, time to finish queued and running plans")
       ->check(CLI::Range(0.0, 3600000.0));

@@ -207,11 +207,15 @@ std::string serialize(const EarlyAnswer& answer, bool close, bool head_only) {
 }
 
 // Where the head's blank line ends (one past it), or npos; leading empty lines (RFC 9112 2.2)
-// are counted in `skip`.
-std::size_t head_end(const std::string& buffer, std::size_t& skip) {
+// are counted in `skip`. `scanned`: how much of the buffer an earlier call searched (kept between
+// the calls of one head), so that a head arriving a byte at a time is searched once, not once
+// per byte.
+std::size_t head_end(const std::string& buffer, std::size_t& skip, std::size_t& scanned) {
   skip = 0;
   while (buffer.compare(skip, 2, "\r\n") == 0) skip += 2;
-  const std::size_t blank = buffer.find("\r\n\r\n", skip);
+  const std::size_t from = std::max(skip, scanned < 3 ? 0 : scanned - 3);
+  scanned = buffer.size();
+  const std::size_t blank = buffer.find("\r\n\r\n", from);
   return blank == std::string::npos ? blank : blank + 4;
 }
 
@@ -237,8 +241,13 @@ HeadParse parse_request_head(std::string_view text, const ConnectionLimits& limi
     message = "no request line";
     return HeadParse::malformed;
   }
-  // Request line: method SP request-target SP HTTP-version.
+  // Request line: method SP request-target SP HTTP-version. The same limit as a header line's
+  // (431): cpp-httplib would answer a longer one 414, which the contract does not have.
   const std::string_view line = lines[0];
+  if (line.size() > limits.max_header_line_bytes) {
+    message = "the request line is longer than " + std::to_string(limits.max_header_line_bytes) + " bytes";
+    return HeadParse::too_large;
+  }
   const std::size_t sp1 = line.find(' ');
   const std::size_t sp2 = sp1 == std::string_view::npos ? sp1 : line.find(' ', sp1 + 1);
   if (sp2 == std::string_view::npos || line.find(' ', sp2 + 1) != std::string_view::npos) {
@@ -354,6 +363,10 @@ HeadParse parse_request_head(std::string_view text, const ConnectionLimits& limi
 
 ChunkedDecoder::State ChunkedDecoder::feed(std::string_view data) {
   for (;;) {
+    if (pos_ > max_body_) {
+      error_ = "the chunked body, its framing included, is larger than " + std::to_string(max_body_) + " bytes";
+      return State::too_large;
+    }
     const std::size_t eol = data.find("\r\n", pos_);
     if (eol == std::string_view::npos) {
       // A line of max_line_ bytes may be followed by its '\r' before the '\n' arrives.
@@ -463,9 +476,11 @@ void HardenedServer::serve_connection(int fd) {
     };
     // The head, within its own deadline and size.
     const Clock::time_point head_deadline = Clock::now() + limits_.head_timeout;
-    std::size_t skip = 0, end = 0;
-    while ((end = head_end(buffer, skip)) == std::string::npos) {
-      if (buffer.size() - skip > limits_.max_head_bytes) {
+    // Leading empty lines count toward the head's size: they are bytes the server must read and
+    // keep (4 MiB of CRLFs before a request line was read whole, at quadratic cost).
+    std::size_t skip = 0, end = 0, scanned = 0;
+    while ((end = head_end(buffer, skip, scanned)) == std::string::npos) {
+      if (buffer.size() > limits_.max_head_bytes) {
         return refuse(Refusal::head_too_large,
                       "the request head is larger than " + std::to_string(limits_.max_head_bytes) + " bytes", nullptr);
       }
@@ -473,7 +488,7 @@ void HardenedServer::serve_connection(int fd) {
       if (w == Wait::timeout) return refuse(Refusal::timeout, "the request head did not arrive in time", nullptr);
       if (w != Wait::data) return;
     }
-    if (end - skip > limits_.max_head_bytes) {
+    if (end > limits_.max_head_bytes) {
       return refuse(Refusal::head_too_large,
                     "the request head is larger than " + std::to_string(limits_.max_head_bytes) + " bytes", nullptr);
     }
@@ -534,10 +549,19 @@ void HardenedServer::serve_connection(int fd) {
     }
     // The canonical request: framing resolved, exactly one request for cpp-httplib to read.
     std::string request = head.method + " " + head.target + " " + head.version + "\r\n";
+    // Framing is resolved here. Range and If-Range are dropped: cpp-httplib would cut any answer,
+    // a plan or an error, to the range asked (a 206 of a JSON fragment, a 416 after planning),
+    // and a server may ignore them (RFC 9110 14.2); every answer is whole. Connection is given
+    // as cpp-httplib compares it (case-sensitively), from what this layer decided: an HTTP/1.0
+    // "keep-alive" in lower case kept the connection here but closed it there, and the next
+    // pipelined request was lost.
     for (const auto& [name, value] : head.headers) {
-      if (iequals(name, "Content-Length") || iequals(name, "Transfer-Encoding") || iequals(name, "Expect")) continue;
+      if (iequals(name, "Content-Length") || iequals(name, "Transfer-Encoding") || iequals(name, "Expect") ||
+          iequals(name, "Range") || iequals(name, "If-Range") || iequals(name, "Connection"))
+        continue;
       request += name + ": " + value + "\r\n";
     }
+    request += head.keep_alive ? "Connection: Keep-Alive\r\n" : "Connection: close\r\n";
     if (!body.empty() || head.method == "POST" || head.method == "PUT" || head.method == "PATCH")
       request += "Content-Length: " + std::to_string(body.size()) + "\r\n";
     request += "\r\n";

@@ -101,7 +101,10 @@ class ChunkedDecoder {
   enum class State { need_more, done, malformed, too_large };
   explicit ChunkedDecoder(std::size_t max_body_bytes, std::size_t max_line_bytes)
       : max_body_(max_body_bytes), max_line_(max_line_bytes) {}
-  // `data` holds every byte of the body so far (from its first); returns the new state.
+  // `data` holds every byte of the body so far (from its first); returns the new state. The body
+  // as sent -- chunk sizes, extensions and trailers included -- may not exceed max_body_bytes
+  // either: otherwise a sender of endless trailers or of one-byte chunks with long extensions
+  // would have the server keep every byte it sent (too_large).
   State feed(std::string_view data);
   const std::string& body() const { return body_; }
   std::size_t consumed() const { return pos_; }  // bytes of `data` that belong to the body, once done

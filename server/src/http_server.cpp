@@ -145,6 +145,7 @@ bool PlanServer::start(std::string& error) {
   pool_config.reserved_workers = std::max(0, std::min(reserved_workers_of(config_), config_.workers - 1));
   pool_config.heavy_queue_capacity = heavy_queue_of(config_);
   pool_config.worker_memory_limit_bytes = static_cast<long>(config_.worker_memory_mib) << 20;
+  pool_config.worker_nice = config_.worker_nice;
   pool_config.kill_grace = std::chrono::milliseconds(static_cast<long long>(config_.time_limit_grace_ms));
   pool_ = std::make_unique<WorkerPool>(pool_config, metrics_);
   // Workers first: they must not inherit the listening socket.
@@ -198,7 +199,14 @@ bool PlanServer::start(std::string& error) {
   // still works, with cpp-httplib's backlog.
   if (listening_fd < 0 || ::listen(listening_fd, kListenBacklog) != 0)
     spdlog::warn("could not raise the listen backlog to {}; it stays at cpp-httplib's 5", kListenBacklog);
-  listener_ = std::thread([this] { http_->listen_after_bind(); });
+  auto listening_ended = std::make_shared<std::atomic<bool>>(false);
+  listener_ = std::thread([this, listening_ended] {
+    http_->listen_after_bind();
+    *listening_ended = true;
+  });
+  // cpp-httplib's stop() does nothing until its accept loop has begun (is_running): a shutdown
+  // right after start() (a SIGTERM at once, a test) would then wait forever for the listener.
+  while (!http_->is_running() && !*listening_ended) std::this_thread::sleep_for(std::chrono::microseconds(100));
   return true;
 }
 

@@ -61,6 +61,9 @@ int main(int argc, char** argv) {
   if (argc > 1 && std::atol(argv[1]) != static_cast<long>(::getppid())) return 1;  // the server is already gone
   // argv[2]: resident memory (bytes) above which the worker gives memory back after a plan; 0: never.
   const long memory_limit_bytes = argc > 2 ? std::atol(argv[2]) : 0;
+  // argv[3]: added to the niceness (ServerConfig::worker_nice, why). Raising it needs no privilege;
+  // should it fail, the worker plans at the server's priority, as with 0.
+  if (const int nice_increment = argc > 3 ? std::atoi(argv[3]) : 0; nice_increment > 0) (void)::nice(nice_increment);
   ::signal(SIGINT, SIG_IGN);
   ::signal(SIGTERM, SIG_IGN);
   ::signal(SIGPIPE, SIG_IGN);

@@ -56,8 +56,9 @@ bool WorkerPool::spawn(Slot& slot, std::string& error) {
   posix_spawn_file_actions_addclosefrom_np(&actions, 4);
   const std::string parent = std::to_string(::getpid());
   const std::string memory_limit = std::to_string(config_.worker_memory_limit_bytes);
+  const std::string nice_increment = std::to_string(config_.worker_nice);
   char* argv[] = {const_cast<char*>(config_.worker_executable.c_str()), const_cast<char*>(parent.c_str()),
-                  const_cast<char*>(memory_limit.c_str()), nullptr};
+                  const_cast<char*>(memory_limit.c_str()), const_cast<char*>(nice_increment.c_str()), nullptr};
   pid_t pid = -1;
   const int rc = ::posix_spawn(&pid, config_.worker_executable.c_str(), &actions, nullptr, argv, environ);
   posix_spawn_file_actions_destroy(&actions);

@@ -54,6 +54,8 @@ TEST(Config, RefusalsNameTheOption) {
                                              {"--max-body-bytes", "1048577"},
                                              {"--max-time-limit-ms", "60001"},
                                              {"--log-level", "loud"},
+                                             {"--worker-nice", "20"},
+                                             {"--worker-nice", "-1"},
                                              {"--host", ""}}) {
     ServerConfig c;
     const auto why = parse(args, c);
@@ -93,7 +95,7 @@ TEST(Config, HelpListsEveryOptionWithItsVariableAndDefault) {
     for (char& ch : variable) ch = ch == '-' ? '_' : static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
     EXPECT_EQ(variable, m[2].str()) << l;
   }
-  EXPECT_EQ(options, 18) << text;
+  EXPECT_EQ(options, 19) << text;
   EXPECT_NE(text.find("--port INT:INT in [0 - 65535]=8080 (Env:ARMPLAN_PORT)"), std::string::npos) << text;
 }
 

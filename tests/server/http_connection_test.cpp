@@ -14,6 +14,8 @@
 #include <thread>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "armplan/server/http_server.hpp"
 #include "http_connection.hpp"
 
@@ -129,6 +131,31 @@ TEST(ChunkedDecoder, RefusesBadFramingAndBodiesOverTheLimitBeforeTheyArrive) {
   EXPECT_EQ(ChunkedDecoder(1000, 100).feed("FFFFFFFFFFFFFFFF\r\n"), ChunkedDecoder::State::too_large);
   ChunkedDecoder sum(10, 100);
   EXPECT_EQ(sum.feed("6\r\nabcdef\r\n6\r\n"), ChunkedDecoder::State::too_large) << "the sum counts";
+}
+
+// An independent review found both: endless trailers after the last chunk, and one-byte chunks
+// with long extensions, were kept byte by byte while the decoded body stayed small (829 MiB of
+// RSS for 300 MB sent). The body as sent counts toward the limit.
+TEST(ChunkedDecoder, FramingCountsTowardTheLimit) {
+  std::string trailers = "2\r\nhi\r\n0\r\n";
+  for (int i = 0; i < 100; ++i) trailers += "T: " + std::string(40, 'v') + "\r\n";
+  EXPECT_EQ(ChunkedDecoder(1000, 100).feed(trailers), ChunkedDecoder::State::too_large);
+  std::string extensions;
+  for (int i = 0; i < 100; ++i) extensions += "1;" + std::string(80, 'x') + "\r\na\r\n";
+  ChunkedDecoder decoder(1000, 100);
+  EXPECT_EQ(decoder.feed(extensions), ChunkedDecoder::State::too_large);
+  EXPECT_NE(decoder.error().find("framing included"), std::string::npos) << decoder.error();
+  // Framing within the limit is what it was.
+  EXPECT_EQ(ChunkedDecoder(1000, 100).feed("3;a=b\r\nabc\r\n0\r\nT: v\r\n\r\n"), ChunkedDecoder::State::done);
+}
+
+TEST(RequestHeadParse, ARequestLineOverTheLineLimitIs431NotCppHttplibs414) {
+  RequestHead head;
+  std::string message;
+  ConnectionLimits limits;
+  const std::string text = "GET /healthz?" + std::string(limits.max_header_line_bytes, 'q') + " HTTP/1.1\r\nHost: t\r\n\r\n";
+  EXPECT_EQ(parse_request_head(text, limits, head, message), HeadParse::too_large);
+  EXPECT_NE(message.find("request line"), std::string::npos) << message;
 }
 
 // ------------------------------------------------------------------------------- the live server
@@ -262,6 +289,67 @@ TEST(HttpConnections, AHeaderFloodIsRefusedWithoutGrowingMemory) {
   for (std::thread& t : floods) t.join();
   for (const std::string& a : answers) EXPECT_EQ(statuses(a), std::vector<int>{431});
   EXPECT_LT(resident_kib() - before, 20 * 1024) << "KiB of resident memory added by 4 floods";
+}
+
+// Found by an independent review: 4 MiB of empty lines before a request line were read whole
+// (200, not 431), rescanned at every read: 1.2-1.55 s of CPU per request, both cores with four.
+TEST(HttpConnections, EmptyLinesBeforeARequestCountTowardItsHeadLimit) {
+  Live live;
+  const int fd = connect_to(live.server.port());
+  std::string lines;
+  for (int i = 0; i < 64 * 1024; ++i) lines += "\r\n";  // 128 KiB: four times the head limit
+  send_text(fd, lines + get("/healthz"));
+  const std::string answer = read_all(fd, 5);
+  ::close(fd);
+  EXPECT_EQ(statuses(answer), std::vector<int>{431});
+  // A few empty lines before a request (RFC 9112 2.2) are still ignored.
+  const int ok = connect_to(live.server.port());
+  send_text(ok, "\r\n\r\n" + get("/healthz"));
+  EXPECT_EQ(statuses(read_all(ok, 5)), std::vector<int>{200});
+  ::close(ok);
+}
+
+// Found by an independent review: cpp-httplib cut any answer to a Range header's range (a plan
+// of 21 bytes, a 416 after the plan was made, an error body cut in two, multipart/byteranges).
+// Every answer is whole; the range is ignored (RFC 9110 14.2).
+TEST(HttpConnections, ARangeHeaderNeverCutsAnAnswer) {
+  Live live;
+  const std::string body = R"({"method": "direct", "start": [0, 0, 0], "target": [0.5, 0.2, 0.6], "direct": {"terminal_time": 1.0}})";
+  for (const std::string range : {"bytes=0-20", "bytes=999999-", "bytes=0-1,5-9"}) {
+    const int fd = connect_to(live.server.port());
+    send_text(fd, "POST /v1/plan HTTP/1.1\r\nHost: t\r\nConnection: close\r\nContent-Type: application/json\r\nRange: " +
+                      range + "\r\nContent-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body);
+    const std::string answer = read_all(fd, 30);
+    ::close(fd);
+    ASSERT_EQ(statuses(answer), std::vector<int>{200}) << range << ": " << answer.substr(0, 300);
+    const nlohmann::json plan = nlohmann::json::parse(answer.substr(answer.find("\r\n\r\n") + 4), nullptr, false);
+    ASSERT_FALSE(plan.is_discarded()) << range << ": the body is not JSON";
+    EXPECT_EQ(plan.value("status", ""), "optimal") << range;
+    const int refused = connect_to(live.server.port());
+    send_text(refused, "POST /v1/plan HTTP/1.1\r\nHost: t\r\nConnection: close\r\nContent-Type: application/json\r\nRange: " +
+                           range + "\r\nIf-Range: x\r\nContent-Length: 2\r\n\r\n{}");
+    const std::string error = read_all(refused, 5);
+    ::close(refused);
+    ASSERT_EQ(statuses(error), std::vector<int>{400}) << range;
+    EXPECT_FALSE(nlohmann::json::parse(error.substr(error.find("\r\n\r\n") + 4), nullptr, false).is_discarded()) << error;
+  }
+}
+
+// Found by an independent review: HTTP/1.0 with "Connection: keep-alive" in lower case was kept
+// open here but closed by cpp-httplib (which compares "Keep-Alive" case-sensitively), and the
+// next pipelined request was never answered.
+TEST(HttpConnections, AnHttp10KeepAliveInAnyCaseKeepsTheConnection) {
+  Live live;
+  for (const char* option : {"keep-alive", "Keep-Alive", "KEEP-ALIVE"}) {
+    const int fd = connect_to(live.server.port());
+    const std::string request = std::string("GET /healthz HTTP/1.0\r\nConnection: ") + option + "\r\n\r\n";
+    send_text(fd, request + request + "GET /healthz HTTP/1.0\r\n\r\n");
+    const std::string answer = read_all(fd, 5);
+    ::close(fd);
+    int answered = 0;
+    for (size_t at = answer.find("HTTP/1."); at != std::string::npos; at = answer.find("HTTP/1.", at + 1)) ++answered;
+    EXPECT_EQ(answered, 3) << option << ": " << answer;
+  }
 }
 
 TEST(HttpConnections, PipelinedRequestsAreAllAnsweredInOrder) {

@@ -489,6 +489,54 @@ long resident_bytes_of(pid_t pid) {
   return resident * ::sysconf(_SC_PAGESIZE);
 }
 
+// The niceness of a process (field 19 of /proc/PID/stat, after the parenthesised name).
+int niceness_of(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::istringstream fields(text.substr(text.rfind(')') + 2));
+  std::string field;
+  for (int k = 3; k <= 19 && fields >> field; ++k) {
+  }
+  return std::stoi(field);
+}
+
+// A worker sets its niceness first thing, before it reads a job: what niceness_of says once it
+// has, or after 5 s.
+int settled_niceness_of(pid_t pid, int wanted) {
+  int n = niceness_of(pid);
+  for (int i = 0; i < 500 && n != wanted; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    n = niceness_of(pid);
+  }
+  return n;
+}
+
+// --worker-nice: every worker, the first ones and a replacement, plans at the server's niceness
+// plus the increment, and plans as before; the server's own threads keep theirs.
+TEST(WorkerNice, WorkersStartAtTheServersNicenessPlusTheIncrement) {
+  const int own = niceness_of(::getpid());
+  {
+    Running t(test_config(1, 4));
+    EXPECT_EQ(niceness_of(t.server.pool().worker_pids().at(0)), own) << "0 keeps the server's niceness";
+  }
+  ServerConfig c = test_config(2, 4);
+  c.worker_nice = 3;
+  Running s(c);
+  std::vector<pid_t> pids = s.server.pool().worker_pids();
+  ASSERT_EQ(pids.size(), 2u);
+  for (pid_t pid : pids) EXPECT_EQ(settled_niceness_of(pid, std::min(19, own + 3)), std::min(19, own + 3)) << "worker " << pid;
+  EXPECT_EQ(niceness_of(::getpid()), own);
+  expect_plan_holds(example("seed-direct.json"), s.post(example("seed-direct.json")));
+  ::kill(pids[0], SIGKILL);
+  pid_t replacement = pids[0];
+  for (int i = 0; i < 200 && (replacement == pids[0] || replacement <= 0); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    replacement = s.server.pool().worker_pids().at(0);
+  }
+  ASSERT_NE(replacement, pids[0]) << "the killed worker was not replaced";
+  EXPECT_EQ(settled_niceness_of(replacement, std::min(19, own + 3)), std::min(19, own + 3));
+}
+
 // A direct plan that is large in memory: K = 1000, every collision sphere, 20 obstacles.
 json large_direct() {
   json j = example("seed-direct.json");

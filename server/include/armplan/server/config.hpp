@@ -26,6 +26,12 @@ struct ServerConfig {
   // After a plan, a worker above this resident memory gives its planner's structures and free
   // memory back; one still above it is replaced. 0: never.
   int worker_memory_mib = 32;
+  // Added to each worker's niceness (0-19). With every core planning, a thread of the server woken
+  // by a request or an answer then preempts a planning worker at once instead of waiting for its
+  // time slice (docs/performance.md: the edge's p90 at 8 clients on 2 cores, 1.9-2.6 -> ~1.0 ms at
+  // 2). It also makes the workers yield to the machine's other work, so it is the deployment's
+  // choice (the image sets 2), not the binary's: 0 keeps the server's own niceness.
+  int worker_nice = 0;
   double drain_timeout_ms = 30000;       // on SIGTERM: time to finish queued and running plans
   double head_timeout_ms = 10000;        // a request's head, from its first byte (else 408)
   double body_timeout_ms = 30000;        // a request's body, from the end of its head (else 408)

@@ -55,6 +55,8 @@ struct PoolConfig {
   // memory to the system; one still above it ends and is replaced (restart reason "recycled").
   // 0: never.
   long worker_memory_limit_bytes = 32L << 20;
+  // Added to each worker's niceness when it starts (0-19; 0: the server's own). See ServerConfig.
+  int worker_nice = 0;
 };
 
 // What the HTTP layer sends back for one job.
