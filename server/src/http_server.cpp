@@ -494,6 +494,12 @@ bool PlanServer::shutdown() {
     };
     while (!quiet() && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(5));
     drained = drained && in_flight_.load() == 0 && pool_->queue_depth() == 0;
+    // Plans still running at the deadline are stopped and answered 503, so that the process ends
+    // within the drain timeout (a 6 s plan held a 1 s drain for 5.6 s).
+    if (!drained) {
+      const int stopped = pool_->abort_running();
+      if (stopped > 0) spdlog::warn("drain timeout: {} running plan(s) stopped and answered 503", stopped);
+    }
   }
   if (http_) {
     http_->stop_connections();

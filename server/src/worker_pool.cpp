@@ -429,6 +429,21 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
     // The worker is lost to this job: replace it, and answer the job alone.
     std::string how;
     reap(slot, true, &how);
+    bool aborted = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      aborted = aborting_;
+    }
+    if (aborted) {
+      // Stopped at the drain's deadline (abort_running): the server is going, not the worker failing.
+      a = server_answer(api::ErrorCode::shutting_down,
+                        "the server is shutting down: the plan was stopped at the end of its drain timeout",
+                        job.request_id);
+      if (taken) --busy_;
+      a.queue_ms = queue_ms;
+      a.method = job.method;
+      return a;
+    }
     if (got == FrameStatus::timed_out) {
       metrics_.count_worker_restart("hung");
       log_worker_fault("worker did not answer by the deadline; killed and replaced", job.request_id);
@@ -473,24 +488,52 @@ bool WorkerPool::wait_idle(Clock::time_point deadline) {
                                    [&] { return light_queue_.empty() && heavy_queue_.empty() && running_ == 0; });
 }
 
-void WorkerPool::stop() {
+std::deque<std::shared_ptr<PlanJob>> WorkerPool::take_queued() {
   std::deque<std::shared_ptr<PlanJob>> left;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (stopping_ && slots_.empty()) return;
-    stopping_ = true;
-    left.swap(light_queue_);
-    left.insert(left.end(), heavy_queue_.begin(), heavy_queue_.end());
-    heavy_queue_.clear();
-    queue_changed_.notify_all();
-  }
-  for (const auto& job : left) {
+  left.swap(light_queue_);
+  left.insert(left.end(), heavy_queue_.begin(), heavy_queue_.end());
+  heavy_queue_.clear();
+  return left;
+}
+
+void WorkerPool::refuse(const std::deque<std::shared_ptr<PlanJob>>& jobs) {
+  for (const auto& job : jobs) {
     std::lock_guard<std::mutex> lock(job->mutex);
     if (job->state != PlanJob::State::queued) continue;
     job->answer = server_answer(api::ErrorCode::shutting_down, "the server is shutting down", job->request_id);
     job->state = PlanJob::State::done;
     job->changed.notify_all();
   }
+}
+
+int WorkerPool::abort_running() {
+  std::deque<std::shared_ptr<PlanJob>> left;
+  int stopped = 0;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    aborting_ = true;
+    stopping_ = true;
+    left = take_queued();
+    queue_changed_.notify_all();
+    // Under mutex_ the pid is the holder's worker, not yet reaped (reap clears it under mutex_
+    // after waitpid), so no other process can have it.
+    for (const auto& slot : slots_)
+      if (slot->planning && slot->pid > 0 && ::kill(slot->pid, SIGKILL) == 0) ++stopped;
+  }
+  refuse(left);
+  return stopped;
+}
+
+void WorkerPool::stop() {
+  std::deque<std::shared_ptr<PlanJob>> left;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (stopping_ && slots_.empty()) return;
+    stopping_ = true;
+    left = take_queued();
+    queue_changed_.notify_all();
+  }
+  refuse(left);
   for (auto& slot : slots_)
     if (slot->dispatcher.joinable()) slot->dispatcher.join();
   {

@@ -889,6 +889,33 @@ TEST(Server, AMalformedWorkerAnswerIsA500AndTheServerGoesOn) {
   EXPECT_NE(text.find("armplan_workers_alive 1\n"), std::string::npos) << text;
 }
 
+// Found by an independent review: a plan running at the drain's deadline held the shutdown until
+// it ended (--drain-timeout-ms 1000, a 6 s plan: 5.6 s). It is stopped there and answered 503.
+TEST(Server, ADrainEndsAtItsTimeoutStoppingThePlansStillRunning) {
+  ServerConfig c = test_config(2, 8);
+  c.drain_timeout_ms = 500;
+  Running s(c);
+  const json request = endless_mpc(60000);
+  std::vector<std::future<httplib::Result>> answers;
+  // A heavy plan: one runs (the other worker is reserved for light ones), one waits.
+  for (int i = 0; i < 2; ++i) answers.push_back(std::async(std::launch::async, [&] { return s.post(request); }));
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!(s.server.pool().busy() == 1 && s.server.pool().queue_depth() == 1) && std::chrono::steady_clock::now() < until &&
+         !std::any_of(answers.begin(), answers.end(), [](auto& f) { return f.wait_for(std::chrono::seconds(0)) == std::future_status::ready; }))
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (s.server.pool().busy() != 1)
+    for (auto& f : answers) {
+      const httplib::Result r = f.get();
+      ADD_FAILURE() << (r ? std::to_string(r->status) + " " + r->body.substr(0, 400) : std::string("no answer"));
+    }
+  ASSERT_EQ(s.server.pool().busy(), 1);
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_FALSE(s.server.shutdown()) << "not drained: plans were stopped";
+  const double took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(took_s, 0.5 + 1.5 * slowdown()) << "the drain timeout is 500 ms";
+  for (auto& f : answers) expect_error(f.get(), 503, "shutting_down");
+}
+
 TEST(Server, ShutdownDrainsWhatIsInFlight) {
   Running s(test_config(2, 8));
   const json request = example("seed-mpc.json");

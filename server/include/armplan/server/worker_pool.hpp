@@ -125,6 +125,10 @@ class WorkerPool {
   bool wait_idle(Clock::time_point deadline);
   // Stops the dispatchers and the worker processes (jobs still queued are answered 503).
   void stop();
+  // At a drain's deadline: kills every worker still planning, whose jobs are then answered 503
+  // (shutting_down) and whose slots stay empty; jobs submitted after are refused (stopped). The
+  // number of plans stopped.
+  int abort_running();
 
   int queue_depth() const;        // both lanes
   int heavy_queue_depth() const;
@@ -163,6 +167,9 @@ class WorkerPool {
   // Gives the slot back after a job (its holder replaced a worker to be recycled first).
   void release(Slot& slot);
   JobAnswer queue_timeout_answer(const PlanJob& job) const;
+  // Empties both queues (under mutex_); answers jobs still queued 503 (not under mutex_).
+  std::deque<std::shared_ptr<PlanJob>> take_queued();
+  static void refuse(const std::deque<std::shared_ptr<PlanJob>>& jobs);
   bool spawn(Slot& slot, std::string& error);
   void reap(Slot& slot, bool kill_first, std::string* how);
   // Spawns a replacement; on failure leaves the slot empty for the next job or idle check.
@@ -181,6 +188,7 @@ class WorkerPool {
   std::condition_variable idle_changed_;   // wait_idle() and stop(): a job ended or left the queue
   std::deque<std::shared_ptr<PlanJob>> light_queue_, heavy_queue_;
   bool stopping_ = false;
+  bool aborting_ = false;  // abort_running() was called: a lost worker's job is shutting_down
   int running_ = 0;  // jobs taken from the queue and not yet answered
   std::atomic<int> busy_{0}, alive_{0};
   std::atomic<long> skipped_queue_{0};
