@@ -798,6 +798,8 @@ paths:
         armplan_plans_total{method,outcome} (counter; plans a worker answered, outcome the plan status
         or the error code), armplan_plan_queue_seconds{method}, armplan_plan_solve_seconds{method} and
         armplan_ipopt_iterations{method} (histograms), armplan_queue_timeouts_total,
+        armplan_plans_abandoned_total (counter; queued plans dropped unplanned because their client had
+        closed its connection, or shut down its sending side, before a worker took them),
         armplan_overloaded_total, armplan_worker_restarts_total{reason} (counters; reason crashed, hung,
         bad_answer, spawn_failed, recycled: a worker still above --worker-memory-mib after a plan), armplan_plans_by_linear_solver_total{linear_solver} (counter; the linear solver a plan
         factorised with, linear_solver="armplan_ldl"|"mumps"), armplan_linear_solver_fallbacks_total (counter;

@@ -437,6 +437,12 @@ void HardenedServer::set_connection_handling(ConnectionLimits limits, HeadScreen
   keep_alive_timeout_sec_ = static_cast<time_t>(limits.idle_timeout.count() / 1000);
 }
 
+namespace {
+thread_local int serving_fd = -1;  // the connection this thread serves, while in process_request
+}  // namespace
+
+int HardenedServer::current_client_fd() { return serving_fd; }
+
 void HardenedServer::begin_closing() { closing_ = true; }
 
 void HardenedServer::stop_connections() {
@@ -571,7 +577,9 @@ void HardenedServer::serve_connection(int fd) {
     close_requested = false;
     bool connection_closed = false;
     RequestStream stream(fd, std::move(request), Clock::now() + limits_.write_timeout, stop_fd_);
+    serving_fd = fd;
     const bool processed = process_request(stream, last, connection_closed, nullptr);
+    serving_fd = -1;
     const bool written = stream.flush() && processed;
     if (!written || last || connection_closed || close_requested) return;
   }

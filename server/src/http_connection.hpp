@@ -124,6 +124,8 @@ class HardenedServer : public httplib::Server {
   HardenedServer();
   ~HardenedServer() override;
   void set_connection_handling(ConnectionLimits limits, HeadScreen screen, RefusalAnswer refusal);
+  // For a handler: the socket of the connection whose request it handles (-1 outside one).
+  static int current_client_fd();
   // From now on every response closes its connection (a draining server's clients reconnect).
   void begin_closing();
   // Ends every connection that is not inside a handler at once (before Server::stop()).

@@ -294,6 +294,7 @@ void PlanServer::dispatch_plan(std::string body, httplib::Response& res, PlanRec
     return;
   }
   auto job = std::make_shared<PlanJob>();
+  job->client_fd = HardenedServer::current_client_fd();
   job->body = std::move(body);
   job->request_id = record.request_id;
   job->method = record.method;
@@ -310,6 +311,7 @@ void PlanServer::dispatch_plan(std::string body, httplib::Response& res, PlanRec
     return;
   }
   const JobAnswer answer = pool_->wait(job);
+  if (answer.http_status == kClientClosedStatus) http_->request_close_after_response();
   res.set_header("Server-Timing", server_timing(ms_between(record.arrival, validated_at), answer, Clock::now()));
   if (answer.http_status == 503) res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
   send_json(res, answer.http_status, answer.body);

@@ -70,6 +70,11 @@ void Metrics::observe_linear_solver(const std::string& linear_solver, int fallba
   if (fallbacks > 0) linear_solver_fallbacks_ += static_cast<unsigned long long>(fallbacks);
 }
 
+void Metrics::count_abandoned() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++abandoned_;
+}
+
 void Metrics::observe_queue_timeout() {
   std::lock_guard<std::mutex> lock(mutex_);
   ++queue_timeouts_;
@@ -120,6 +125,8 @@ std::string Metrics::render(const Gauges& g) const {
          std::to_string(linear_solver_fallbacks_) + "\n";
   out += "# HELP armplan_queue_timeouts_total Plans whose deadline passed while they waited in the queue.\n";
   out += "# TYPE armplan_queue_timeouts_total counter\narmplan_queue_timeouts_total " + std::to_string(queue_timeouts_) + "\n";
+  out += "# HELP armplan_plans_abandoned_total Queued plans dropped unplanned because their client had closed its connection.\n";
+  out += "# TYPE armplan_plans_abandoned_total counter\narmplan_plans_abandoned_total " + std::to_string(abandoned_) + "\n";
   out += "# HELP armplan_overloaded_total Plans refused with 429 because the queue was full.\n";
   out += "# TYPE armplan_overloaded_total counter\narmplan_overloaded_total " + std::to_string(overloads_) + "\n";
   out += "# HELP armplan_worker_restarts_total Worker processes replaced, by reason.\n";

@@ -112,9 +112,72 @@ bool WorkerPool::start(std::string& error) {
   return true;
 }
 
+namespace {
+
+// The peer closed its connection or its sending side (no answer to this request can reach a
+// client that reads it: nginx's client abort). Not a pipelined next request: that is POLLIN only.
+bool client_gone(const PlanJob& job) {
+  if (job.client_fd < 0) return false;
+  pollfd p{job.client_fd, POLLRDHUP, 0};
+  return ::poll(&p, 1, 0) > 0 && (p.revents & (POLLRDHUP | POLLHUP | POLLERR)) != 0;
+}
+
+}  // namespace
+
+std::vector<std::shared_ptr<PlanJob>> WorkerPool::take_abandoned(std::deque<std::shared_ptr<PlanJob>>& queue) {
+  std::vector<std::shared_ptr<PlanJob>> gone;
+  for (auto it = queue.begin(); it != queue.end();) {
+    if (client_gone(**it)) {
+      gone.push_back(*it);
+      it = queue.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  return gone;
+}
+
+void WorkerPool::drop_abandoned(const std::vector<std::shared_ptr<PlanJob>>& jobs) {
+  for (const auto& job : jobs) {
+    std::lock_guard<std::mutex> lock(job->mutex);
+    if (job->state == PlanJob::State::queued) abandon(*job);
+  }
+}
+
+void WorkerPool::abandon(PlanJob& job) {
+  {
+    // Never sent (the connection's thread closes instead): what the log and the request counter
+    // see, 499 as nginx logs a client's abort. Not a contract code, since no client receives it.
+    job.answer = JobAnswer{};
+    job.answer.http_status = kClientClosedStatus;
+    job.answer.code = "client_closed";
+    job.answer.method = job.method;
+    job.answer.queue_ms = ms_between(job.admitted_at, Clock::now());
+    job.answer.body = nlohmann::json{{"error", {{"code", "client_closed"},
+                                                {"message", "the client closed its connection before a worker took the plan"}}},
+                                     {"request_id", job.request_id}}
+                          .dump();
+    job.state = PlanJob::State::done;
+    job.changed.notify_all();
+    metrics_.count_abandoned();
+  }
+}
+
 WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
+  std::vector<std::shared_ptr<PlanJob>> gone;
+  struct Drop {
+    WorkerPool& pool;
+    std::vector<std::shared_ptr<PlanJob>>& gone;
+    ~Drop() { pool.drop_abandoned(gone); }  // after the pool's mutex is released
+  } drop{*this, gone};
   std::lock_guard<std::mutex> lock(mutex_);
   if (stopping_) return Admission::stopped;
+  // A full lane first loses the jobs whose clients have gone.
+  if (job->heavy ? static_cast<int>(heavy_queue_.size()) >= config_.heavy_queue_capacity
+                 : static_cast<int>(light_queue_.size()) >= config_.queue_capacity + config_.workers - running_) {
+    gone = take_abandoned(job->heavy ? heavy_queue_ : light_queue_);
+    if (!gone.empty()) idle_changed_.notify_all();
+  }
   // Waiting jobs beyond the capacity are refused at once: the queue never grows without bound.
   if (job->heavy) {
     // Idle workers that take heavy jobs and that no light job waiting will take first (the idle
@@ -272,9 +335,13 @@ void WorkerPool::dispatch_loop(size_t index) {
     }
     bool cancelled;
     {
+      // Under the job's mutex its submitter is still in wait(), so client_fd is still its socket.
       std::lock_guard<std::mutex> lock(job->mutex);
       cancelled = job->state == PlanJob::State::cancelled;
-      if (!cancelled) {
+      if (!cancelled && client_gone(*job)) {
+        abandon(*job);
+        cancelled = true;
+      } else if (!cancelled) {
         job->state = PlanJob::State::running;
         job->changed.notify_all();
       }

@@ -916,6 +916,51 @@ TEST(Server, ADrainEndsAtItsTimeoutStoppingThePlansStillRunning) {
   for (auto& f : answers) expect_error(f.get(), 503, "shutting_down");
 }
 
+// Found by an independent review: a client that wrote 66 plans and closed its sockets at once
+// had 30 of them planned to completion while an honest client's 1 s plans got 504 for ~5 s. A
+// queued plan whose client has gone is dropped before a worker takes it.
+TEST(Server, PlansOfClientsThatLeftAreNotPlanned) {
+  ServerConfig c = test_config(1, 16);
+  c.reserved_workers = 0;
+  c.heavy_work = 1e18;  // every plan light: one lane, one queue
+  Running s(c);
+  auto busy_plan = std::async(std::launch::async, [&] { return s.post(endless_mpc(2000)); });
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (s.server.pool().busy() < 1 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_EQ(s.server.pool().busy(), 1);
+  // Ten plans of 5 s each, their clients gone as soon as the server has them.
+  const std::string body = endless_mpc(5000).dump();
+  std::vector<int> left;
+  for (int i = 0; i < 10; ++i) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_port = htons(static_cast<uint16_t>(s.server.port()));
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ASSERT_EQ(::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+    const std::string request = "POST /v1/plan HTTP/1.1\r\nHost: t\r\nContent-Type: application/json\r\nContent-Length: " +
+                                std::to_string(body.size()) + "\r\n\r\n" + body;
+    ASSERT_EQ(::send(fd, request.data(), request.size(), MSG_NOSIGNAL), static_cast<ssize_t>(request.size()));
+    left.push_back(fd);
+  }
+  while (s.server.pool().queue_depth() < 10 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_EQ(s.server.pool().queue_depth(), 10);
+  for (const int fd : left) ::close(fd);
+  // An honest plan behind them is answered once the running plan ends, not after ten more.
+  const auto t0 = std::chrono::steady_clock::now();
+  json honest = example("seed-direct.json");
+  honest["solver"]["time_limit_ms"] = 30000;
+  const httplib::Result answer = s.post(honest);
+  const double waited_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  expect_plan_holds(honest, answer);
+  EXPECT_LT(waited_s, 2.0 + 3.0 * std::min(slowdown(), 2.0)) << "the honest plan waited behind plans nobody would read";
+  busy_plan.get();
+  const std::string m = metrics_with(s, {"armplan_plans_abandoned_total 10\n"});
+  EXPECT_NE(m.find("armplan_plans_abandoned_total 10\n"), std::string::npos) << m;
+}
+
 TEST(Server, ShutdownDrainsWhatIsInFlight) {
   Running s(test_config(2, 8));
   const json request = example("seed-mpc.json");

@@ -79,6 +79,10 @@ struct JobAnswer {
   bool recycle_worker = false;  // the worker ends after this answer (its memory stayed above its limit)
 };
 
+// The status of a queued plan dropped because its client had gone (PlanJob::client_fd): logged
+// and counted, never sent.
+inline constexpr int kClientClosedStatus = 499;
+
 struct PlanJob {
   std::string body;
   std::string request_id;
@@ -86,6 +90,11 @@ struct PlanJob {
   bool heavy = false;  // its lane in the fair queue
   Clock::time_point admitted_at;  // after validation: queue_ms runs from here
   Clock::time_point deadline;     // the end of its time budget (from the request's arrival)
+  // The requesting client's socket (-1: none). A queued job whose client has closed its
+  // connection, or shut down its sending side, is dropped before a worker takes it (nginx counts
+  // the same as a client's abort): a client that sends plans and leaves at once must not hold
+  // the workers for them. The socket stays open while the job lives (its thread waits in wait()).
+  int client_fd = -1;
 
   // Guarded by mutex.
   enum class State { queued, running, done, cancelled };
@@ -170,6 +179,11 @@ class WorkerPool {
   // Empties both queues (under mutex_); answers jobs still queued 503 (not under mutex_).
   std::deque<std::shared_ptr<PlanJob>> take_queued();
   static void refuse(const std::deque<std::shared_ptr<PlanJob>>& jobs);
+  // Takes the queued jobs whose clients have gone out of a full lane's queue (under mutex_).
+  std::vector<std::shared_ptr<PlanJob>> take_abandoned(std::deque<std::shared_ptr<PlanJob>>& queue);
+  // Answers jobs whose clients have gone (not under mutex_), counting them.
+  void drop_abandoned(const std::vector<std::shared_ptr<PlanJob>>& jobs);
+  void abandon(PlanJob& job);  // under job.mutex
   bool spawn(Slot& slot, std::string& error);
   void reap(Slot& slot, bool kill_first, std::string* how);
   // Spawns a replacement; on failure leaves the slot empty for the next job or idle check.
