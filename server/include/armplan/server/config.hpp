@@ -28,9 +28,9 @@ struct ServerConfig {
   int worker_memory_mib = 32;
   // Added to each worker's niceness (0-19). With every core planning, a thread of the server woken
   // by a request or an answer then preempts a planning worker at once instead of waiting for its
-  // time slice (docs/performance.md: the edge's p90 at 8 clients on 2 cores, 1.9-2.6 -> ~1.0 ms at
-  // 2). It also makes the workers yield to the machine's other work, so it is the deployment's
-  // choice (the image sets 2), not the binary's: 0 keeps the server's own niceness.
+  // time slice (docs/performance.md: the edge's p90 at 8 clients on 2 cores, a median of four
+  // rounds 3.0 -> 1.35 ms at 2). It also makes the workers yield to the machine's other work, so it
+  // is the deployment's choice (the image sets 2), not the binary's: 0 keeps the server's own niceness.
   int worker_nice = 0;
   double drain_timeout_ms = 30000;       // on SIGTERM: time to finish queued and running plans
   double head_timeout_ms = 10000;        // a request's head, from its first byte (else 408)
