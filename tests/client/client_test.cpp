@@ -5,8 +5,17 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <atomic>
+#include <fstream>
+#include <functional>
 #include <chrono>
 #include <iostream>
 #include <limits>
@@ -18,6 +27,7 @@
 #include "armplan/api/api.hpp"
 #include "armplan/client/client.hpp"
 #include "client/scripted_server.hpp"
+#include "common/process_memory.hpp"
 #include "common/catalogue.hpp"
 
 namespace armplan {
@@ -488,6 +498,114 @@ TEST(Client, TheLargestPlanFitsTheResponseLimit) {
   const ClientResult<PlanReply> reply = client.plan(seed());
   ASSERT_TRUE(reply.has_value()) << client_error_body(reply.error()).dump().substr(0, 500);
   EXPECT_EQ(reply->result.steps, api::limits::kMaxMpcSteps);
+}
+
+// A raw server for what cpp-httplib's own server will not send: it reads a request, then writes
+// `head` and calls `more(fd)` until the client hangs up (more returns false) or 30 s pass.
+class RawServer {
+ public:
+  RawServer(std::string head, std::function<bool(int)> more) : head_(std::move(head)), more_(std::move(more)) {
+    listen_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ::bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+    ::listen(listen_fd_, 4);
+    socklen_t length = sizeof addr;
+    ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&addr), &length);
+    port_ = ntohs(addr.sin_port);
+    thread_ = std::thread([this] {
+      const int fd = ::accept(listen_fd_, nullptr, nullptr);
+      if (fd < 0) return;
+      char buffer[65536];
+      std::string request;
+      while (request.find("\r\n\r\n") == std::string::npos) {
+        const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
+        if (n <= 0) break;
+        request.append(buffer, static_cast<size_t>(n));
+      }
+      ::send(fd, head_.data(), head_.size(), MSG_NOSIGNAL);
+      const Clock::time_point end = Clock::now() + std::chrono::seconds(30);
+      while (!stop_ && Clock::now() < end && more_(fd)) {
+      }
+      ::close(fd);
+    });
+  }
+  ~RawServer() {
+    stop_ = true;
+    ::shutdown(listen_fd_, SHUT_RDWR);
+    thread_.join();
+    ::close(listen_fd_);
+  }
+  std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
+
+ private:
+  std::string head_;
+  std::function<bool(int)> more_;
+  int listen_fd_ = -1, port_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+// Found by an independent review: cpp-httplib's client reads a response head without limit (the
+// CLI at 324 MB after 3 s of endless header lines, 670 MB of one endless line, for ever on endless
+// "100 Continue"s) and applies read_timeout_ms to each read (a byte a second held it past 80 s
+// against 70 s). Now the attempt is cut once it passes max_response_bytes + 64 KiB, or its deadline.
+TEST(Client, AResponseHeadThatDoesNotEndIsCutAtTheLimit) {
+  const std::string block = [] {
+    std::string b;
+    for (int i = 0; i < 1000; ++i) b += "X-Flood: " + std::string(60, 'a') + "\r\n";
+    return b;
+  }();
+  const std::string one_line(64 * 1024, 'a');
+  const std::string continues = [] {
+    std::string b;
+    for (int i = 0; i < 1000; ++i) b += "HTTP/1.1 100 Continue\r\n\r\n";
+    return b;
+  }();
+  struct Flood {
+    const char* name;
+    std::string head;
+    const std::string* more;
+  };
+  for (const Flood& flood : {Flood{"header lines", "HTTP/1.1 200 OK\r\n", &block},
+                             Flood{"one header line", "HTTP/1.1 200 OK\r\nX-Long: ", &one_line},
+                             Flood{"100 Continue", "", &continues}}) {
+    SCOPED_TRACE(flood.name);
+    RawServer server(flood.head, [&](int fd) {
+      // Never blocked in send(): a client that closed with a full receive window leaves the
+      // connection open at zero window, and the server must still end with the test.
+      pollfd p{fd, POLLOUT, 0};
+      if (::poll(&p, 1, 100) <= 0) return true;
+      return ::send(fd, flood.more->data(), flood.more->size(), MSG_NOSIGNAL | MSG_DONTWAIT) > 0 || errno == EAGAIN;
+    });
+    const long before = testing::resident_kib();
+    Client client(fast(server.url()));
+    const ClientResult<RawReply> raw = client.plan_body(seed_body(), "flood-1");
+    ASSERT_FALSE(raw.has_value());
+    EXPECT_EQ(raw.error().code, kInvalidResponse) << raw.error().message;
+    EXPECT_EQ(raw.error().details.value("reason", ""), "response_too_large") << raw.error().details.dump();
+    EXPECT_EQ(raw.error().attempts, 1) << "not retried";
+    EXPECT_LT(testing::resident_kib() - before, 64 * 1024) << "KiB of resident memory for one flood";
+  }
+}
+
+TEST(Client, ReadTimeoutBoundsTheWholeAttemptNotEachRead) {
+  RawServer server("HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: 1000\r\n\r\n", [](int fd) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    return ::send(fd, " ", 1, MSG_NOSIGNAL) > 0;  // a byte every 100 ms: each read is quick
+  });
+  ClientOptions o = fast(server.url());
+  o.read_timeout_ms = 600;
+  o.max_attempts = 1;
+  Client client(o);
+  const Clock::time_point start = Clock::now();
+  const ClientResult<RawReply> raw = client.plan_body(seed_body(), "trickle-1");
+  const double elapsed = ms_since(start);
+  ASSERT_FALSE(raw.has_value());
+  EXPECT_EQ(raw.error().code, kTransportError) << raw.error().message;
+  EXPECT_EQ(raw.error().details.value("reason", ""), "read_timeout") << raw.error().details.dump();
+  EXPECT_LT(elapsed, 600 + 500 + 1500) << "connect + read timeouts, and slack";
 }
 
 // A server that never stops sending (here: 512 MiB, 64 times the limit, then it would stop) must

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "armplan/server/http_server.hpp"
+#include "common/process_memory.hpp"
 #include "http_connection.hpp"
 
 namespace armplan::server {
@@ -231,13 +232,7 @@ std::vector<int> statuses(const std::string& text) {
 
 std::string get(const std::string& path) { return "GET " + path + " HTTP/1.1\r\nHost: t\r\nConnection: close\r\n\r\n"; }
 
-long resident_kib() {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
-  return -1;
-}
+using armplan::testing::resident_kib;
 
 TEST(HttpConnections, ClientsThatTrickleBytesDelayNobodyElse) {
   // Served behind the slow clients, an answer would come when their head timeout cuts them off:

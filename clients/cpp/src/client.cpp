@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "armplan/api/api.hpp"
+#include "attempt_watch.hpp"
 
 #ifndef ARMPLAN_VERSION
 #define ARMPLAN_VERSION "0"
@@ -25,6 +26,9 @@ using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
 constexpr int kMaxRetryAfterS = 86400;  // a Retry-After beyond a day is not a delay we parse
+// What a response may send beyond max_response_bytes: its status line and headers (the server's own
+// are under 1 KiB).
+constexpr std::uint64_t kMaxResponseHeadBytes = 64 * 1024;
 
 double ms_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -248,6 +252,15 @@ ClientResult<RawReply> Client::call(bool post, const std::string& path, const st
     http.set_read_timeout(std::chrono::milliseconds(options_.read_timeout_ms));
     // Sending at most 1 MiB never takes long unless the server stopped reading; bound it as the read.
     http.set_write_timeout(std::chrono::milliseconds(options_.read_timeout_ms));
+    // The attempt as a whole, head included, within max_response_bytes and read_timeout_ms
+    // (attempt_watch.hpp: cpp-httplib bounds neither).
+    detail::AttemptWatch watch(options_.max_response_bytes + kMaxResponseHeadBytes,
+                               Clock::now() + std::chrono::milliseconds(options_.connect_timeout_ms) +
+                                   std::chrono::milliseconds(options_.read_timeout_ms));
+    http.set_socket_options([&watch](socket_t fd) {
+      httplib::default_socket_options(fd);
+      watch.watch(fd);
+    });
 
     httplib::Request request;
     request.method = post ? "POST" : "GET";
@@ -280,6 +293,26 @@ ClientResult<RawReply> Client::call(bool post, const std::string& path, const st
     const double attempt_ms = ms_since(attempt_start);
     const std::string reply_id = response.has_header("X-Request-Id") ? response.get_header_value("X-Request-Id") : id;
 
+    if (watch.over_limit() && !too_large) {
+      ClientError e = make_client_error(
+          std::string(kInvalidResponse),
+          "the response from " + endpoint_->url.origin + " passed " +
+              std::to_string(options_.max_response_bytes + kMaxResponseHeadBytes) +
+              " bytes (its head, or its head and body), not read further",
+          {{"reason", "response_too_large"},
+           {"limit_bytes", options_.max_response_bytes + kMaxResponseHeadBytes}},
+          attempt);
+      e.request_id = id;
+      return e;
+    }
+    if (watch.past_deadline() && !answered) {
+      ClientError e = make_client_error(
+          std::string(kTransportError),
+          "no whole response from " + endpoint_->url.origin + " within " + std::to_string(options_.read_timeout_ms) + " ms",
+          {{"reason", "read_timeout"}, {"url", endpoint_->url.origin + full_path}, {"elapsed_ms", attempt_ms}}, attempt);
+      e.request_id = id;
+      return e;
+    }
     if (too_large) {
       ClientError e = make_client_error(
           std::string(kInvalidResponse),

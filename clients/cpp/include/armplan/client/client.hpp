@@ -61,7 +61,9 @@ inline constexpr std::size_t kMaxResponseBytes = std::size_t{8} << 20;
 struct ClientOptions {
   std::string base_url = "http://127.0.0.1:8080";  // scheme://host[:port][/path prefix]; http or https
   int connect_timeout_ms = 2000;
-  int read_timeout_ms = 70000;  // per attempt; must exceed the service's largest time limit (60 s)
+  // The whole of an attempt after its connection (not each read: a server sending a byte at a time
+  // is cut at it too); must exceed the service's largest time limit (60 s).
+  int read_timeout_ms = 70000;
   int max_attempts = 4;         // 1 try + 3 retries
   int backoff_initial_ms = 100;
   int backoff_max_ms = 5000;
@@ -75,7 +77,10 @@ struct ClientOptions {
   // A response body (after any Content-Encoding is undone) longer than this is not read further: the
   // attempt ends with invalid_response, details {"reason": "response_too_large", "limit_bytes",
   // "http_status"}, not retried. Bytes; at least 1. What the client holds of a response is bounded
-  // by it, whatever the server sends.
+  // by it, whatever the server sends: with its head, the connection may receive at most this plus
+  // 64 KiB (endless header lines or 100 Continues end the same way, without http_status). One
+  // case is not held: an endless status line is cut there, but cpp-httplib then matches it with
+  // std::regex, whose recursion overflows the stack on so long a line.
   std::size_t max_response_bytes = kMaxResponseBytes;
 };
 
