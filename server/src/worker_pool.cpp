@@ -449,6 +449,8 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
     if (got == FrameStatus::closed) {
       std::string how;
       reap(slot, true, &how);
+      // Killed by abort_running as it took the job: not delivered again to a fresh worker.
+      if (aborting()) return drain_stopped_answer(job, queue_ms);
       metrics_.count_worker_restart("crashed");
       log_worker_fault("worker had died (" + how + ") before it took the request; replaced", job.request_id);
       respawn(slot);
@@ -496,20 +498,10 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
     // The worker is lost to this job: replace it, and answer the job alone.
     std::string how;
     reap(slot, true, &how);
-    bool aborted = false;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      aborted = aborting_;
-    }
-    if (aborted) {
+    if (aborting()) {
       // Stopped at the drain's deadline (abort_running): the server is going, not the worker failing.
-      a = server_answer(api::ErrorCode::shutting_down,
-                        "the server is shutting down: the plan was stopped at the end of its drain timeout",
-                        job.request_id);
       if (taken) --busy_;
-      a.queue_ms = queue_ms;
-      a.method = job.method;
-      return a;
+      return drain_stopped_answer(job, queue_ms);
     }
     if (got == FrameStatus::timed_out) {
       metrics_.count_worker_restart("hung");
@@ -571,6 +563,20 @@ void WorkerPool::refuse(const std::deque<std::shared_ptr<PlanJob>>& jobs) {
     job->state = PlanJob::State::done;
     job->changed.notify_all();
   }
+}
+
+bool WorkerPool::aborting() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return aborting_;
+}
+
+JobAnswer WorkerPool::drain_stopped_answer(const PlanJob& job, double queue_ms) const {
+  JobAnswer a = server_answer(api::ErrorCode::shutting_down,
+                              "the server is shutting down: the plan was stopped at the end of its drain timeout",
+                              job.request_id);
+  a.queue_ms = queue_ms;
+  a.method = job.method;
+  return a;
 }
 
 int WorkerPool::abort_running() {

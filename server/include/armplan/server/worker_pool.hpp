@@ -184,6 +184,8 @@ class WorkerPool {
   // Answers jobs whose clients have gone (not under mutex_), counting them.
   void drop_abandoned(const std::vector<std::shared_ptr<PlanJob>>& jobs);
   void abandon(PlanJob& job);  // under job.mutex
+  bool aborting() const;
+  JobAnswer drain_stopped_answer(const PlanJob& job, double queue_ms) const;
   bool spawn(Slot& slot, std::string& error);
   void reap(Slot& slot, bool kill_first, std::string* how);
   // Spawns a replacement; on failure leaves the slot empty for the next job or idle check.
