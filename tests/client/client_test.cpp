@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdlib>
 #include <atomic>
 #include <fstream>
 #include <functional>
@@ -586,7 +587,9 @@ TEST(Client, AResponseHeadThatDoesNotEndIsCutAtTheLimit) {
     EXPECT_EQ(raw.error().code, kInvalidResponse) << raw.error().message;
     EXPECT_EQ(raw.error().details.value("reason", ""), "response_too_large") << raw.error().details.dump();
     EXPECT_EQ(raw.error().attempts, 1) << "not retried";
-    EXPECT_LT(testing::resident_kib() - before, 64 * 1024) << "KiB of resident memory for one flood";
+    // Under the sanitizers their shadow of the ~8 MiB read counts too (TSan's is 4 times it).
+    const long allowed_kib = (std::getenv("ARMPLAN_TEST_SANITIZED") ? 256L : 64L) << 10;
+    EXPECT_LT(testing::resident_kib() - before, allowed_kib) << "KiB of resident memory for one flood";
   }
 }
 

@@ -924,13 +924,16 @@ TEST(Server, PlansOfClientsThatLeftAreNotPlanned) {
   c.reserved_workers = 0;
   c.heavy_work = 1e18;  // every plan light: one lane, one queue
   Running s(c);
-  auto busy_plan = std::async(std::launch::async, [&] { return s.post(endless_mpc(2000)); });
+  // The ten must all be queued before the running plan ends (the sanitizers parse slowly), and
+  // outlast it there: without the drop, the honest plan would wait for the first of them.
+  const double busy_ms = slowdown() > 1 ? 10000 : 2000, left_ms = busy_ms + (slowdown() > 1 ? 10000 : 6000);
+  auto busy_plan = std::async(std::launch::async, [&] { return s.post(endless_mpc(busy_ms)); });
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (s.server.pool().busy() < 1 && std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   ASSERT_EQ(s.server.pool().busy(), 1);
-  // Ten plans of 5 s each, their clients gone as soon as the server has them.
-  const std::string body = endless_mpc(5000).dump();
+  // Ten plans that only their time limit ends, their clients gone as soon as the server has them.
+  const std::string body = endless_mpc(left_ms).dump();
   std::vector<int> left;
   for (int i = 0; i < 10; ++i) {
     const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
@@ -955,7 +958,7 @@ TEST(Server, PlansOfClientsThatLeftAreNotPlanned) {
   const httplib::Result answer = s.post(honest);
   const double waited_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   expect_plan_holds(honest, answer);
-  EXPECT_LT(waited_s, 2.0 + 3.0 * std::min(slowdown(), 2.0)) << "the honest plan waited behind plans nobody would read";
+  EXPECT_LT(waited_s, busy_ms / 1000.0 + 3.0 * std::min(slowdown(), 2.0)) << "the honest plan waited behind plans nobody would read";
   busy_plan.get();
   const std::string m = metrics_with(s, {"armplan_plans_abandoned_total 10\n"});
   EXPECT_NE(m.find("armplan_plans_abandoned_total 10\n"), std::string::npos) << m;
