@@ -587,9 +587,11 @@ TEST(Client, AResponseHeadThatDoesNotEndIsCutAtTheLimit) {
     EXPECT_EQ(raw.error().code, kInvalidResponse) << raw.error().message;
     EXPECT_EQ(raw.error().details.value("reason", ""), "response_too_large") << raw.error().details.dump();
     EXPECT_EQ(raw.error().attempts, 1) << "not retried";
-    // Under the sanitizers their shadow of the ~8 MiB read counts too (TSan's is 4 times it).
-    const long allowed_kib = (std::getenv("ARMPLAN_TEST_SANITIZED") ? 256L : 64L) << 10;
-    EXPECT_LT(testing::resident_kib() - before, allowed_kib) << "KiB of resident memory for one flood";
+    // Not under the sanitizers: their shadow memory and ASan's quarantine of freed blocks (each
+    // 100 Continue's response is built and freed) are most of what they make resident.
+    if (std::getenv("ARMPLAN_TEST_SANITIZED") == nullptr) {
+      EXPECT_LT(testing::resident_kib() - before, 64L << 10) << "KiB of resident memory for one flood";
+    }
   }
 }
 
