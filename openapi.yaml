@@ -800,7 +800,8 @@ paths:
         armplan_ipopt_iterations{method} (histograms), armplan_queue_timeouts_total,
         armplan_plans_abandoned_total (counter; queued plans dropped unplanned because their client had
         closed its connection, or shut down its sending side, before a worker took them),
-        armplan_overloaded_total, armplan_worker_restarts_total{reason} (counters; reason crashed, hung,
+        armplan_plans_overdue_total (counter; plans on a reserved worker that ran past --spare-after-ms,
+        so that a spare worker took the light plans while they ran), armplan_overloaded_total, armplan_worker_restarts_total{reason} (counters; reason crashed, hung,
         bad_answer, spawn_failed, recycled: a worker still above --worker-memory-mib after a plan), armplan_plans_by_linear_solver_total{linear_solver} (counter; the linear solver a plan
         factorised with, linear_solver="armplan_ldl"|"mumps"), armplan_linear_solver_fallbacks_total (counter;
         Ipopt solves repeated with MUMPS after the step computation broke down), armplan_queue_depth, armplan_workers_busy, armplan_workers_alive, armplan_workers

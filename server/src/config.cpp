@@ -32,6 +32,9 @@ void add_options(CLI::App& app, ServerConfig& c) {
          "workers that plan only light requests, fewer than --workers")
       ->check(CLI::Range(0, 255))
       ->default_str("1 (0 with one worker)");
+  option("--spare-after-ms", c.spare_after_ms, "ARMPLAN_SPARE_AFTER_MS",
+         "a plan on a reserved worker running this long lets a spare worker take the light plans (0: no spares)")
+      ->check(CLI::Range(0.0, 600000.0));
   option("--heavy-queue", c.heavy_queue, "ARMPLAN_HEAVY_QUEUE", "heavy plans that may wait for a worker before 429")
       ->check(CLI::Range(0, 100000))
       ->default_str("workers - reserved");

@@ -14,6 +14,8 @@
 
 #include <sys/socket.h>
 
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 #include <cstdio>
 #include <random>
@@ -144,6 +146,8 @@ bool PlanServer::start(std::string& error) {
   pool_config.queue_capacity = config_.queue;
   pool_config.reserved_workers = std::max(0, std::min(reserved_workers_of(config_), config_.workers - 1));
   pool_config.heavy_queue_capacity = heavy_queue_of(config_);
+  pool_config.spare_workers = config_.spare_after_ms > 0 ? pool_config.reserved_workers : 0;
+  pool_config.spare_after = std::chrono::milliseconds(static_cast<long long>(std::ceil(config_.spare_after_ms)));
   pool_config.worker_memory_limit_bytes = static_cast<long>(config_.worker_memory_mib) << 20;
   pool_config.worker_nice = config_.worker_nice;
   pool_config.kill_grace = std::chrono::milliseconds(static_cast<long long>(config_.time_limit_grace_ms));

@@ -66,6 +66,7 @@ int main(int argc, char** argv) {
              {"queue", config.queue},
              {"reserved_workers", reserved_workers_of(config)},
              {"heavy_queue", heavy_queue_of(config)},
+             {"spare_after_ms", config.spare_after_ms},
              {"heavy_work", config.heavy_work},
              {"time_limit_grace_ms", config.time_limit_grace_ms},
              {"worker_memory_mib", config.worker_memory_mib},

@@ -75,6 +75,11 @@ void Metrics::count_abandoned() {
   ++abandoned_;
 }
 
+void Metrics::count_overdue() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++overdue_;
+}
+
 void Metrics::observe_queue_timeout() {
   std::lock_guard<std::mutex> lock(mutex_);
   ++queue_timeouts_;
@@ -127,6 +132,9 @@ std::string Metrics::render(const Gauges& g) const {
   out += "# TYPE armplan_queue_timeouts_total counter\narmplan_queue_timeouts_total " + std::to_string(queue_timeouts_) + "\n";
   out += "# HELP armplan_plans_abandoned_total Queued plans dropped unplanned because their client had closed its connection.\n";
   out += "# TYPE armplan_plans_abandoned_total counter\narmplan_plans_abandoned_total " + std::to_string(abandoned_) + "\n";
+  out += "# HELP armplan_plans_overdue_total Plans on a light-only worker that ran past --spare-after-ms, so that a "
+         "spare worker took the light queue while they ran.\n";
+  out += "# TYPE armplan_plans_overdue_total counter\narmplan_plans_overdue_total " + std::to_string(overdue_) + "\n";
   out += "# HELP armplan_overloaded_total Plans refused with 429 because the queue was full.\n";
   out += "# TYPE armplan_overloaded_total counter\narmplan_overloaded_total " + std::to_string(overloads_) + "\n";
   out += "# HELP armplan_worker_restarts_total Worker processes replaced, by reason.\n";

@@ -71,7 +71,7 @@ bool WorkerPool::spawn(Slot& slot, std::string& error) {
   std::lock_guard<std::mutex> lock(mutex_);
   slot.pid = pid;
   slot.fd = fds[0];
-  ++alive_;
+  if (!slot.spare) ++alive_;  // what /readyz and the metrics count: the configured workers
   return true;
 }
 
@@ -91,7 +91,7 @@ void WorkerPool::reap(Slot& slot, bool kill_first, std::string* how) {
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
-  --alive_;
+  if (!slot.spare) --alive_;
   if (how) {
     if (WIFSIGNALED(status)) *how = std::string("killed by signal ") + std::to_string(WTERMSIG(status)) + " (" + ::strsignal(WTERMSIG(status)) + ")";
     else if (WIFEXITED(status)) *how = "exited with code " + std::to_string(WEXITSTATUS(status));
@@ -99,9 +99,10 @@ void WorkerPool::reap(Slot& slot, bool kill_first, std::string* how) {
 }
 
 bool WorkerPool::start(std::string& error) {
-  for (int i = 0; i < config_.workers; ++i) {
+  for (int i = 0; i < config_.workers + config_.spare_workers; ++i) {
     auto slot = std::make_unique<Slot>();
-    slot->reserved = i >= config_.workers - config_.reserved_workers;
+    slot->spare = i >= config_.workers;
+    slot->reserved = slot->spare || i >= config_.workers - config_.reserved_workers;
     if (!spawn(*slot, error)) {
       slots_.clear();
       return false;
@@ -207,13 +208,14 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
 }
 
 int WorkerPool::claimable_slot(bool heavy) const {
-  // Light jobs: a reserved slot before one that also takes heavy jobs; either way a slot with a
-  // worker before one whose replacement could not be started (that one would try to spawn first).
-  int best = -1, best_rank = 4;
+  // Light jobs: a reserved slot before one that also takes heavy jobs, a spare (one more process
+  // than cores) last; either way a slot with a worker before one whose replacement could not be
+  // started (that one would try to spawn first).
+  int best = -1, best_rank = 6;
   for (size_t i = 0; i < slots_.size(); ++i) {
     const Slot& slot = *slots_[i];
-    if (slot.planning || slot.checking || (heavy && slot.reserved)) continue;
-    const int rank = (slot.pid < 0 ? 2 : 0) + (slot.reserved ? 0 : 1);
+    if (slot.planning || slot.checking || (heavy && slot.reserved) || !may_plan(slot)) continue;
+    const int rank = (slot.pid < 0 ? 3 : 0) + (slot.spare ? 2 : slot.reserved ? 0 : 1);
     if (rank < best_rank) {
       best = static_cast<int>(i);
       best_rank = rank;
@@ -223,12 +225,43 @@ int WorkerPool::claimable_slot(bool heavy) const {
 }
 
 int WorkerPool::idle_slots(bool reserved) const {
-  int idle = 0;
-  for (const auto& slot : slots_) idle += slot->reserved == reserved && !slot->planning;
-  return idle;
+  int idle = 0, idle_spares = 0, spares_planning = 0;
+  for (const auto& slot : slots_) {
+    if (slot->spare) {
+      idle_spares += !slot->planning;
+      spares_planning += slot->planning;
+    } else {
+      idle += slot->reserved == reserved && !slot->planning;
+    }
+  }
+  return reserved ? idle + std::min(idle_spares, std::max(0, overdue_ - spares_planning)) : idle;
+}
+
+bool WorkerPool::may_plan(const Slot& slot) const {
+  if (!slot.spare) return true;
+  int spares_planning = 0;
+  for (const auto& other : slots_) spares_planning += other->spare && other->planning;
+  return spares_planning < overdue_;
+}
+
+void WorkerPool::mark_overdue(Slot& slot) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (slot.overdue || !slot.planning) return;
+    slot.overdue = true;
+    ++overdue_;
+    if (light_queue_.empty()) return;
+  }
+  queue_changed_.notify_all();  // a spare may take the light jobs now
+}
+
+int WorkerPool::overdue() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return overdue_;
 }
 
 std::deque<std::shared_ptr<PlanJob>>* WorkerPool::next_queue_for(const Slot& slot) {
+  if (slot.spare) return light_queue_.empty() || !may_plan(slot) ? nullptr : &light_queue_;
   if (slot.reserved) return light_queue_.empty() ? nullptr : &light_queue_;
   // A worker that takes heavy jobs leaves the light ones to idle reserved workers when they can take
   // them all: a heavy job admitted to an idle worker must not then wait behind a light one.
@@ -392,6 +425,10 @@ void WorkerPool::release(Slot& slot) {
     std::lock_guard<std::mutex> lock(mutex_);
     --running_;
     slot.planning = false;
+    if (slot.overdue) {
+      slot.overdue = false;
+      --overdue_;
+    }
     jobs_wait = !light_queue_.empty() || !heavy_queue_.empty() || stopping_;
   }
   idle_changed_.notify_all();
@@ -466,6 +503,22 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
     // Busy from the receipt on, when the worker has the job (tests wait for that before they kill one).
     const bool taken = got == FrameStatus::ok;
     if (taken) ++busy_;
+    if (taken && slot.reserved && config_.spare_workers > 0) {
+      // Overdue once spare_after has passed without the worker's first frame (its notice or its
+      // answer), which this poll leaves unread for read_answer.
+      const Clock::time_point overdue_at = std::min(sent_at + config_.spare_after, backstop);
+      int ready;
+      do {
+        const long long wait_ms =
+            std::max<long long>(0, std::chrono::ceil<std::chrono::milliseconds>(overdue_at - Clock::now()).count());
+        pollfd p{slot.fd, POLLIN, 0};
+        ready = ::poll(&p, 1, static_cast<int>(std::min<long long>(wait_ms, 1 << 30)));
+      } while (ready < 0 && errno == EINTR);
+      if (ready == 0 && Clock::now() < backstop) {
+        mark_overdue(slot);
+        metrics_.count_overdue();
+      }
+    }
     std::string answer_meta, answer_body;
     if (got == FrameStatus::ok) got = read_answer(slot.fd, answer_meta, answer_body, backstop);
     JobAnswer a;
@@ -624,7 +677,16 @@ void WorkerPool::stop() {
 std::vector<pid_t> WorkerPool::worker_pids() const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::vector<pid_t> pids;
-  for (const auto& slot : slots_) pids.push_back(slot->pid);
+  for (const auto& slot : slots_)
+    if (!slot->spare) pids.push_back(slot->pid);
+  return pids;
+}
+
+std::vector<pid_t> WorkerPool::spare_pids() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<pid_t> pids;
+  for (const auto& slot : slots_)
+    if (slot->spare) pids.push_back(slot->pid);
   return pids;
 }
 

@@ -132,8 +132,9 @@ def main():
             t.start()
         for t in threads:
             t.join()
-        # Every worker is back, and /metrics counts exactly what the clients saw.
-        wait_until(lambda: len(server.worker_pids()) == 2, 10 * SLOWDOWN)
+        # Every worker is back (the two and the reserved one's spare), and /metrics counts exactly
+        # what the clients saw.
+        wait_until(lambda: len(server.worker_pids()) == 3, 10 * SLOWDOWN)
         families = parse_metrics(request(server.port, "GET", "/metrics").body.decode())
         for (route, status), n in sorted(seen.items()):
             got = metric(families, "armplan_http_requests_total", route=route, status=status)

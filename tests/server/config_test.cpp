@@ -56,6 +56,7 @@ TEST(Config, RefusalsNameTheOption) {
                                              {"--log-level", "loud"},
                                              {"--worker-nice", "20"},
                                              {"--worker-nice", "-1"},
+                                             {"--spare-after-ms", "-1"},
                                              {"--host", ""}}) {
     ServerConfig c;
     const auto why = parse(args, c);
@@ -95,7 +96,7 @@ TEST(Config, HelpListsEveryOptionWithItsVariableAndDefault) {
     for (char& ch : variable) ch = ch == '-' ? '_' : static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
     EXPECT_EQ(variable, m[2].str()) << l;
   }
-  EXPECT_EQ(options, 19) << text;
+  EXPECT_EQ(options, 20) << text;
   EXPECT_NE(text.find("--port INT:INT in [0 - 65535]=8080 (Env:ARMPLAN_PORT)"), std::string::npos) << text;
 }
 

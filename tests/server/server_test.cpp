@@ -622,6 +622,46 @@ TEST(FairQueue, ALightPlanBehindHeavyOnesIsAnsweredWithinItsOwnTimeLimit) {
   }
 }
 
+// Light means small, not quick (found by an independent review of issue #13's fair queue): two
+// small plans that ran their whole time limit held both workers, the reserved one included, and
+// 9 of 10 light plans behind them got 504. Once the reserved worker's plan is overdue, a spare
+// worker process takes the light plans while it runs.
+TEST(FairQueue, ALightPlanBehindSmallButSlowOnesIsAnsweredWithinItsOwnTimeLimit) {
+  ServerConfig c = test_config(2, 8);
+  c.heavy_work = 1e15;  // every plan is light: the slow ones are as small as the queue can tell
+  Running s(c);
+  ASSERT_EQ(s.server.pool().spare_pids().size(), 1u);
+  EXPECT_GT(s.server.pool().spare_pids().at(0), 0) << "the spare is started with the pool";
+  const json slow = endless_mpc(slowdown() > 1 ? 40000 : 5000);
+  std::vector<std::future<httplib::Result>> slows;
+  for (int i = 0; i < 2; ++i) {
+    slows.push_back(std::async(std::launch::async, [&] { return s.post(slow); }));
+    ASSERT_TRUE(wait_until_busy(s, i + 1));
+  }
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (s.server.pool().overdue() != 1 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_EQ(s.server.pool().overdue(), 1) << "the slow plan on the reserved worker is overdue";
+  EXPECT_EQ(s.server.pool().queue_depth(), 0);
+  json light = example("seed-direct.json");
+  light["solver"]["time_limit_ms"] = slowdown() > 1 ? 20000 : 1000;
+  for (int i = 0; i < 3; ++i) {
+    const httplib::Result r = s.post(light);
+    expect_plan_holds(light, r);
+    EXPECT_LT(body_of(r)["timing"].value("queue_ms", 1e9), 100.0 * slowdown());
+  }
+  EXPECT_EQ(s.server.pool().overdue(), 1) << "the slow plans still run";
+  for (auto& f : slows) {
+    const httplib::Result h = f.get();
+    ASSERT_TRUE(h);
+    EXPECT_EQ(h->status, 504) << h->body.substr(0, 200);  // the rollouts end at their limit
+  }
+  EXPECT_EQ(s.server.pool().overdue(), 0);
+  const std::string m = metrics_with(s, {"armplan_plans_overdue_total "});
+  EXPECT_EQ(m.find("armplan_plans_overdue_total 0\n"), std::string::npos) << m;
+  EXPECT_NE(m.find("armplan_workers_alive 2\n"), std::string::npos) << "spares are not counted: " << m;
+}
+
 // Heavy plans beyond the ones their workers can take and their queue holds are refused at once
 // (429, lane heavy), not left to wait for a worker they cannot get in time.
 TEST(FairQueue, HeavyPlansBeyondTheirQueueAreRefusedAtOnce) {

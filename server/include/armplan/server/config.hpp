@@ -17,6 +17,9 @@ struct ServerConfig {
   double heavy_work = 2e6;
   int reserved_workers = -1;    // -1: 1 when workers >= 2, else 0
   int heavy_queue = -1;         // -1: workers - reserved_workers
+  // A plan on a reserved worker that has run this long is overdue, and a spare worker process (one
+  // per reserved worker) takes the light plans while it runs: small plans can be slow. 0: no spares.
+  double spare_after_ms = 250;
   long max_body_bytes = 1 << 20;
   double default_time_limit_ms = 10000;  // for requests that give no solver.time_limit_ms
   double max_time_limit_ms = 60000;      // requests asking more are refused (400)

@@ -41,6 +41,7 @@ class Metrics {
   void observe_linear_solver(const std::string& linear_solver, int fallbacks);
   void observe_queue_timeout();
   void count_abandoned();  // a queued plan dropped because its client had gone
+  void count_overdue();    // a plan on a light-only worker ran past --spare-after-ms
   void count_worker_restart(const std::string& reason);
   void count_overload();
   std::string render(const Gauges& gauges) const;
@@ -52,7 +53,8 @@ class Metrics {
   std::map<std::pair<std::string, std::string>, unsigned long long> plans_;
   std::map<std::string, unsigned long long> restarts_;
   std::map<std::string, unsigned long long> linear_solver_plans_;
-  unsigned long long overloads_ = 0, queue_timeouts_ = 0, linear_solver_fallbacks_ = 0, abandoned_ = 0;
+  unsigned long long overloads_ = 0, queue_timeouts_ = 0, linear_solver_fallbacks_ = 0, abandoned_ = 0,
+                     overdue_ = 0;
 };
 
 }  // namespace armplan::server

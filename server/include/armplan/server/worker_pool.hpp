@@ -7,6 +7,12 @@
 // takes; at most `heavy_queue_capacity` heavy plans wait, the rest are refused at once (429) rather
 // than left to time out. Under a sustained stream of light plans heavy ones wait (and are answered
 // 504 at their deadline): the service sheds the expensive work first.
+// Light means small, not quick: a small plan can run its whole time limit (obstacles caging the
+// target). So a plan on a light-only worker that has not answered within `spare_after` is overdue:
+// it goes on, but a spare worker process (one per reserved worker, started with the pool, planning
+// nothing until then) takes the light queue in its place while it runs. The reservation then holds
+// whatever the light plans do, at the price of one more planning process than cores while a plan
+// is overdue; a spare's own overdue plan lets the next spare plan, up to `spare_workers`.
 //
 // Each worker slot has a dispatcher thread that takes jobs from the queue, hands them to its
 // process over a socket and waits for the answer until the job's deadline plus a grace period.
@@ -44,6 +50,10 @@ struct PoolConfig {
   int queue_capacity = 64;  // jobs waiting beyond the ones being planned
   int reserved_workers = 0;      // the last slots plan light jobs only; < workers
   int heavy_queue_capacity = 1;  // heavy jobs that may wait beyond the ones being planned
+  // Spare light-only worker processes (not counted in `workers`), and how long a job on a
+  // light-only worker may run before it is overdue and a spare takes the light queue.
+  int spare_workers = 0;
+  std::chrono::milliseconds spare_after{250};
   // How long past a job's deadline a worker may take before it is killed and the job answered 504:
   // the planner stops itself at the deadline (Ipopt's callback, every evaluation); this bounds how
   // late an answer can be whatever the planner does (the contract: time limits hold within 50 ms).
@@ -144,12 +154,15 @@ class WorkerPool {
   int busy() const { return busy_.load(); }
   int alive() const { return alive_.load(); }
   int configured() const { return config_.workers; }
+  // Jobs on light-only workers running past spare_after now (each lets one spare plan).
+  int overdue() const;
 
   // For tests: jobs that skipped the queue (planned on their submitters' threads) since start().
   long jobs_skipped_queue() const { return skipped_queue_.load(); }
 
-  // For tests: the process id of each worker slot (-1 while it has none).
+  // For tests: the process id of each worker slot (-1 while it has none); spares apart.
   std::vector<pid_t> worker_pids() const;
+  std::vector<pid_t> spare_pids() const;
 
  private:
   struct Slot {
@@ -158,15 +171,22 @@ class WorkerPool {
     std::thread dispatcher;
     Clock::time_point next_spawn_attempt;  // while pid < 0: when an idle check may spawn again
     bool reserved = false;                 // plans light jobs only
+    bool spare = false;                    // reserved, and plans only while a job is overdue
     // Guarded by mutex_. planning: holds a job (its dispatcher's, or a submitter's that skipped the
     // queue); checking: its dispatcher is looking at the idle worker. Whoever sets either owns the
     // slot's process and channel until it clears it.
     bool planning = false;
     bool checking = false;
+    bool overdue = false;  // its job has run past spare_after (light-only slots; counted in overdue_)
   };
   // The queue this slot takes its next job from, or null; under mutex_.
   std::deque<std::shared_ptr<PlanJob>>* next_queue_for(const Slot& slot);
-  int idle_slots(bool reserved) const;  // slots (reserved or not) holding no job; under mutex_
+  // Slots (light-only or not) holding no job that may take one now (a spare only while another
+  // job is overdue); under mutex_.
+  int idle_slots(bool reserved) const;
+  bool may_plan(const Slot& slot) const;  // a spare: while overdue jobs outnumber the spares planning
+  // Marks the slot's job overdue (its light-only worker has not answered within spare_after).
+  void mark_overdue(Slot& slot);
   // The index of an idle slot that may take a job of this lane (reserved ones first for light
   // jobs), or -1; under mutex_.
   int claimable_slot(bool heavy) const;
@@ -206,6 +226,7 @@ class WorkerPool {
   bool stopping_ = false;
   bool aborting_ = false;  // abort_running() was called: a lost worker's job is shutting_down
   int running_ = 0;  // jobs taken from the queue and not yet answered
+  int overdue_ = 0;  // slots whose overdue flag is set
   std::atomic<int> busy_{0}, alive_{0};
   std::atomic<long> skipped_queue_{0};
 };
