@@ -132,6 +132,14 @@ FrameStatus take_job(int fd, std::string& meta, std::string& body) {
   return s;
 }
 
+FrameStatus read_hello(int fd, std::chrono::steady_clock::time_point deadline) {
+  std::string hello;
+  const FrameStatus s = read_frame(fd, hello, deadline, 64);
+  return s == FrameStatus::ok && hello != kWorkerHello ? FrameStatus::error : s;
+}
+
+FrameStatus send_hello(int fd) { return write_frame(fd, kWorkerHello); }
+
 FrameStatus send_notice(int fd) { return write_frame(fd, std::to_string(std::max(-1, ::sched_getcpu()))); }
 
 FrameStatus send_answer(int fd, const std::string& meta, const std::string& body) {

@@ -70,6 +70,7 @@ int main(int argc, char** argv) {
   armplan::configure_process_heap();
   auto planner = std::make_unique<armplan::Planner>();
   using armplan::server::FrameStatus;
+  if (armplan::server::send_hello(kChannelFd) != FrameStatus::ok) return 0;
   std::string meta_text, body;
   for (;;) {
     if (armplan::server::take_job(kChannelFd, meta_text, body) != FrameStatus::ok) return 0;

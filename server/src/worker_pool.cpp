@@ -36,6 +36,14 @@ JobAnswer server_answer(api::ErrorCode code, const std::string& message, const s
   return a;
 }
 
+// How a child ended, from its waitpid status.
+std::string exit_text(int status) {
+  if (WIFSIGNALED(status))
+    return std::string("killed by signal ") + std::to_string(WTERMSIG(status)) + " (" + ::strsignal(WTERMSIG(status)) + ")";
+  if (WIFEXITED(status)) return "exited with code " + std::to_string(WEXITSTATUS(status));
+  return "ended";
+}
+
 }  // namespace
 
 WorkerPool::WorkerPool(PoolConfig config, Metrics& metrics) : config_(std::move(config)), metrics_(metrics) {}
@@ -68,6 +76,22 @@ bool WorkerPool::spawn(Slot& slot, std::string& error) {
     error = "cannot start worker " + config_.worker_executable + ": " + std::strerror(rc);
     return false;
   }
+  // Alive once it says so: a process that exits as it starts (a wrong --worker-executable, a
+  // missing library) would otherwise be counted by /readyz until the next idle check reaped it,
+  // and started again, so that a service that can plan nothing looked ready.
+  if (const FrameStatus hello = read_hello(fds[0], Clock::now() + config_.start_timeout); hello != FrameStatus::ok) {
+    ::kill(pid, SIGKILL);
+    ::close(fds[0]);
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    error = "worker " + config_.worker_executable + " did not start: " +
+            (hello == FrameStatus::timed_out ? "it did not say it was ready within " +
+                                                   std::to_string(config_.start_timeout.count()) + " ms"
+             : hello == FrameStatus::error   ? std::string("it sent something other than its hello")
+                                             : "it ended (" + exit_text(status) + ")");
+    return false;
+  }
   std::lock_guard<std::mutex> lock(mutex_);
   slot.pid = pid;
   slot.fd = fds[0];
@@ -92,10 +116,7 @@ void WorkerPool::reap(Slot& slot, bool kill_first, std::string* how) {
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
   if (!slot.spare) --alive_;
-  if (how) {
-    if (WIFSIGNALED(status)) *how = std::string("killed by signal ") + std::to_string(WTERMSIG(status)) + " (" + ::strsignal(WTERMSIG(status)) + ")";
-    else if (WIFEXITED(status)) *how = "exited with code " + std::to_string(WEXITSTATUS(status));
-  }
+  if (how) *how = exit_text(status);
 }
 
 bool WorkerPool::start(std::string& error) {
@@ -104,6 +125,7 @@ bool WorkerPool::start(std::string& error) {
     slot->spare = i >= config_.workers;
     slot->reserved = slot->spare || i >= config_.workers - config_.reserved_workers;
     if (!spawn(*slot, error)) {
+      for (auto& started : slots_) reap(*started, true, nullptr);
       slots_.clear();
       return false;
     }

@@ -29,6 +29,37 @@ struct Channel {
 
 const std::string kMeta = R"({"http_status":200})";
 
+// A worker is alive once it says so; anything else it sends first, or its end, is a failed start.
+TEST(Frames, AStartIsItsHelloAndNothingElse) {
+  const auto soon = [] { return Clock::now() + std::chrono::seconds(5); };
+  {
+    Channel c;
+    ASSERT_EQ(send_hello(c.worker), FrameStatus::ok);
+    EXPECT_EQ(read_hello(c.server, soon()), FrameStatus::ok);
+  }
+  {
+    Channel c;
+    ASSERT_EQ(write_frame(c.worker, "armplan-worker read"), FrameStatus::ok);
+    EXPECT_EQ(read_hello(c.server, soon()), FrameStatus::error);
+  }
+  {
+    Channel c;
+    const unsigned char mebibyte[4] = {0, 0, 0x10, 0};  // the size of a 1 MiB frame, which is not read
+    ASSERT_EQ(::send(c.worker, mebibyte, 4, 0), 4);
+    EXPECT_EQ(read_hello(c.server, soon()), FrameStatus::error) << "a hello is short";
+  }
+  {
+    Channel c;
+    ::close(c.worker);
+    c.worker = -1;
+    EXPECT_EQ(read_hello(c.server, soon()), FrameStatus::closed);
+  }
+  {
+    Channel c;
+    EXPECT_EQ(read_hello(c.server, Clock::now() + std::chrono::milliseconds(50)), FrameStatus::timed_out);
+  }
+}
+
 TEST(Frames, TheAnswerAfterANoticeIsRead) {
   Channel c;
   ASSERT_GE(c.server, 0);

@@ -16,6 +16,7 @@ int main() {
   using armplan::server::FrameStatus;
   constexpr int kChannelFd = 3;
   std::string meta_text, body;
+  if (armplan::server::send_hello(kChannelFd) != FrameStatus::ok) return 0;
   for (;;) {
     if (armplan::server::take_job(kChannelFd, meta_text, body) != FrameStatus::ok) return 0;
     const nlohmann::json meta = nlohmann::json::parse(meta_text, nullptr, false);

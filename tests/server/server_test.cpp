@@ -4,6 +4,7 @@
 #include <netinet/tcp.h>
 #include <signal.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -722,6 +723,76 @@ TEST(Server, ShortestProblemsPlanWithMumpsAndKeepTheirWorker) {
       metrics_with(s, {"armplan_http_requests_total{route=\"/v1/plan\",status=\"200\"} 2"});
   EXPECT_NE(text.find("armplan_worker_restarts_total{reason=\"crashed\"} 0\n"), std::string::npos) << text;
   EXPECT_NE(text.find("armplan_workers_alive 1\n"), std::string::npos) << text;
+}
+
+// A worker executable that cannot plan (it exits as it starts) used to be counted alive by
+// /readyz, between each start and the idle check that reaped it: the service looked ready and
+// answered every plan 500. A worker is alive once it has said it is ready; a server none of whose
+// workers can start does not start.
+TEST(Server, AServerWhoseWorkersCannotStartDoesNotStart) {
+  ServerConfig c = test_config(2, 4);
+  c.worker_executable = "/bin/true";
+  PlanServer server(c);
+  std::string error;
+  EXPECT_FALSE(server.start(error));
+  EXPECT_NE(error.find("did not start"), std::string::npos) << error;
+  EXPECT_NE(error.find("exited with code 0"), std::string::npos) << error;
+}
+
+// Workers that stop being able to start (their executable replaced by a broken one, a library
+// gone) make the service unready until they can again, instead of a ready service whose every
+// plan fails.
+TEST(Server, WhileNoWorkerCanStartTheServiceIsNotReady) {
+  char dir_template[] = "/tmp/armplan-worker-gate-XXXXXX";
+  ASSERT_NE(::mkdtemp(dir_template), nullptr);
+  const std::string dir = dir_template, gate = dir + "/gate", script = dir + "/worker";
+  {
+    std::ofstream out(script);
+    out << "#!/bin/sh\n[ -e '" << gate << "' ] || exit 3\nexec '" << ARMPLAN_WORKER_PATH << "' \"$@\"\n";
+  }
+  ASSERT_EQ(::chmod(script.c_str(), 0755), 0);
+  std::ofstream(gate).put('1');
+  ServerConfig c = test_config(1, 4);
+  c.worker_executable = script;
+  Running s(c);
+  ASSERT_TRUE(s.started);
+  auto readiness = [&] {
+    const httplib::Result r = s.client().Get("/readyz");
+    return r ? r->status : 0;
+  };
+  EXPECT_EQ(readiness(), 200);
+
+  ASSERT_EQ(std::remove(gate.c_str()), 0);
+  ::kill(s.server.pool().worker_pids().at(0), SIGKILL);
+  const auto until = seconds_from_now(5 * slowdown());
+  while (readiness() != 503 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  // Not ready, and it stays so while starts fail (one a second, and one per plan).
+  for (int i = 0; i < 30; ++i) {
+    const httplib::Result r = s.client().Get("/readyz");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 503) << "poll " << i << ": " << r->body;
+    EXPECT_EQ(body_of(r).value("workers_alive", -1), 0);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  const json request = example("seed-direct.json");
+  const httplib::Result refused = s.post(request);
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->status, 500);
+  EXPECT_NE(body_of(refused)["error"].value("message", "").find("exited with code 3"), std::string::npos)
+      << refused->body;
+  EXPECT_NE(metrics_with(s, {}).find("armplan_worker_restarts_total{reason=\"spawn_failed\"} "), std::string::npos);
+
+  // Once a worker can start again, the next idle check starts it.
+  std::ofstream(gate).put('1');
+  const auto back = seconds_from_now(10 * slowdown());
+  while (readiness() != 200 && std::chrono::steady_clock::now() < back)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(readiness(), 200);
+  expect_plan_holds(request, s.post(request));
+  std::remove(gate.c_str());
+  std::remove(script.c_str());
+  ::rmdir(dir.c_str());
 }
 
 // A worker that died while idle used to stay a zombie that /readyz counted alive, and the next

@@ -2,6 +2,9 @@
 // Length-prefixed frames over a stream socket between the server and its worker processes.
 // A frame is a 4-byte little-endian length, then that many bytes. Both ends are on one machine.
 //
+// A worker says it is ready once, when it has started: one frame, kWorkerHello. Until then the
+// server neither counts it alive nor gives it a job (a worker that cannot start, or dies as it
+// starts, must not make the service look ready).
 // A job is two frames to the worker (metadata, request body); the worker answers with a receipt
 // as soon as it has read them, then, once it has planned, possibly a notice (the worker's CPU in
 // decimal, or -1: the answer is near, it is being written), then two frames (metadata, a JSON
@@ -38,7 +41,14 @@ FrameStatus send_job(int fd, const std::string& meta, const std::string& body,
 FrameStatus read_answer(int fd, std::string& meta, std::string& body,
                         std::chrono::steady_clock::time_point deadline);
 
-// The worker's side: waits for a job and sends its receipt; then answers it.
+inline constexpr const char* kWorkerHello = "armplan-worker ready";
+// The server's side of a start: ok once the worker's hello has come by `deadline`; error for a
+// frame that is not the hello.
+FrameStatus read_hello(int fd, std::chrono::steady_clock::time_point deadline);
+
+// The worker's side: says it is ready (once, first).
+FrameStatus send_hello(int fd);
+// Waits for a job and sends its receipt; then answers it.
 FrameStatus take_job(int fd, std::string& meta, std::string& body);
 // The notice, sent when the plan is done and before its answer is serialised.
 FrameStatus send_notice(int fd);

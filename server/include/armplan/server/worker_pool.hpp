@@ -67,6 +67,9 @@ struct PoolConfig {
   long worker_memory_limit_bytes = 32L << 20;
   // Added to each worker's niceness when it starts (0-19; 0: the server's own). See ServerConfig.
   int worker_nice = 0;
+  // A started worker that has not said it is ready (frame.hpp, kWorkerHello) within this is
+  // killed, and the start counted as failed.
+  std::chrono::milliseconds start_timeout{10000};
 };
 
 // What the HTTP layer sends back for one job.
