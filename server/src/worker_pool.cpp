@@ -320,13 +320,12 @@ JobAnswer WorkerPool::wait(const std::shared_ptr<PlanJob>& job) {
     } release_at_exit{*this, slot};
     JobAnswer answer = execute(slot, *job);
     if (answer.recycle_worker) {
-      // Replaced before the answer goes out (a dispatcher does it after; here the slot is this
-      // thread's until it is given back, and the replacement must be there before the next job):
-      // the answer waits for the kill and the spawn, a few ms after a large plan, which its
-      // handoff in Server-Timing shows.
+      // Its replacement is started by the slot's dispatcher as the slot is given back (woken for
+      // it): starting a worker takes ~20 ms until its hello, which the answer need not wait for.
+      // A job that takes the slot first starts it itself.
       reap(slot, true, nullptr);
       metrics_.count_worker_restart("recycled");
-      respawn(slot);
+      slot.next_spawn_attempt = Clock::now();
     }
     {
       std::lock_guard<std::mutex> lock(job->mutex);
@@ -369,7 +368,8 @@ void WorkerPool::dispatch_loop(size_t index) {
         // the worker, so that one that died idle is reaped, no longer counted alive and replaced
         // before a job needs it.
         queue_changed_.wait_until(lock, next_check);
-        if (Clock::now() < next_check || stopping_ || (!slot.planning && next_queue_for(slot))) continue;
+        const bool to_start = slot.pid < 0 && !slot.planning && Clock::now() >= slot.next_spawn_attempt;
+        if ((Clock::now() < next_check && !to_start) || stopping_ || (!slot.planning && next_queue_for(slot))) continue;
         if (slot.planning) {
           next_check = Clock::now() + config_.idle_check_interval;
           continue;
@@ -451,7 +451,9 @@ void WorkerPool::release(Slot& slot) {
       slot.overdue = false;
       --overdue_;
     }
-    jobs_wait = !light_queue_.empty() || !heavy_queue_.empty() || stopping_;
+    // An empty slot (its worker recycled by a job that skipped the queue): its dispatcher starts
+    // the replacement.
+    jobs_wait = !light_queue_.empty() || !heavy_queue_.empty() || stopping_ || slot.pid < 0;
   }
   idle_changed_.notify_all();
   if (jobs_wait) queue_changed_.notify_all();
