@@ -52,8 +52,8 @@ spec:
           # what its workers need nor allowed to take cores its neighbours were promised. Memory,
           # measured (docs/deployment.md, "Memory"): server ~17 MiB, a worker ~14 MiB after the seed's
           # plans and <= 50 MiB at the peak of a K = 1000 plan among 28 obstacles; a worker above
-          # 32 MiB after a plan gives it back (--worker-memory-mib). The request covers the server,
-          # 2 workers and their peaks; the limit leaves room for one plan at the contract's largest
+          # 32 MiB after a plan gives it back (--worker-memory-mib); the idle spare worker ~12 MiB
+          # (--spare-after-ms). The request covers the server, 2 workers, the spare and their peaks; the limit leaves room for one plan at the contract's largest
           # (400 000 clearance rows, all posed: ~450 MiB with MUMPS), which screening makes rare.
           resources:
             requests:

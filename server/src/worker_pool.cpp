@@ -665,8 +665,9 @@ int WorkerPool::abort_running() {
     stopping_ = true;
     left = take_queued();
     queue_changed_.notify_all();
-    // Under mutex_ the pid is the holder's worker, not yet reaped (reap clears it under mutex_
-    // after waitpid), so no other process can have it.
+    // Under mutex_ the pid is the holder's worker and not yet waited for: reap clears it under
+    // mutex_ before its waitpid, so while it is set the process, even if it has ended, is a
+    // zombie whose pid no other process can have.
     for (const auto& slot : slots_)
       if (slot->planning && slot->pid > 0 && ::kill(slot->pid, SIGKILL) == 0) ++stopped;
   }

@@ -1,7 +1,8 @@
 # Tests of the C++ client (clients/cpp) against a scripted cpp-httplib server in the test process
 # (scripted_server.hpp, shared with tests/cli), and end to end against armplan-server when it is built.
 add_executable(client_tests client_test.cpp server_e2e_test.cpp)
-target_include_directories(client_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+# clients/cpp/src for the attempt watch, a detail of the client tested on its own.
+target_include_directories(client_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${PROJECT_SOURCE_DIR}/clients/cpp/src)
 target_link_libraries(client_tests PRIVATE armplan_client armplan_test_support PkgConfig::CPPHTTPLIB Threads::Threads
                                            GTest::gtest_main)
 armplan_planning_executable(client_tests)

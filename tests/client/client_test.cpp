@@ -8,6 +8,7 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
+#include <fcntl.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -27,6 +28,7 @@
 
 #include "armplan/api/api.hpp"
 #include "armplan/client/client.hpp"
+#include "attempt_watch.hpp"
 #include "client/scripted_server.hpp"
 #include "common/process_memory.hpp"
 #include "common/catalogue.hpp"
@@ -786,6 +788,28 @@ TEST(RequestIds, AreUniqueAndFollowTheSeed) {
   EXPECT_EQ(first, b.make_request_id());
   EXPECT_NE(first, a.make_request_id());
   EXPECT_EQ(first.rfind("p-", 0), 0u);
+}
+
+// The watch's copy of the connection is close-on-exec like the client's own socket: a program
+// that starts another while a request is in flight must not hand it the connection.
+TEST(AttemptWatch, ItsCopyOfTheSocketIsNotInherited) {
+  auto inheritable_fds = [] {
+    int n = 0;
+    for (int fd = 0; fd < 1024; ++fd) {
+      const int flags = ::fcntl(fd, F_GETFD);
+      n += flags >= 0 && (flags & FD_CLOEXEC) == 0;
+    }
+    return n;
+  };
+  const int socket_fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  ASSERT_GE(socket_fd, 0);
+  const int before = inheritable_fds();
+  {
+    detail::AttemptWatch watch(1 << 20, Clock::now() + std::chrono::seconds(5));
+    watch.watch(socket_fd);
+    EXPECT_EQ(inheritable_fds(), before);
+  }
+  ::close(socket_fd);
 }
 
 }  // namespace

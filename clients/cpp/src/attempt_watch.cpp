@@ -2,6 +2,7 @@
 
 // Only the kernel's header has tcp_info's byte counters (glibc's netinet/tcp.h, which cpp-httplib
 // includes, stops before them): this file includes no cpp-httplib.
+#include <fcntl.h>
 #include <linux/tcp.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -33,7 +34,9 @@ AttemptWatch::~AttemptWatch() {
 }
 
 void AttemptWatch::watch(int fd) {
-  const int copy = ::dup(fd);
+  // Close-on-exec like cpp-httplib's own socket: a program that starts another while a request
+  // is in flight must not hand it this connection.
+  const int copy = ::fcntl(fd, F_DUPFD_CLOEXEC, 0);
   std::lock_guard<std::mutex> lock(mutex_);
   if (fd_ >= 0) ::close(fd_);
   fd_ = copy;
