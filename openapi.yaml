@@ -2136,7 +2136,8 @@ components:
           type: string
           enum: [ready, not_ready]
         workers_alive:
-          description: Worker processes running now.
+          description: Worker processes running now that have said they are ready (a worker that cannot
+            start is never counted; the idle spare workers are not either).
           type: integer
           minimum: 0
         workers:

@@ -51,10 +51,27 @@ WorkerPool::WorkerPool(PoolConfig config, Metrics& metrics) : config_(std::move(
 WorkerPool::~WorkerPool() { stop(); }
 
 bool WorkerPool::spawn(Slot& slot, std::string& error) {
+  int fd = -1;
+  const pid_t pid = start_worker(error, fd);
+  std::lock_guard<std::mutex> lock(mutex_);
+  // What /readyz and the metrics count: the configured workers that said they are ready, and the
+  // place of one recycled, kept for its replacement unless that cannot start.
+  if (pid > 0) {
+    slot.pid = pid;
+    slot.fd = fd;
+    if (!slot.spare && !slot.recycled) ++alive_;
+  } else if (slot.recycled) {
+    --alive_;
+  }
+  slot.recycled = false;
+  return pid > 0;
+}
+
+pid_t WorkerPool::start_worker(std::string& error, int& channel) {
   int fds[2];
   if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, fds) != 0) {
     error = std::string("socketpair: ") + std::strerror(errno);
-    return false;
+    return -1;
   }
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
@@ -74,7 +91,7 @@ bool WorkerPool::spawn(Slot& slot, std::string& error) {
   if (rc != 0) {
     ::close(fds[0]);
     error = "cannot start worker " + config_.worker_executable + ": " + std::strerror(rc);
-    return false;
+    return -1;
   }
   // Alive once it says so: a process that exits as it starts (a wrong --worker-executable, a
   // missing library) would otherwise be counted by /readyz until the next idle check reaped it,
@@ -90,32 +107,34 @@ bool WorkerPool::spawn(Slot& slot, std::string& error) {
                                                    std::to_string(config_.start_timeout.count()) + " ms"
              : hello == FrameStatus::error   ? std::string("it sent something other than its hello")
                                              : "it ended (" + exit_text(status) + ")");
-    return false;
+    return -1;
   }
-  std::lock_guard<std::mutex> lock(mutex_);
-  slot.pid = pid;
-  slot.fd = fds[0];
-  if (!slot.spare) ++alive_;  // what /readyz and the metrics count: the configured workers
-  return true;
+  channel = fds[0];
+  return pid;
 }
 
-void WorkerPool::reap(Slot& slot, bool kill_first, std::string* how) {
+void WorkerPool::reap(Slot& slot, bool kill_first, std::string* how, bool recycled) {
   pid_t pid;
   int fd;
+  bool drop_kept_place;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     pid = slot.pid;
     fd = slot.fd;
     slot.pid = -1;
     slot.fd = -1;
+    // A place kept for a replacement that will now not come (stop(), a drain's abort).
+    drop_kept_place = !recycled && slot.recycled;
+    slot.recycled = pid >= 0 ? recycled && !slot.spare : slot.recycled && recycled;
   }
+  if (drop_kept_place) --alive_;
   if (pid < 0) return;
   if (kill_first) ::kill(pid, SIGKILL);
   ::close(fd);  // a healthy worker reads EOF and exits
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
-  if (!slot.spare) --alive_;
+  if (!slot.spare && !recycled) --alive_;
   if (how) *how = exit_text(status);
 }
 
@@ -323,7 +342,7 @@ JobAnswer WorkerPool::wait(const std::shared_ptr<PlanJob>& job) {
       // Its replacement is started by the slot's dispatcher as the slot is given back (woken for
       // it): starting a worker takes ~20 ms until its hello, which the answer need not wait for.
       // A job that takes the slot first starts it itself.
-      reap(slot, true, nullptr);
+      reap(slot, true, nullptr, true);
       metrics_.count_worker_restart("recycled");
       slot.next_spawn_attempt = Clock::now();
     }
@@ -366,10 +385,13 @@ void WorkerPool::dispatch_loop(size_t index) {
       while (!stopping_ && (slot.planning || !next_queue_for(slot))) {
         // Idle: every idle_check_interval (however often other jobs' notifications wake us), look at
         // the worker, so that one that died idle is reaped, no longer counted alive and replaced
-        // before a job needs it.
-        queue_changed_.wait_until(lock, next_check);
-        const bool to_start = slot.pid < 0 && !slot.planning && Clock::now() >= slot.next_spawn_attempt;
-        if ((Clock::now() < next_check && !to_start) || stopping_ || (!slot.planning && next_queue_for(slot))) continue;
+        // before a job needs it. An empty slot (its worker failed or was recycled) is filled at once.
+        const auto to_start = [&] { return slot.pid < 0 && !slot.planning && Clock::now() >= slot.next_spawn_attempt; };
+        if (!to_start()) {
+          queue_changed_.wait_until(lock, next_check);
+          if (stopping_ || (!slot.planning && next_queue_for(slot))) continue;
+          if (Clock::now() < next_check && !to_start()) continue;
+        }
         if (slot.planning) {
           next_check = Clock::now() + config_.idle_check_interval;
           continue;
@@ -414,7 +436,7 @@ void WorkerPool::dispatch_loop(size_t index) {
         // The worker ends after that answer (its memory stayed above its limit): replaced now, after
         // the answer is out and before the next job could find it gone. Killed rather than awaited:
         // it has nothing left to do, and its exit must not hold this slot.
-        reap(slot, true, nullptr);
+        reap(slot, true, nullptr, true);
         metrics_.count_worker_restart("recycled");
         respawn(slot);
       }
@@ -600,7 +622,10 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
       a = server_answer(api::ErrorCode::internal_error, "the worker process planning this request died (" + how + ")",
                         job.request_id, {{"worker_exit", how}});
     }
-    respawn(slot);
+    // Replaced by the slot's dispatcher once the slot is given back (release wakes it): a start
+    // waits ~20 ms for the new worker's hello, which this answer need not (a hung worker's 504
+    // must come within the grace of its deadline).
+    slot.next_spawn_attempt = Clock::now();
     if (taken) --busy_;
     a.queue_ms = queue_ms;
     a.method = job.method;

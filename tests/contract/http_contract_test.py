@@ -683,6 +683,8 @@ def check_killed_worker(doc, source, server):
         check("signal 9" in body["error"]["details"].get("worker_exit", ""), f"details.worker_exit: {body['error']['details']}")
     after = wait_until(lambda: [p for p in server.worker_pids() if p not in before], 10 * SLOWDOWN)
     check(after and len(server.worker_pids()) == 1, f"the worker was replaced: {before} -> {server.worker_pids()}")
+    # The replacement counts once it has said it is ready (its planner built), a moment after it starts.
+    wait_until(lambda: request(server.port, "GET", "/readyz").status == 200, 10 * SLOWDOWN)
     body = conforms(doc, "readyz after the replacement", "/readyz", "GET", request(server.port, "GET", "/readyz"), status=200)
     check(body and body["workers_alive"] == 1, f"readyz: {body}")
     conforms(doc, "a plan on the replacement worker", "/v1/plan", "POST",

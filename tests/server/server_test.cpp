@@ -579,6 +579,11 @@ TEST(WorkerMemory, AWorkerStillAboveItsLimitIsReplaced) {
   std::vector<pid_t> pids{s.server.pool().worker_pids().at(0)};
   for (int i = 0; i < 2; ++i) {
     expect_plan_holds(example("seed-direct.json"), s.post(example("seed-direct.json")));
+    // The service stays ready across the recycle: the replacement keeps the worker's place.
+    EXPECT_EQ(s.server.pool().alive(), 1);
+    const httplib::Result ready = s.client().Get("/readyz");
+    ASSERT_TRUE(ready);
+    EXPECT_EQ(ready->status, 200) << ready->body;
     // The replacement is started just after the answer is out.
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
     pid_t now = s.server.pool().worker_pids().at(0);
@@ -836,6 +841,9 @@ TEST(WorkerPool, AJobForAWorkerThatDiedBeforeItTookItGoesToItsReplacement) {
   PoolConfig config;
   config.worker_executable = ARMPLAN_WORKER_PATH;
   config.idle_check_interval = std::chrono::hours(1);
+  // Not recycled after the plan (the sanitizers' shadow memory is above any limit), which would
+  // leave the slot to its dispatcher to fill just after the answer.
+  config.worker_memory_limit_bytes = 0;
   Metrics metrics;
   WorkerPool pool(config, metrics);
   std::string error;
@@ -981,12 +989,22 @@ TEST(Server, AMalformedWorkerAnswerIsA500AndTheServerGoesOn) {
   const json request = example("seed-direct.json");
   const std::vector<std::string> kinds = {"malformed-status-string", "malformed-code-number",
                                           "malformed-not-json"};
+  // The replacement of a failed worker is started just after the answer (by the slot's dispatcher).
+  auto worker_other_than = [&](pid_t old) {
+    const auto until = seconds_from_now(10 * slowdown());
+    pid_t now = s.server.pool().worker_pids().at(0);
+    while ((now <= 0 || now == old) && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      now = s.server.pool().worker_pids().at(0);
+    }
+    return now;
+  };
   for (const std::string& id : kinds) {
-    const pid_t worker = s.server.pool().worker_pids().at(0);
+    const pid_t worker = worker_other_than(-1);
     const httplib::Result r = s.post(request, {{"X-Request-Id", id}});
     expect_error(r, 500, "internal_error");
     EXPECT_EQ(body_of(r).value("request_id", ""), id);
-    EXPECT_NE(s.server.pool().worker_pids().at(0), worker) << id << ": the broken worker was not replaced";
+    EXPECT_NE(worker_other_than(worker), worker) << id << ": the broken worker was not replaced";
   }
   const httplib::Result fine = s.post(request, {{"X-Request-Id", "well-formed"}});
   ASSERT_TRUE(fine);

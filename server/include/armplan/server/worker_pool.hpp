@@ -181,6 +181,7 @@ class WorkerPool {
     bool planning = false;
     bool checking = false;
     bool overdue = false;  // its job has run past spare_after (light-only slots; counted in overdue_)
+    bool recycled = false;  // reaped after a recycle and still counted alive until its next start
   };
   // The queue this slot takes its next job from, or null; under mutex_.
   std::deque<std::shared_ptr<PlanJob>>* next_queue_for(const Slot& slot);
@@ -210,7 +211,12 @@ class WorkerPool {
   bool aborting() const;
   JobAnswer drain_stopped_answer(const PlanJob& job, double queue_ms) const;
   bool spawn(Slot& slot, std::string& error);
-  void reap(Slot& slot, bool kill_first, std::string* how);
+  // Starts a worker process and waits for its hello: its pid and channel, or -1 with `error`.
+  pid_t start_worker(std::string& error, int& channel);
+  // recycled: the worker ended after its answer (its memory), and its replacement keeps its place
+  // in alive() unless it cannot be started: the slot can take jobs all along, and /readyz must not
+  // blink after every large plan.
+  void reap(Slot& slot, bool kill_first, std::string* how, bool recycled = false);
   // Spawns a replacement; on failure leaves the slot empty for the next job or idle check.
   void respawn(Slot& slot);
   void dispatch_loop(size_t index);
