@@ -663,7 +663,8 @@ TEST(FairQueue, ALightPlanBehindSmallButSlowOnesIsAnsweredWithinItsOwnTimeLimit)
     EXPECT_EQ(h->status, 504) << h->body.substr(0, 200);  // the rollouts end at their limit
   }
   EXPECT_EQ(s.server.pool().overdue(), 0);
-  const std::string m = metrics_with(s, {"armplan_plans_overdue_total "});
+  // (A slow plan's worker killed past its deadline, as under the sanitizers, is replaced just after.)
+  const std::string m = metrics_with(s, {"armplan_plans_overdue_total ", "armplan_workers_alive 2\n"});
   EXPECT_EQ(m.find("armplan_plans_overdue_total 0\n"), std::string::npos) << m;
   EXPECT_NE(m.find("armplan_workers_alive 2\n"), std::string::npos) << "spares are not counted: " << m;
 }
