@@ -50,9 +50,9 @@ WorkerPool::WorkerPool(PoolConfig config, Metrics& metrics) : config_(std::move(
 
 WorkerPool::~WorkerPool() { stop(); }
 
-bool WorkerPool::spawn(Slot& slot, std::string& error) {
+bool WorkerPool::spawn(Slot& slot, std::string& error, Clock::time_point hello_by) {
   int fd = -1;
-  const pid_t pid = start_worker(error, fd);
+  const pid_t pid = start_worker(error, fd, hello_by);
   std::lock_guard<std::mutex> lock(mutex_);
   // What /readyz and the metrics count: the configured workers that said they are ready, and the
   // place of one recycled, kept for its replacement unless that cannot start.
@@ -67,7 +67,7 @@ bool WorkerPool::spawn(Slot& slot, std::string& error) {
   return pid > 0;
 }
 
-pid_t WorkerPool::start_worker(std::string& error, int& channel) {
+pid_t WorkerPool::start_worker(std::string& error, int& channel, Clock::time_point hello_by) {
   int fds[2];
   if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, fds) != 0) {
     error = std::string("socketpair: ") + std::strerror(errno);
@@ -96,15 +96,19 @@ pid_t WorkerPool::start_worker(std::string& error, int& channel) {
   // Alive once it says so: a process that exits as it starts (a wrong --worker-executable, a
   // missing library) would otherwise be counted by /readyz until the next idle check reaped it,
   // and started again, so that a service that can plan nothing looked ready.
-  if (const FrameStatus hello = read_hello(fds[0], Clock::now() + config_.start_timeout); hello != FrameStatus::ok) {
+  const Clock::time_point started = Clock::now();
+  const Clock::time_point hello_deadline = std::min(started + config_.start_timeout, hello_by);
+  if (const FrameStatus hello = read_hello(fds[0], hello_deadline); hello != FrameStatus::ok) {
     ::kill(pid, SIGKILL);
     ::close(fds[0]);
     int status = 0;
     while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
     }
     error = "worker " + config_.worker_executable + " did not start: " +
-            (hello == FrameStatus::timed_out ? "it did not say it was ready within " +
-                                                   std::to_string(config_.start_timeout.count()) + " ms"
+            (hello == FrameStatus::timed_out
+                 ? "it did not say it was ready within " +
+                       std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(hello_deadline - started).count()) +
+                       " ms"
              : hello == FrameStatus::error   ? std::string("it sent something other than its hello")
                                              : "it ended (" + exit_text(status) + ")");
     return -1;
@@ -143,13 +147,23 @@ bool WorkerPool::start(std::string& error) {
     auto slot = std::make_unique<Slot>();
     slot->spare = i >= config_.workers;
     slot->reserved = slot->spare || i >= config_.workers - config_.reserved_workers;
-    if (!spawn(*slot, error)) {
-      for (auto& started : slots_) reap(*started, true, nullptr);
-      slots_.clear();
-      return false;
+    std::string why;
+    if (!spawn(*slot, why)) {
+      // Left to its dispatcher (which retries once a second): one worker that fails to start
+      // (killed as it built its planner, say) must not keep the others from serving.
+      if (error.empty()) error = why;
+      slot->next_spawn_attempt = Clock::now() + std::chrono::seconds(1);
+      metrics_.count_worker_restart("spawn_failed");
     }
     slots_.push_back(std::move(slot));
   }
+  if (alive_.load() == 0) {
+    for (auto& started : slots_) reap(*started, true, nullptr);
+    slots_.clear();
+    return false;
+  }
+  if (!error.empty()) log_worker_fault("a worker could not be started (" + error + "); its slot retries every second", "");
+  error.clear();
   for (size_t i = 0; i < slots_.size(); ++i) slots_[i]->dispatcher = std::thread([this, i] { dispatch_loop(i); });
   return true;
 }
@@ -520,13 +534,19 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
     const double queue_ms = ms_between(job.admitted_at, now);
     const double left_ms = ms_between(now, job.deadline);
     if (left_ms <= 0) return queue_timeout_answer(job);
+    const Clock::time_point backstop = job.deadline + config_.kill_grace;
     std::string error;
-    if (slot.pid < 0 && !spawn(slot, error)) {
+    // A start this job waits for ends by its backstop (a worker slow to say hello must not hold
+    // the answer past the time limit).
+    if (slot.pid < 0 && !spawn(slot, error, backstop)) {
       metrics_.count_worker_restart("spawn_failed");
+      if (Clock::now() >= job.deadline) return queue_timeout_answer(job);
       return server_answer(api::ErrorCode::internal_error, "no worker process could be started: " + error, job.request_id);
     }
+    // Stopped at the drain's deadline while its worker was starting (abort_running could not see
+    // a worker that had not said hello yet).
+    if (aborting()) return drain_stopped_answer(job, queue_ms);
     const std::string meta = api::worker_job_meta_text({job.request_id, left_ms, queue_ms});
-    const Clock::time_point backstop = job.deadline + config_.kill_grace;
     const Clock::time_point sent_at = Clock::now();
     FrameStatus got = send_job(slot.fd, meta, job.body, backstop);
     if (got == FrameStatus::closed) {
@@ -536,7 +556,7 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
       if (aborting()) return drain_stopped_answer(job, queue_ms);
       metrics_.count_worker_restart("crashed");
       log_worker_fault("worker had died (" + how + ") before it took the request; replaced", job.request_id);
-      respawn(slot);
+      if (!spawn(slot, error, backstop)) slot.next_spawn_attempt = Clock::now();  // the next delivery tries again
       if (delivery < kMaxDeliveries) continue;
       JobAnswer a =
           server_answer(api::ErrorCode::internal_error,

@@ -745,6 +745,40 @@ TEST(Server, AServerWhoseWorkersCannotStartDoesNotStart) {
   EXPECT_NE(error.find("exited with code 0"), std::string::npos) << error;
 }
 
+// A worker executable for tests: a shell script in a fresh directory that runs `prelude` and then
+// becomes armplan-worker. Removed with its directory.
+class ScriptedWorker {
+ public:
+  explicit ScriptedWorker(const std::string& prelude) {
+    char dir_template[] = "/tmp/armplan-scripted-worker-XXXXXX";
+    if (::mkdtemp(dir_template)) dir = dir_template;
+    path = dir + "/worker";
+    std::ofstream(path) << "#!/bin/sh\n" << prelude << "\nexec '" << ARMPLAN_WORKER_PATH << "' \"$@\"\n";
+    ::chmod(path.c_str(), 0755);
+  }
+  ~ScriptedWorker() { std::system(("rm -rf '" + dir + "'").c_str()); }
+  std::string dir, path;
+};
+
+// A worker that fails to start (here the first one: killed as it built its planner, say) used to
+// fail the server's start; the others serve, and its slot starts a worker at its next try.
+TEST(Server, AWorkerThatFailsToStartDoesNotKeepTheOthersFromServing) {
+  const std::string marker_dir = "/tmp/armplan-first-start-" + std::to_string(::getpid());
+  ScriptedWorker script("mkdir '" + marker_dir + "' 2>/dev/null && exit 4");
+  ServerConfig c = test_config(2, 4);
+  c.worker_executable = script.path;
+  Running s(c);
+  ASSERT_TRUE(s.started);
+  EXPECT_EQ(s.server.pool().alive(), 1);
+  const json request = example("seed-direct.json");
+  expect_plan_holds(request, s.post(request));
+  const auto until = seconds_from_now(10 * slowdown());
+  while (s.server.pool().alive() != 2 && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(s.server.pool().alive(), 2) << "the failed slot started a worker at its next try";
+  ::rmdir(marker_dir.c_str());
+}
+
 // Workers that stop being able to start (their executable replaced by a broken one, a library
 // gone) make the service unready until they can again, instead of a ready service whose every
 // plan fails.
@@ -878,6 +912,37 @@ std::shared_ptr<PlanJob> pool_job(const json& request, const std::string& reques
   job->admitted_at = Clock::now();
   job->deadline = job->admitted_at + std::chrono::seconds(120);
   return job;
+}
+
+// A plan whose worker had died waits for its replacement's start, but only until its own time
+// limit: a worker slow to say it is ready (10 s of start-up allowed) used to hold the answer for
+// the whole start.
+TEST(WorkerPool, AStartAPlanWaitsForEndsAtThePlansDeadline) {
+  ScriptedWorker script("");
+  std::ofstream(script.path) << "#!/bin/sh\n[ -e '" << script.dir << "/slow' ] && sleep 5\nexec '" << ARMPLAN_WORKER_PATH
+                             << "' \"$@\"\n";
+  PoolConfig config;
+  config.worker_executable = script.path;
+  config.idle_check_interval = std::chrono::hours(1);  // no idle check starts the replacement first
+  Metrics metrics;
+  WorkerPool pool(config, metrics);
+  std::string error;
+  ASSERT_TRUE(pool.start(error)) << error;
+  std::ofstream(script.dir + "/slow").put('1');
+  const pid_t dead = pool.worker_pids().at(0);
+  ::kill(dead, SIGKILL);
+  const auto until = seconds_from_now(5 * slowdown());
+  while (!process_ended(dead) && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  auto job = pool_job(example("seed-direct.json"), "behind-a-slow-start");
+  job->deadline = job->admitted_at + std::chrono::seconds(1);
+  const auto t0 = Clock::now();
+  ASSERT_EQ(pool.submit(job), WorkerPool::Admission::accepted);
+  const JobAnswer answer = pool.wait(job);
+  const double elapsed_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  EXPECT_EQ(answer.http_status, 504) << answer.body.substr(0, 300);
+  EXPECT_LE(elapsed_ms, 1000 + 50 + (slowdown() > 1 ? 500 : 100));
+  pool.stop();
 }
 
 // A job that finds nothing waiting and a worker idle skips the queue and is planned on its

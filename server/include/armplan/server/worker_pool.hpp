@@ -131,7 +131,8 @@ class WorkerPool {
   WorkerPool(const WorkerPool&) = delete;
   WorkerPool& operator=(const WorkerPool&) = delete;
 
-  // Spawns every worker and starts the dispatchers. False (with a reason) if no worker could start.
+  // Spawns every worker and starts the dispatchers. False (with a reason) if no worker could start;
+  // a slot whose worker could not start is left to its dispatcher, which retries once a second.
   bool start(std::string& error);
 
   enum class Admission { accepted, queue_full, heavy_queue_full, stopped };
@@ -210,9 +211,11 @@ class WorkerPool {
   void abandon(PlanJob& job);  // under job.mutex
   bool aborting() const;
   JobAnswer drain_stopped_answer(const PlanJob& job, double queue_ms) const;
-  bool spawn(Slot& slot, std::string& error);
-  // Starts a worker process and waits for its hello: its pid and channel, or -1 with `error`.
-  pid_t start_worker(std::string& error, int& channel);
+  // hello_by: the latest its hello may come (a job's backstop, when a job waits for the start).
+  bool spawn(Slot& slot, std::string& error, Clock::time_point hello_by = Clock::time_point::max());
+  // Starts a worker process and waits for its hello (start_timeout, at most until hello_by): its
+  // pid and channel, or -1 with `error`.
+  pid_t start_worker(std::string& error, int& channel, Clock::time_point hello_by);
   // recycled: the worker ended after its answer (its memory), and its replacement keeps its place
   // in alive() unless it cannot be started: the slot can take jobs all along, and /readyz must not
   // blink after every large plan.
