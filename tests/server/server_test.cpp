@@ -746,14 +746,15 @@ TEST(Server, AServerWhoseWorkersCannotStartDoesNotStart) {
 }
 
 // A worker executable for tests: a shell script in a fresh directory that runs `prelude` and then
-// becomes armplan-worker. Removed with its directory.
+// becomes armplan-worker. In the prelude $here is that directory. Removed with it.
 class ScriptedWorker {
  public:
   explicit ScriptedWorker(const std::string& prelude) {
     char dir_template[] = "/tmp/armplan-scripted-worker-XXXXXX";
     if (::mkdtemp(dir_template)) dir = dir_template;
     path = dir + "/worker";
-    std::ofstream(path) << "#!/bin/sh\n" << prelude << "\nexec '" << ARMPLAN_WORKER_PATH << "' \"$@\"\n";
+    std::ofstream(path) << "#!/bin/sh\nhere='" << dir << "'\n" << prelude << "\nexec '" << ARMPLAN_WORKER_PATH
+                        << "' \"$@\"\n";
     ::chmod(path.c_str(), 0755);
   }
   ~ScriptedWorker() { std::system(("rm -rf '" + dir + "'").c_str()); }
@@ -763,8 +764,7 @@ class ScriptedWorker {
 // A worker that fails to start (here the first one: killed as it built its planner, say) used to
 // fail the server's start; the others serve, and its slot starts a worker at its next try.
 TEST(Server, AWorkerThatFailsToStartDoesNotKeepTheOthersFromServing) {
-  const std::string marker_dir = "/tmp/armplan-first-start-" + std::to_string(::getpid());
-  ScriptedWorker script("mkdir '" + marker_dir + "' 2>/dev/null && exit 4");
+  const ScriptedWorker script("mkdir \"$here/started\" 2>/dev/null && exit 4");  // the first start fails
   ServerConfig c = test_config(2, 4);
   c.worker_executable = script.path;
   Running s(c);
@@ -776,24 +776,17 @@ TEST(Server, AWorkerThatFailsToStartDoesNotKeepTheOthersFromServing) {
   while (s.server.pool().alive() != 2 && std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   EXPECT_EQ(s.server.pool().alive(), 2) << "the failed slot started a worker at its next try";
-  ::rmdir(marker_dir.c_str());
 }
 
 // Workers that stop being able to start (their executable replaced by a broken one, a library
 // gone) make the service unready until they can again, instead of a ready service whose every
 // plan fails.
 TEST(Server, WhileNoWorkerCanStartTheServiceIsNotReady) {
-  char dir_template[] = "/tmp/armplan-worker-gate-XXXXXX";
-  ASSERT_NE(::mkdtemp(dir_template), nullptr);
-  const std::string dir = dir_template, gate = dir + "/gate", script = dir + "/worker";
-  {
-    std::ofstream out(script);
-    out << "#!/bin/sh\n[ -e '" << gate << "' ] || exit 3\nexec '" << ARMPLAN_WORKER_PATH << "' \"$@\"\n";
-  }
-  ASSERT_EQ(::chmod(script.c_str(), 0755), 0);
+  const ScriptedWorker script("[ -e \"$here/gate\" ] || exit 3");
+  const std::string gate = script.dir + "/gate";
   std::ofstream(gate).put('1');
   ServerConfig c = test_config(1, 4);
-  c.worker_executable = script;
+  c.worker_executable = script.path;
   Running s(c);
   ASSERT_TRUE(s.started);
   auto readiness = [&] {
@@ -830,9 +823,6 @@ TEST(Server, WhileNoWorkerCanStartTheServiceIsNotReady) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   EXPECT_EQ(readiness(), 200);
   expect_plan_holds(request, s.post(request));
-  std::remove(gate.c_str());
-  std::remove(script.c_str());
-  ::rmdir(dir.c_str());
 }
 
 // A worker that died while idle used to stay a zombie that /readyz counted alive, and the next
@@ -918,9 +908,7 @@ std::shared_ptr<PlanJob> pool_job(const json& request, const std::string& reques
 // limit: a worker slow to say it is ready (10 s of start-up allowed) used to hold the answer for
 // the whole start.
 TEST(WorkerPool, AStartAPlanWaitsForEndsAtThePlansDeadline) {
-  ScriptedWorker script("");
-  std::ofstream(script.path) << "#!/bin/sh\n[ -e '" << script.dir << "/slow' ] && sleep 5\nexec '" << ARMPLAN_WORKER_PATH
-                             << "' \"$@\"\n";
+  const ScriptedWorker script("[ -e \"$here/slow\" ] && sleep 5");
   PoolConfig config;
   config.worker_executable = script.path;
   config.idle_check_interval = std::chrono::hours(1);  // no idle check starts the replacement first
