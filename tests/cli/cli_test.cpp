@@ -5,12 +5,15 @@
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <poll.h>
+#include <sys/socket.h>
 #include <spawn.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -508,6 +511,21 @@ TEST_F(CliServer, A200ThatIsNotAPlanIsAnInvalidResponse) {
     EXPECT_EQ(line.at("error").at("code"), "invalid_response") << line.dump();
     EXPECT_EQ(server.count(), 2u) << "not retried";
   }
+}
+
+// A server whose status line never ends: the CLI crashed (SIGSEGV, exit 139: cpp-httplib matches
+// the status line with std::regex, whose recursion overflowed the stack) before the byte count
+// stopped it. It now reports invalid_response (exit 3) once the line passes 8 KiB.
+TEST_F(CliServer, AStatusLineThatDoesNotEndIsAnInvalidResponse) {
+  const std::string flood(64 * 1024, 'A');
+  armplan::testing::RawServer server("HTTP/1.1 200 ", [&](int fd) {
+    pollfd p{fd, POLLOUT, 0};
+    if (::poll(&p, 1, 100) <= 0) return true;
+    return ::send(fd, flood.data(), flood.size(), MSG_NOSIGNAL | MSG_DONTWAIT) > 0 || errno == EAGAIN;
+  });
+  const Outcome r = run("plan --server " + quote(server.url()) + " " + quote(example("seed-direct.json").string()));
+  const json e = expect_failure(r, 3, "invalid_response");
+  EXPECT_EQ(e.value("details", json::object()).value("reason", ""), "response_too_large") << e.dump();
 }
 
 // A server that never stops sending (here 512 MiB, 64 times the client's limit): the CLI stops

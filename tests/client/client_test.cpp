@@ -21,6 +21,7 @@
 #include <chrono>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <set>
 #include <string>
 #include <thread>
@@ -29,6 +30,7 @@
 #include "armplan/api/api.hpp"
 #include "armplan/client/client.hpp"
 #include "attempt_watch.hpp"
+#include "bounded_http.hpp"
 #include "client/scripted_server.hpp"
 #include "common/process_memory.hpp"
 #include "common/catalogue.hpp"
@@ -39,6 +41,7 @@ namespace {
 using nlohmann::json;
 using testing::Canned;
 using testing::ScriptedServer;
+using testing::RawServer;
 using Clock = std::chrono::steady_clock;
 
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
@@ -503,57 +506,13 @@ TEST(Client, TheLargestPlanFitsTheResponseLimit) {
   EXPECT_EQ(reply->result.steps, api::limits::kMaxMpcSteps);
 }
 
-// A raw server for what cpp-httplib's own server will not send: it reads a request, then writes
-// `head` and calls `more(fd)` until the client hangs up (more returns false) or 30 s pass.
-class RawServer {
- public:
-  RawServer(std::string head, std::function<bool(int)> more) : head_(std::move(head)), more_(std::move(more)) {
-    listen_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    ::bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
-    ::listen(listen_fd_, 4);
-    socklen_t length = sizeof addr;
-    ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&addr), &length);
-    port_ = ntohs(addr.sin_port);
-    thread_ = std::thread([this] {
-      const int fd = ::accept(listen_fd_, nullptr, nullptr);
-      if (fd < 0) return;
-      char buffer[65536];
-      std::string request;
-      while (request.find("\r\n\r\n") == std::string::npos) {
-        const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
-        if (n <= 0) break;
-        request.append(buffer, static_cast<size_t>(n));
-      }
-      ::send(fd, head_.data(), head_.size(), MSG_NOSIGNAL);
-      const Clock::time_point end = Clock::now() + std::chrono::seconds(30);
-      while (!stop_ && Clock::now() < end && more_(fd)) {
-      }
-      ::close(fd);
-    });
-  }
-  ~RawServer() {
-    stop_ = true;
-    ::shutdown(listen_fd_, SHUT_RDWR);
-    thread_.join();
-    ::close(listen_fd_);
-  }
-  std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
-
- private:
-  std::string head_;
-  std::function<bool(int)> more_;
-  int listen_fd_ = -1, port_ = 0;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
-
 // Found by an independent review: cpp-httplib's client reads a response head without limit (the
 // CLI at 324 MB after 3 s of endless header lines, 670 MB of one endless line, for ever on endless
 // "100 Continue"s) and applies read_timeout_ms to each read (a byte a second held it past 80 s
 // against 70 s). Now the attempt is cut once it passes max_response_bytes + 64 KiB, or its deadline.
+// An endless status line crashed the CLI (SIGSEGV: cpp-httplib matches it with std::regex, whose
+// recursion overflowed the stack) before the byte count could stop it: a head line is now cut at
+// 8 KiB by the client's own stream, as every byte is read.
 TEST(Client, AResponseHeadThatDoesNotEndIsCutAtTheLimit) {
   const std::string block = [] {
     std::string b;
@@ -571,7 +530,8 @@ TEST(Client, AResponseHeadThatDoesNotEndIsCutAtTheLimit) {
     std::string head;
     const std::string* more;
   };
-  for (const Flood& flood : {Flood{"header lines", "HTTP/1.1 200 OK\r\n", &block},
+  for (const Flood& flood : {Flood{"status line", "HTTP/1.1 200 ", &one_line},
+                             Flood{"header lines", "HTTP/1.1 200 OK\r\n", &block},
                              Flood{"one header line", "HTTP/1.1 200 OK\r\nX-Long: ", &one_line},
                              Flood{"100 Continue", "", &continues}}) {
     SCOPED_TRACE(flood.name);
@@ -595,6 +555,54 @@ TEST(Client, AResponseHeadThatDoesNotEndIsCutAtTheLimit) {
       EXPECT_LT(testing::resident_kib() - before, 64L << 10) << "KiB of resident memory for one flood";
     }
   }
+}
+
+// The client's stream hands over what the budget admits, byte for byte: a head line up to its
+// limit with its '\n', the head up to its limit, everything up to the total, and nothing beyond.
+TEST(ResponseBudget, AdmitsExactlyUpToEachLimit) {
+  using detail::ResponseBudget;
+  ResponseBudget::Limits limits;
+  limits.head_line_bytes = 8;
+  limits.head_bytes = 20;
+  limits.total_bytes = 30;
+  {
+    ResponseBudget b(limits);
+    EXPECT_EQ(b.admit("1234567\nabcdefgh", 16), 15u) << "a line of 7 and its newline, then 7 of the next";
+    EXPECT_EQ(b.refusal(), ResponseBudget::Refusal::none);
+    EXPECT_EQ(b.admit("h", 1), 0u);
+    EXPECT_EQ(b.refusal(), ResponseBudget::Refusal::head_line);
+  }
+  {
+    ResponseBudget b(limits);
+    EXPECT_EQ(b.admit("1234\n1234\n1234\n1234\n1234\n", 25), 20u);
+    EXPECT_EQ(b.admit("\n", 1), 0u);
+    EXPECT_EQ(b.refusal(), ResponseBudget::Refusal::head);
+  }
+  {
+    ResponseBudget b(limits);
+    EXPECT_EQ(b.admit("12\n\n", 4), 4u);
+    b.end_head();
+    const std::string body(40, 'x');
+    EXPECT_EQ(b.admit(body.data(), body.size()), 26u) << "the body has no line limit, only the total";
+    EXPECT_EQ(b.refusal(), ResponseBudget::Refusal::none);
+    EXPECT_EQ(b.admit(body.data(), 0), 0u) << "asking for nothing is no refusal";
+    EXPECT_EQ(b.refusal(), ResponseBudget::Refusal::none);
+    EXPECT_EQ(b.admit(body.data(), 1), 0u);
+    EXPECT_EQ(b.refusal(), ResponseBudget::Refusal::total);
+  }
+}
+
+// The host of an IPv6 literal goes to the socket without its brackets, and the plan comes back.
+TEST(Client, AnIPv6LiteralHostIsReached) {
+  std::unique_ptr<ScriptedServer> server;
+  try {
+    server = std::make_unique<ScriptedServer>(std::vector<Canned>{testing::respond(200, plan_body())}, "::1");
+  } catch (const std::exception&) {
+    GTEST_SKIP() << "no IPv6 loopback here";
+  }
+  const ClientResult<PlanReply> reply = Client(fast(server->url())).plan(seed());
+  ASSERT_TRUE(reply.has_value()) << reply.error().message;
+  EXPECT_EQ(server->count(), 1u);
 }
 
 TEST(Client, ReadTimeoutBoundsTheWholeAttemptNotEachRead) {

@@ -56,13 +56,15 @@ struct Received {
 
 class ScriptedServer {
  public:
-  explicit ScriptedServer(std::vector<Canned> script = {Canned{}}) : script_(std::move(script)) {
+  // `host`: the address to listen on (an IPv6 one without brackets).
+  explicit ScriptedServer(std::vector<Canned> script = {Canned{}}, std::string host = "127.0.0.1")
+      : script_(std::move(script)), host_(std::move(host)) {
     const auto handler = [this](const httplib::Request& req, httplib::Response& res) { answer(req, res); };
     server_.Get(".*", handler);
     server_.Post(".*", handler);
     // Binding before the thread starts: connections made from now on wait in the backlog, so the
     // port is usable as soon as the constructor returns.
-    port_ = server_.bind_to_any_port("127.0.0.1");
+    port_ = server_.bind_to_any_port(host_);
     if (port_ <= 0) throw std::runtime_error("cannot bind an ephemeral port");
     thread_ = std::thread([this] { server_.listen_after_bind(); });
   }
@@ -74,7 +76,10 @@ class ScriptedServer {
   ScriptedServer& operator=(const ScriptedServer&) = delete;
 
   int port() const { return port_; }
-  std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
+  std::string url() const {
+    const bool v6 = host_.find(':') != std::string::npos;
+    return "http://" + (v6 ? "[" + host_ + "]" : host_) + ":" + std::to_string(port_);
+  }
 
   void set_script(std::vector<Canned> script) {
     const std::lock_guard<std::mutex> lock(mutex_);
@@ -156,10 +161,58 @@ class ScriptedServer {
   std::thread thread_;
   mutable std::mutex mutex_;
   std::vector<Canned> script_;
+  std::string host_;
   std::size_t next_ = 0;
   std::function<Canned(const Received&, std::size_t)> responder_;
   std::vector<Received> received_;
   std::atomic<std::size_t> streamed_{0};
+};
+
+// A raw server for what cpp-httplib's own server will not send: it reads a request, then writes
+// `head` and calls `more(fd)` until the client hangs up (more returns false) or 30 s pass.
+class RawServer {
+ public:
+  RawServer(std::string head, std::function<bool(int)> more) : head_(std::move(head)), more_(std::move(more)) {
+    listen_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ::bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+    ::listen(listen_fd_, 4);
+    socklen_t length = sizeof addr;
+    ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&addr), &length);
+    port_ = ntohs(addr.sin_port);
+    thread_ = std::thread([this] {
+      const int fd = ::accept(listen_fd_, nullptr, nullptr);
+      if (fd < 0) return;
+      char buffer[65536];
+      std::string request;
+      while (request.find("\r\n\r\n") == std::string::npos) {
+        const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
+        if (n <= 0) break;
+        request.append(buffer, static_cast<size_t>(n));
+      }
+      ::send(fd, head_.data(), head_.size(), MSG_NOSIGNAL);
+      const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+      while (!stop_ && std::chrono::steady_clock::now() < end && more_(fd)) {
+      }
+      ::close(fd);
+    });
+  }
+  ~RawServer() {
+    stop_ = true;
+    ::shutdown(listen_fd_, SHUT_RDWR);
+    thread_.join();
+    ::close(listen_fd_);
+  }
+  std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
+
+ private:
+  std::string head_;
+  std::function<bool(int)> more_;
+  int listen_fd_ = -1, port_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
 };
 
 // A port on which nothing listens: bound without listen() to learn a free port, then closed. Nothing

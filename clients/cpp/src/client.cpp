@@ -8,12 +8,15 @@
 #include <cctype>
 #include <chrono>
 #include <cstdio>
+#include <memory>
+#include <optional>
 #include <regex>
 #include <stdexcept>
 #include <thread>
 
 #include "armplan/api/api.hpp"
 #include "attempt_watch.hpp"
+#include "bounded_http.hpp"
 
 #ifndef ARMPLAN_VERSION
 #define ARMPLAN_VERSION "0"
@@ -39,6 +42,9 @@ double ms_since(Clock::time_point start) {
 struct ParsedUrl {
   std::string origin;
   std::string prefix;
+  bool tls = false;
+  std::string host;  // without an IPv6 address's brackets
+  int port = 0;
 };
 
 std::optional<ParsedUrl> parse_base_url(const std::string& url) {
@@ -51,6 +57,10 @@ std::optional<ParsedUrl> parse_base_url(const std::string& url) {
   ParsedUrl out;
   out.origin = scheme + "://" + m[2].str() + (m[3].matched ? ":" + m[3].str() : "");
   out.prefix = m[4].matched ? m[4].str() : "";
+  out.tls = scheme == "https";
+  out.host = m[2].str();
+  if (out.host.front() == '[') out.host = out.host.substr(1, out.host.size() - 2);
+  out.port = m[3].matched ? std::stoi(m[3].str()) : (out.tls ? 443 : 80);
   while (!out.prefix.empty() && out.prefix.back() == '/') out.prefix.pop_back();
   return out;
 }
@@ -244,23 +254,35 @@ ClientResult<RawReply> Client::call(bool post, const std::string& path, const st
                                     {"User-Agent", std::string("armplan-client/") + ARMPLAN_VERSION}};
   for (int attempt = 1;; ++attempt) {
     // A fresh connection per attempt: nothing is shared between threads, and a retry never inherits
-    // a connection the failure may have left half-used.
-    httplib::Client http(endpoint_->url.origin);
-    http.set_keep_alive(false);
-    http.set_follow_location(false);
-    http.set_connection_timeout(std::chrono::milliseconds(options_.connect_timeout_ms));
-    http.set_read_timeout(std::chrono::milliseconds(options_.read_timeout_ms));
+    // a connection the failure may have left half-used. The attempt as a whole, head included,
+    // stays within max_response_bytes + kMaxResponseHeadBytes and read_timeout_ms (cpp-httplib
+    // bounds neither): over http exactly, by the stream of bounded_http.hpp; over https by the
+    // kernel-counter watch of attempt_watch.hpp (cpp-httplib keeps its TLS stream private).
+    const Clock::time_point deadline = Clock::now() + std::chrono::milliseconds(options_.connect_timeout_ms) +
+                                       std::chrono::milliseconds(options_.read_timeout_ms);
+    detail::ResponseBudget::Limits limits;
+    limits.total_bytes = options_.max_response_bytes + kMaxResponseHeadBytes;
+    limits.head_bytes = kMaxResponseHeadBytes;
+    limits.deadline = deadline;
+    detail::ResponseBudget budget(limits);
+    std::optional<detail::AttemptWatch> watch;
+    std::unique_ptr<httplib::ClientImpl> http;
+    if (endpoint_->url.tls) {
+      http = std::make_unique<httplib::SSLClient>(endpoint_->url.host, endpoint_->url.port);
+      watch.emplace(limits.total_bytes, deadline);
+      http->set_socket_options([&watch](socket_t fd) {
+        httplib::default_socket_options(fd);
+        watch->watch(fd);
+      });
+    } else {
+      http = std::make_unique<detail::BoundedHttpClient>(endpoint_->url.host, endpoint_->url.port, budget);
+    }
+    http->set_keep_alive(false);
+    http->set_follow_location(false);
+    http->set_connection_timeout(std::chrono::milliseconds(options_.connect_timeout_ms));
+    http->set_read_timeout(std::chrono::milliseconds(options_.read_timeout_ms));
     // Sending at most 1 MiB never takes long unless the server stopped reading; bound it as the read.
-    http.set_write_timeout(std::chrono::milliseconds(options_.read_timeout_ms));
-    // The attempt as a whole, head included, within max_response_bytes and read_timeout_ms
-    // (attempt_watch.hpp: cpp-httplib bounds neither).
-    detail::AttemptWatch watch(options_.max_response_bytes + kMaxResponseHeadBytes,
-                               Clock::now() + std::chrono::milliseconds(options_.connect_timeout_ms) +
-                                   std::chrono::milliseconds(options_.read_timeout_ms));
-    http.set_socket_options([&watch](socket_t fd) {
-      httplib::default_socket_options(fd);
-      watch.watch(fd);
-    });
+    http->set_write_timeout(std::chrono::milliseconds(options_.read_timeout_ms));
 
     httplib::Request request;
     request.method = post ? "POST" : "GET";
@@ -273,6 +295,10 @@ ClientResult<RawReply> Client::call(bool post, const std::string& path, const st
     // httplib would append a body to its Response without limit (a server that never stops sending
     // took the CLI to 5.8 GB in 40 s, issue #13): the body is received here instead, and the first
     // byte beyond max_response_bytes cancels the read (the connection is then closed).
+    request.response_handler = [&budget](const httplib::Response&) {
+      budget.end_head();
+      return true;
+    };
     std::string received;
     bool too_large = false;
     request.content_receiver = [&](const char* data, std::size_t size, std::uint64_t, std::uint64_t) {
@@ -288,24 +314,31 @@ ClientResult<RawReply> Client::call(bool post, const std::string& path, const st
     const Clock::time_point attempt_start = Clock::now();
     const bool answered = [&] {
       const SigpipeBlock no_sigpipe;
-      return http.send(request, response, error);
+      return http->send(request, response, error);
     }();
+    const detail::ResponseBudget::Refusal refusal =
+        watch && watch->over_limit() ? detail::ResponseBudget::Refusal::total : budget.refusal();
+    const bool past_deadline = watch ? watch->past_deadline() : budget.past_deadline();
     const double attempt_ms = ms_since(attempt_start);
     const std::string reply_id = response.has_header("X-Request-Id") ? response.get_header_value("X-Request-Id") : id;
 
-    if (watch.over_limit() && !too_large) {
+    if (refusal != detail::ResponseBudget::Refusal::none && !too_large) {
+      using Refusal = detail::ResponseBudget::Refusal;
+      const std::uint64_t limit = refusal == Refusal::head_line ? limits.head_line_bytes
+                                  : refusal == Refusal::head    ? limits.head_bytes
+                                                                : limits.total_bytes;
+      const char* what = refusal == Refusal::head_line ? "a line of its head"
+                         : refusal == Refusal::head    ? "its head"
+                                                       : "its head and body";
       ClientError e = make_client_error(
           std::string(kInvalidResponse),
-          "the response from " + endpoint_->url.origin + " passed " +
-              std::to_string(options_.max_response_bytes + kMaxResponseHeadBytes) +
-              " bytes (its head, or its head and body), not read further",
-          {{"reason", "response_too_large"},
-           {"limit_bytes", options_.max_response_bytes + kMaxResponseHeadBytes}},
-          attempt);
+          "the response from " + endpoint_->url.origin + " passed " + std::to_string(limit) + " bytes in " + what +
+              ", not read further",
+          {{"reason", "response_too_large"}, {"limit_bytes", limit}}, attempt);
       e.request_id = id;
       return e;
     }
-    if (watch.past_deadline() && !answered) {
+    if (past_deadline && !answered) {
       ClientError e = make_client_error(
           std::string(kTransportError),
           "no whole response from " + endpoint_->url.origin + " within " + std::to_string(options_.read_timeout_ms) + " ms",

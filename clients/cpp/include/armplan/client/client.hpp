@@ -78,9 +78,11 @@ struct ClientOptions {
   // attempt ends with invalid_response, details {"reason": "response_too_large", "limit_bytes",
   // "http_status"}, not retried. Bytes; at least 1. What the client holds of a response is bounded
   // by it, whatever the server sends: with its head, the connection may receive at most this plus
-  // 64 KiB (endless header lines or 100 Continues end the same way, without http_status). One
-  // case is not held: an endless status line is cut there, but cpp-httplib then matches it with
-  // std::regex, whose recursion overflows the stack on so long a line.
+  // 64 KiB (endless header lines or 100 Continues end the same way, without http_status), and over
+  // http a head of at most 64 KiB whose lines are at most 8 KiB each, counted byte by byte as they
+  // are read (an endless status line crashed the client: cpp-httplib matches it with std::regex,
+  // whose recursion overflows the stack). Over https the whole-connection bound is the kernel's
+  // byte count, read every 2 ms (cpp-httplib keeps its TLS stream private): not held there.
   std::size_t max_response_bytes = kMaxResponseBytes;
 };
 
