@@ -20,6 +20,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 # Debian's cpp-httplib is a compiled library with a pkg-config file (no CMake package).
 pkg_check_modules(CPPHTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
+# libssl-dev (a dependency of libcpp-httplib-dev): the C++ client reads https through its own stream.
+find_package(OpenSSL REQUIRED)
 # URDF arms (solver/src/urdf_arm.cpp): Debian's urdfdom and the TinyXML it parses with.
 pkg_check_modules(URDFDOM REQUIRED IMPORTED_TARGET urdfdom tinyxml)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

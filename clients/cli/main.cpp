@@ -158,9 +158,10 @@ Outcome remote_outcome(const armplan::ClientResult<armplan::RawReply>& reply) {
 }
 
 // A client for --server URL, or the usage error that URL is.
-std::unique_ptr<armplan::Client> make_client(const std::string& url, std::string& why) {
+std::unique_ptr<armplan::Client> make_client(const std::string& url, const std::string& ca_cert, std::string& why) {
   armplan::ClientOptions options;
   options.base_url = url;
+  options.ca_cert_file = ca_cert;
   options.request_id_prefix = "armplan-cli-";
   why = armplan::validate_options(options);
   if (!why.empty()) return nullptr;
@@ -170,6 +171,7 @@ std::unique_ptr<armplan::Client> make_client(const std::string& url, std::string
 struct PlanArgs {
   bool pretty = false;
   std::optional<std::string> server;
+  std::string ca_cert;
   std::string file = "-";
 };
 
@@ -177,7 +179,7 @@ int run_plan(const PlanArgs& args, const CLI::App& command) {
   std::unique_ptr<armplan::Client> client;
   if (args.server) {
     std::string why;
-    client = make_client(*args.server, why);
+    client = make_client(*args.server, args.ca_cert, why);
     if (!client) return usage_error("--server: " + why, command);
   }
   const Expected<std::string> body = read_input(args.file);
@@ -265,6 +267,7 @@ void print_table(const std::vector<std::vector<std::string>>& rows) {
 
 struct CompareArgs {
   std::optional<std::string> server;
+  std::string ca_cert;
   std::vector<std::string> files;
 };
 
@@ -272,7 +275,7 @@ int run_compare(const CompareArgs& args, const CLI::App& command) {
   std::unique_ptr<armplan::Client> client;
   if (args.server) {
     std::string why;
-    client = make_client(*args.server, why);
+    client = make_client(*args.server, args.ca_cert, why);
     if (!client) return usage_error("--server: " + why, command);
   }
 
@@ -369,18 +372,21 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("armplan ") + ARMPLAN_VERSION);
   app.require_subcommand(1);
   app.footer(kExitCodes);
+  const char* ca_cert_help = "with an https --server: trust the certificate authorities in this PEM file instead of the system's";
   const char* server_help = "send the requests to the armplan-server at URL (e.g. http://127.0.0.1:8080) instead of planning in-process";
 
   PlanArgs plan_args;
   CLI::App* plan = app.add_subcommand("plan", "plan the request in FILE (or stdin) and print the response JSON");
   plan->add_flag("--pretty", plan_args.pretty, "indent the response");
   plan->add_option("--server", plan_args.server, server_help)->type_name("URL");
+  plan->add_option("--ca-cert", plan_args.ca_cert, ca_cert_help)->type_name("FILE");
   plan->add_option("FILE", plan_args.file, "the request; - for stdin")->capture_default_str();
   plan->footer(kPlanText);
 
   CompareArgs compare_args;
   CLI::App* compare = app.add_subcommand("compare", "plan each request file and print a table of the outcomes");
   compare->add_option("--server", compare_args.server, server_help)->type_name("URL");
+  compare->add_option("--ca-cert", compare_args.ca_cert, ca_cert_help)->type_name("FILE");
   compare->add_option("FILE", compare_args.files, "the requests")->required();
   compare->footer(kCompareText);
 

@@ -3,9 +3,10 @@
 # carries the feature macros (OpenSSL, zlib, brotli) its ABI was built with: they must match, so the
 # pkg-config target is used rather than the bare header.
 
+# OpenSSL::SSL (found at the top level): the bounded stream reads https itself.
 add_library(armplan_client src/client.cpp src/attempt_watch.cpp src/bounded_http.cpp)
 target_include_directories(armplan_client PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(armplan_client PUBLIC armplan_api PRIVATE PkgConfig::CPPHTTPLIB Threads::Threads)
+target_link_libraries(armplan_client PUBLIC armplan_api PRIVATE PkgConfig::CPPHTTPLIB OpenSSL::SSL Threads::Threads)
 target_compile_definitions(armplan_client PRIVATE ARMPLAN_VERSION="${armplan_VERSION}")
 armplan_warnings(armplan_client)
 

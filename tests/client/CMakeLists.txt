@@ -3,7 +3,7 @@
 add_executable(client_tests client_test.cpp server_e2e_test.cpp)
 # clients/cpp/src for the attempt watch, a detail of the client tested on its own.
 target_include_directories(client_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${PROJECT_SOURCE_DIR}/clients/cpp/src)
-target_link_libraries(client_tests PRIVATE armplan_client armplan_test_support PkgConfig::CPPHTTPLIB Threads::Threads
+target_link_libraries(client_tests PRIVATE armplan_client armplan_test_support PkgConfig::CPPHTTPLIB OpenSSL::SSL OpenSSL::Crypto Threads::Threads
                                            GTest::gtest_main)
 armplan_planning_executable(client_tests)
 armplan_warnings(client_tests)

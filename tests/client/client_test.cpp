@@ -16,6 +16,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <atomic>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <chrono>
@@ -32,6 +33,7 @@
 #include "attempt_watch.hpp"
 #include "bounded_http.hpp"
 #include "client/scripted_server.hpp"
+#include "client/tls_server.hpp"
 #include "common/process_memory.hpp"
 #include "common/catalogue.hpp"
 
@@ -603,6 +605,65 @@ TEST(Client, AnIPv6LiteralHostIsReached) {
   const ClientResult<PlanReply> reply = Client(fast(server->url())).plan(seed());
   ASSERT_TRUE(reply.has_value()) << reply.error().message;
   EXPECT_EQ(server->count(), 1u);
+}
+
+// https is read through the same bounded stream (on the TLS connection cpp-httplib set up): a plan
+// comes back from a server whose certificate ca_cert_file trusts, the certificate is verified (a
+// tls error without it), and an endless status line ends at 8 KiB as over http (it crashed the CLI
+// there too).
+TEST(Client, HttpsIsReadThroughTheBoundedStreamToo) {
+  const testing::SelfSigned identity = testing::make_self_signed();
+  const std::string ca = (std::filesystem::temp_directory_path() /
+                          ("armplan-client-test-ca-" + std::to_string(::getpid()) + ".pem"))
+                             .string();
+  std::ofstream(ca) << identity.certificate_pem;
+  struct Remove {
+    std::string path;
+    ~Remove() { std::remove(path.c_str()); }
+  } remove_ca{ca};
+  const std::string body = plan_body();
+  const std::string answer = "HTTP/1.1 200 OK\r\nContent-Type: application/json\r\nContent-Length: " +
+                             std::to_string(body.size()) + "\r\n\r\n" + body;
+  {
+    SCOPED_TRACE("trusted");
+    testing::TlsRawServer server(identity, answer, "");
+    ClientOptions o = fast(server.url());
+    o.ca_cert_file = ca;
+    o.max_attempts = 1;  // the server takes one connection
+    const ClientResult<PlanReply> reply = Client(o).plan(seed());
+    ASSERT_TRUE(reply.has_value()) << client_error_body(reply.error()).dump();
+    EXPECT_EQ(reply->request_id, "srv-1");
+  }
+  {
+    SCOPED_TRACE("not trusted");
+    testing::TlsRawServer server(identity, answer, "");
+    ClientOptions o = fast(server.url());
+    o.max_attempts = 1;
+    const ClientResult<RawReply> raw = Client(o).plan_body(seed_body());
+    ASSERT_FALSE(raw.has_value());
+    EXPECT_EQ(raw.error().code, kTransportError);
+    EXPECT_EQ(raw.error().details.value("reason", ""), "tls") << raw.error().details.dump();
+  }
+  {
+    SCOPED_TRACE("endless status line");
+    testing::TlsRawServer server(identity, "HTTP/1.1 200 ", std::string(16384, 'A'));
+    ClientOptions o = fast(server.url());
+    o.ca_cert_file = ca;
+    const ClientResult<RawReply> raw = Client(o).plan_body(seed_body(), "flood-tls");
+    ASSERT_FALSE(raw.has_value());
+    EXPECT_EQ(raw.error().code, kInvalidResponse) << raw.error().message;
+    EXPECT_EQ(raw.error().details.value("reason", ""), "response_too_large");
+    EXPECT_EQ(raw.error().details.value("limit_bytes", 0), 8192) << raw.error().details.dump();
+    EXPECT_EQ(raw.error().attempts, 1);
+  }
+}
+
+TEST(ClientOptions, ACaCertFileMustBeReadable) {
+  ClientOptions o;
+  o.base_url = "https://127.0.0.1:1";
+  o.ca_cert_file = "/nonexistent/ca.pem";
+  EXPECT_NE(validate_options(o).find("ca_cert_file"), std::string::npos) << validate_options(o);
+  EXPECT_THROW(Client{o}, std::invalid_argument);
 }
 
 TEST(Client, ReadTimeoutBoundsTheWholeAttemptNotEachRead) {

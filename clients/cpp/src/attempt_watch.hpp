@@ -1,11 +1,10 @@
 #pragma once
-// A bound on one HTTP attempt that cpp-httplib's client does not give: it reads a response's status
-// line and headers without limit (an endless header line took the CLI to 670 MB in 3 s) and applies
-// its read timeout to each read, not to the attempt (a server sending a byte a second held the CLI
-// past 80 s against a 70 s read_timeout_ms). The watch reads the kernel's count of the bytes the
-// connection has received (TCP_INFO) every couple of milliseconds and shuts the socket down once
-// the count passes a limit or the attempt's deadline passes; the client's read then fails and the
-// caller reports why.
+// The deadline of one https attempt, kept from outside the client's reads. The client's own stream
+// (bounded_http.hpp) bounds what a response may send and how long each wait lasts, but over TLS
+// one read can block inside a record that never completes. The watch reads the kernel's count of
+// the bytes the connection has received (TCP_INFO) every couple of milliseconds and shuts the
+// socket down once the attempt's deadline passes (or the count passes a limit, a second bound
+// behind the stream's exact one); the client's read then fails and the caller reports why.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>

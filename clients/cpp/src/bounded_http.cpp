@@ -5,6 +5,10 @@
 #include <poll.h>
 #include <sys/socket.h>
 
+#ifdef CPPHTTPLIB_OPENSSL_SUPPORT
+#include <openssl/err.h>
+#endif
+
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
@@ -13,7 +17,8 @@ namespace armplan::detail {
 
 std::size_t ResponseBudget::admit(const char* data, std::size_t available) {
   if (available == 0) return 0;
-  std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(available, limits_.total_bytes - total_read_));
+  std::size_t n =
+      static_cast<std::size_t>(std::min<std::uint64_t>(available, limits_.total_bytes - total_read_));
   if (n == 0) {
     refusal_ = Refusal::total;
     return 0;
@@ -47,25 +52,23 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// A connected socket whose reads and writes wait at most their timeout and never past the budget's
-// deadline, and whose reads hand over only what the budget admits.
+// A connected socket (or a TLS connection on it) whose reads and writes wait at most their timeout
+// and never past the budget's deadline, and whose reads hand over only what the budget admits.
 class BoundedStream final : public httplib::Stream {
  public:
-  BoundedStream(int fd, std::chrono::microseconds read_timeout, std::chrono::microseconds write_timeout,
-                ResponseBudget& budget)
-      : fd_(fd), read_timeout_(read_timeout), write_timeout_(write_timeout), budget_(budget) {}
+  BoundedStream(int fd, void* tls, std::chrono::microseconds read_timeout,
+                std::chrono::microseconds write_timeout, ResponseBudget& budget)
+      : fd_(fd), tls_(tls), read_timeout_(read_timeout), write_timeout_(write_timeout), budget_(budget) {}
 
-  bool is_readable() const override { return begin_ < end_ || wait_for(POLLIN, read_timeout_); }
+  bool is_readable() const override {
+    return begin_ < end_ || tls_pending() || wait_for(POLLIN, read_timeout_);
+  }
   bool is_writable() const override { return wait_for(POLLOUT, write_timeout_); }
 
   ssize_t read(char* ptr, size_t size) override {
     if (size == 0) return 0;
     if (begin_ == end_) {
-      if (!wait_for(POLLIN, read_timeout_)) return -1;
-      ssize_t got;
-      do {
-        got = ::recv(fd_, buffer_, sizeof buffer_, 0);
-      } while (got < 0 && errno == EINTR);
+      const ssize_t got = fill();
       if (got <= 0) return got;
       begin_ = 0;
       end_ = static_cast<std::size_t>(got);
@@ -78,6 +81,21 @@ class BoundedStream final : public httplib::Stream {
   }
 
   ssize_t write(const char* ptr, size_t size) override {
+#ifdef CPPHTTPLIB_OPENSSL_SUPPORT
+    if (tls_ != nullptr) {
+      SSL* ssl = static_cast<SSL*>(tls_);
+      for (;;) {
+        ERR_clear_error();
+        const int sent = SSL_write(ssl, ptr, static_cast<int>(std::min<size_t>(size, 1 << 30)));
+        if (sent > 0) return sent;
+        const int why = SSL_get_error(ssl, sent);
+        if (why == SSL_ERROR_WANT_WRITE ? wait_for(POLLOUT, write_timeout_)
+                                        : why == SSL_ERROR_WANT_READ && wait_for(POLLIN, write_timeout_))
+          continue;
+        return -1;
+      }
+    }
+#endif
     ssize_t sent;
     do {
       sent = ::send(fd_, ptr, size, MSG_NOSIGNAL);
@@ -85,11 +103,55 @@ class BoundedStream final : public httplib::Stream {
     return sent;
   }
 
-  void get_remote_ip_and_port(std::string& ip, int& port) const override { address(::getpeername, ip, port); }
-  void get_local_ip_and_port(std::string& ip, int& port) const override { address(::getsockname, ip, port); }
-  socket_t socket() const override { return fd_; }
+  void get_remote_ip_and_port(std::string& ip, int& port) const override {
+    address(::getpeername, ip, port);
+  }
+  void get_local_ip_and_port(std::string& ip, int& port) const override {
+    address(::getsockname, ip, port);
+  }
+  socket_t socket() const override {
+    return fd_;
+  }
 
  private:
+  // Reads what the connection has into the buffer: > 0 bytes, 0 at its end, -1 on an error or
+  // when nothing came within the read timeout (or before the deadline).
+  ssize_t fill() {
+#ifdef CPPHTTPLIB_OPENSSL_SUPPORT
+    if (tls_ != nullptr) {
+      SSL* ssl = static_cast<SSL*>(tls_);
+      if (!tls_pending() && !wait_for(POLLIN, read_timeout_)) return -1;
+      for (;;) {
+        ERR_clear_error();  // SSL_get_error reads the thread's queue: an old error would read as this one's
+        const int got = SSL_read(ssl, buffer_, sizeof buffer_);
+        if (got > 0) return got;
+        const int why = SSL_get_error(ssl, got);
+        if (why == SSL_ERROR_ZERO_RETURN) return 0;
+        // A record not yet whole (or a renegotiation's write): wait for the socket again.
+        if (why == SSL_ERROR_WANT_READ ? wait_for(POLLIN, read_timeout_)
+                                       : why == SSL_ERROR_WANT_WRITE && wait_for(POLLOUT, read_timeout_))
+          continue;
+        return -1;
+      }
+    }
+#endif
+    if (!wait_for(POLLIN, read_timeout_)) return -1;
+    ssize_t got;
+    do {
+      got = ::recv(fd_, buffer_, sizeof buffer_, 0);
+    } while (got < 0 && errno == EINTR);
+    return got;
+  }
+
+  // Bytes the TLS layer has decrypted and not handed over (they need no wait).
+  bool tls_pending() const {
+#ifdef CPPHTTPLIB_OPENSSL_SUPPORT
+    return tls_ != nullptr && SSL_pending(static_cast<SSL*>(tls_)) > 0;
+#else
+    return false;
+#endif
+  }
+
   // Waits for `events` at most `timeout`, and never past the attempt's deadline.
   bool wait_for(short events, std::chrono::microseconds timeout) const {
     const Clock::time_point until = std::min(Clock::now() + timeout, budget_.limits().deadline);
@@ -125,20 +187,41 @@ class BoundedStream final : public httplib::Stream {
   }
 
   int fd_;
+  void* tls_;  // the connection's SSL object, or nullptr
   std::chrono::microseconds read_timeout_, write_timeout_;
   ResponseBudget& budget_;
   char buffer_[4096];
   std::size_t begin_ = 0, end_ = 0;
 };
 
-}  // namespace
-
-bool BoundedHttpClient::process_socket(const Socket& socket, std::function<bool(httplib::Stream& strm)> callback) {
-  BoundedStream stream(socket.sock,
-                       std::chrono::seconds(read_timeout_sec_) + std::chrono::microseconds(read_timeout_usec_),
-                       std::chrono::seconds(write_timeout_sec_) + std::chrono::microseconds(write_timeout_usec_),
-                       budget_);
+// The attempt's exchange on `fd` (and its TLS connection, if any) through a bounded stream.
+bool exchange_bounded(int fd, void* tls, std::chrono::microseconds read_timeout,
+                      std::chrono::microseconds write_timeout, ResponseBudget& budget,
+                      const std::function<bool(httplib::Stream& strm)>& callback) {
+  BoundedStream stream(fd, tls, read_timeout, write_timeout, budget);
   return callback(stream);
 }
+
+}  // namespace
+
+bool BoundedHttpClient::process_socket(const Socket& socket,
+                                       std::function<bool(httplib::Stream& strm)> callback) {
+  return exchange_bounded(
+      socket.sock, nullptr,
+      std::chrono::seconds(read_timeout_sec_) + std::chrono::microseconds(read_timeout_usec_),
+      std::chrono::seconds(write_timeout_sec_) + std::chrono::microseconds(write_timeout_usec_), budget_,
+      callback);
+}
+
+#ifdef CPPHTTPLIB_OPENSSL_SUPPORT
+bool BoundedHttpsClient::process_socket(const Socket& socket,
+                                        std::function<bool(httplib::Stream& strm)> callback) {
+  return exchange_bounded(
+      socket.sock, socket.ssl,
+      std::chrono::seconds(read_timeout_sec_) + std::chrono::microseconds(read_timeout_usec_),
+      std::chrono::seconds(write_timeout_sec_) + std::chrono::microseconds(write_timeout_usec_), budget_,
+      callback);
+}
+#endif
 
 }  // namespace armplan::detail

@@ -9,7 +9,9 @@
 // watch (attempt_watch.hpp) bounds bytes only every couple of milliseconds, by which time the
 // client may have read megabytes of one line. This stream counts every byte it hands over, so
 // the bounds are exact: a head line, the head, and the whole response, and the attempt's deadline
-// on every wait. (https keeps cpp-httplib's TLS stream and the watch: its override is private.)
+// on every wait. Over https the stream reads the TLS connection cpp-httplib set up (SSL_read on
+// its SSL object); a TLS read can still block inside a record, so there the attempt's deadline
+// also keeps the watch, which shuts the socket down.
 #include <httplib.h>
 
 #include <chrono>
@@ -63,5 +65,18 @@ class BoundedHttpClient : public httplib::ClientImpl {
   bool process_socket(const Socket& socket, std::function<bool(httplib::Stream& strm)> callback) override;
   ResponseBudget& budget_;
 };
+
+#ifdef CPPHTTPLIB_OPENSSL_SUPPORT
+// The same for https: cpp-httplib connects and shakes hands, the bounded stream reads.
+class BoundedHttpsClient : public httplib::SSLClient {
+ public:
+  BoundedHttpsClient(const std::string& host, int port, ResponseBudget& budget)
+      : httplib::SSLClient(host, port), budget_(budget) {}
+
+ private:
+  bool process_socket(const Socket& socket, std::function<bool(httplib::Stream& strm)> callback) override;
+  ResponseBudget& budget_;
+};
+#endif
 
 }  // namespace armplan::detail

@@ -158,6 +158,13 @@ std::string validate_options(const ClientOptions& o) {
   if (o.backoff_initial_ms < 0) return "backoff_initial_ms must not be negative";
   if (o.backoff_max_ms < o.backoff_initial_ms) return "backoff_max_ms must be at least backoff_initial_ms";
   if (o.max_response_bytes < 1) return "max_response_bytes must be at least 1";
+  if (!o.ca_cert_file.empty()) {
+    if (std::FILE* f = std::fopen(o.ca_cert_file.c_str(), "rb")) {
+      std::fclose(f);
+    } else {
+      return "ca_cert_file \"" + o.ca_cert_file + "\" cannot be read";
+    }
+  }
   return {};
 }
 
@@ -256,8 +263,9 @@ ClientResult<RawReply> Client::call(bool post, const std::string& path, const st
     // A fresh connection per attempt: nothing is shared between threads, and a retry never inherits
     // a connection the failure may have left half-used. The attempt as a whole, head included,
     // stays within max_response_bytes + kMaxResponseHeadBytes and read_timeout_ms (cpp-httplib
-    // bounds neither): over http exactly, by the stream of bounded_http.hpp; over https by the
-    // kernel-counter watch of attempt_watch.hpp (cpp-httplib keeps its TLS stream private).
+    // bounds neither), exactly by the stream of bounded_http.hpp; over https the deadline also by
+    // the watch of attempt_watch.hpp, which shuts the socket down (a TLS read can block inside a
+    // record).
     const Clock::time_point deadline = Clock::now() + std::chrono::milliseconds(options_.connect_timeout_ms) +
                                        std::chrono::milliseconds(options_.read_timeout_ms);
     detail::ResponseBudget::Limits limits;
@@ -268,7 +276,9 @@ ClientResult<RawReply> Client::call(bool post, const std::string& path, const st
     std::optional<detail::AttemptWatch> watch;
     std::unique_ptr<httplib::ClientImpl> http;
     if (endpoint_->url.tls) {
-      http = std::make_unique<httplib::SSLClient>(endpoint_->url.host, endpoint_->url.port);
+      auto https = std::make_unique<detail::BoundedHttpsClient>(endpoint_->url.host, endpoint_->url.port, budget);
+      if (!options_.ca_cert_file.empty()) https->set_ca_cert_path(options_.ca_cert_file);
+      http = std::move(https);
       watch.emplace(limits.total_bytes, deadline);
       http->set_socket_options([&watch](socket_t fd) {
         httplib::default_socket_options(fd);
@@ -317,8 +327,10 @@ ClientResult<RawReply> Client::call(bool post, const std::string& path, const st
       return http->send(request, response, error);
     }();
     const detail::ResponseBudget::Refusal refusal =
-        watch && watch->over_limit() ? detail::ResponseBudget::Refusal::total : budget.refusal();
-    const bool past_deadline = watch ? watch->past_deadline() : budget.past_deadline();
+        budget.refusal() == detail::ResponseBudget::Refusal::none && watch && watch->over_limit()
+            ? detail::ResponseBudget::Refusal::total
+            : budget.refusal();
+    const bool past_deadline = budget.past_deadline() || (watch && watch->past_deadline());
     const double attempt_ms = ms_since(attempt_start);
     const std::string reply_id = response.has_header("X-Request-Id") ? response.get_header_value("X-Request-Id") : id;
 

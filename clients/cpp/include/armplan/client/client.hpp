@@ -78,12 +78,14 @@ struct ClientOptions {
   // attempt ends with invalid_response, details {"reason": "response_too_large", "limit_bytes",
   // "http_status"}, not retried. Bytes; at least 1. What the client holds of a response is bounded
   // by it, whatever the server sends: with its head, the connection may receive at most this plus
-  // 64 KiB (endless header lines or 100 Continues end the same way, without http_status), and over
-  // http a head of at most 64 KiB whose lines are at most 8 KiB each, counted byte by byte as they
-  // are read (an endless status line crashed the client: cpp-httplib matches it with std::regex,
-  // whose recursion overflows the stack). Over https the whole-connection bound is the kernel's
-  // byte count, read every 2 ms (cpp-httplib keeps its TLS stream private): not held there.
+  // 64 KiB (endless header lines or 100 Continues end the same way, without http_status), and a
+  // head of at most 64 KiB whose lines are at most 8 KiB each, counted byte by byte as they are
+  // read, over http and https alike (an endless status line crashed the client: cpp-httplib
+  // matches it with std::regex, whose recursion overflows the stack).
   std::size_t max_response_bytes = kMaxResponseBytes;
+  // https: a PEM file of the certificate authorities that may sign the server's certificate, in
+  // place of the system's ("": the system's). The certificate and its host name are always verified.
+  std::string ca_cert_file;
 };
 
 // Empty when `options` can be used, otherwise what is wrong (the Client constructor throws it).
