@@ -156,6 +156,12 @@ class BoundedStream final : public httplib::Stream {
   bool wait_for(short events, std::chrono::microseconds timeout) const {
     const Clock::time_point until = std::min(Clock::now() + timeout, budget_.limits().deadline);
     for (;;) {
+      // Past the deadline nothing more is read, even what is there (a steady trickle would
+      // otherwise always find a byte ready).
+      if (Clock::now() >= budget_.limits().deadline) {
+        budget_.note_past_deadline();
+        return false;
+      }
       const auto left = std::chrono::ceil<std::chrono::milliseconds>(until - Clock::now()).count();
       pollfd p{fd_, events, 0};
       const int ready = ::poll(&p, 1, static_cast<int>(std::max<std::int64_t>(0, left)));
