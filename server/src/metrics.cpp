@@ -146,7 +146,7 @@ std::string Metrics::render(const Gauges& g) const {
   }
   out += "# HELP armplan_queue_depth Plans waiting for a worker.\n# TYPE armplan_queue_depth gauge\n";
   out += "armplan_queue_depth " + std::to_string(g.queue_depth) + "\n";
-  out += "# HELP armplan_workers_busy Workers planning now.\n# TYPE armplan_workers_busy gauge\n";
+  out += "# HELP armplan_workers_busy Worker processes planning now, spares included (one more per reserved worker at most, while a plan is overdue).\n# TYPE armplan_workers_busy gauge\n";
   out += "armplan_workers_busy " + std::to_string(g.workers_busy) + "\n";
   out += "# HELP armplan_workers_alive Worker processes running.\n# TYPE armplan_workers_alive gauge\n";
   out += "armplan_workers_alive " + std::to_string(g.workers_alive) + "\n";

@@ -230,7 +230,7 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
   if (stopping_) return Admission::stopped;
   // A full lane first loses the jobs whose clients have gone.
   if (job->heavy ? static_cast<int>(heavy_queue_.size()) >= config_.heavy_queue_capacity
-                 : static_cast<int>(light_queue_.size()) >= config_.queue_capacity + config_.workers - running_) {
+                 : static_cast<int>(light_queue_.size()) >= light_room()) {
     gone = take_abandoned(job->heavy ? heavy_queue_ : light_queue_);
     if (!gone.empty()) idle_changed_.notify_all();
   }
@@ -243,7 +243,7 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
     if (static_cast<int>(heavy_queue_.size()) >= config_.heavy_queue_capacity + idle) return Admission::heavy_queue_full;
     heavy_queue_.push_back(job);
   } else {
-    if (static_cast<int>(light_queue_.size()) >= config_.queue_capacity + config_.workers - running_)
+    if (static_cast<int>(light_queue_.size()) >= light_room())
       return Admission::queue_full;
     light_queue_.push_back(job);
   }

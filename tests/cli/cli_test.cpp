@@ -515,7 +515,7 @@ TEST_F(CliServer, A200ThatIsNotAPlanIsAnInvalidResponse) {
 
 // A server whose status line never ends: the CLI crashed (SIGSEGV, exit 139: cpp-httplib matches
 // the status line with std::regex, whose recursion overflowed the stack) before the byte count
-// stopped it. It now reports invalid_response (exit 3) once the line passes 8 KiB.
+// stopped it. It now reports invalid_response (exit 3) once the line passes 1 KiB.
 TEST_F(CliServer, AStatusLineThatDoesNotEndIsAnInvalidResponse) {
   const std::string flood(64 * 1024, 'A');
   armplan::testing::RawServer server("HTTP/1.1 200 ", [&](int fd) {

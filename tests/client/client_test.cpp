@@ -513,8 +513,8 @@ TEST(Client, TheLargestPlanFitsTheResponseLimit) {
 // "100 Continue"s) and applies read_timeout_ms to each read (a byte a second held it past 80 s
 // against 70 s). Now the attempt is cut once it passes max_response_bytes + 64 KiB, or its deadline.
 // An endless status line crashed the CLI (SIGSEGV: cpp-httplib matches it with std::regex, whose
-// recursion overflowed the stack) before the byte count could stop it: a head line is now cut at
-// 8 KiB by the client's own stream, as every byte is read.
+// recursion overflowed the stack) before the byte count could stop it: now a status line is cut at
+// 1 KiB and a header line at 8 KiB by the client's own stream, as every byte is read.
 TEST(Client, AResponseHeadThatDoesNotEndIsCutAtTheLimit) {
   const std::string block = [] {
     std::string b;
@@ -531,11 +531,12 @@ TEST(Client, AResponseHeadThatDoesNotEndIsCutAtTheLimit) {
     const char* name;
     std::string head;
     const std::string* more;
+    int limit_bytes;
   };
-  for (const Flood& flood : {Flood{"status line", "HTTP/1.1 200 ", &one_line},
-                             Flood{"header lines", "HTTP/1.1 200 OK\r\n", &block},
-                             Flood{"one header line", "HTTP/1.1 200 OK\r\nX-Long: ", &one_line},
-                             Flood{"100 Continue", "", &continues}}) {
+  for (const Flood& flood : {Flood{"status line", "HTTP/1.1 200 ", &one_line, 1024},
+                             Flood{"header lines", "HTTP/1.1 200 OK\r\n", &block, 64 << 10},
+                             Flood{"one header line", "HTTP/1.1 200 OK\r\nX-Long: ", &one_line, 8 << 10},
+                             Flood{"100 Continue", "", &continues, 64 << 10}}) {
     SCOPED_TRACE(flood.name);
     RawServer server(flood.head, [&](int fd) {
       // Never blocked in send(): a client that closed with a full receive window leaves the
@@ -550,6 +551,7 @@ TEST(Client, AResponseHeadThatDoesNotEndIsCutAtTheLimit) {
     ASSERT_FALSE(raw.has_value());
     EXPECT_EQ(raw.error().code, kInvalidResponse) << raw.error().message;
     EXPECT_EQ(raw.error().details.value("reason", ""), "response_too_large") << raw.error().details.dump();
+    EXPECT_EQ(raw.error().details.value("limit_bytes", 0), flood.limit_bytes) << raw.error().details.dump();
     EXPECT_EQ(raw.error().attempts, 1) << "not retried";
     // Not under the sanitizers: their shadow memory and ASan's quarantine of freed blocks (each
     // 100 Continue's response is built and freed) are most of what they make resident.
@@ -564,23 +566,42 @@ TEST(Client, AResponseHeadThatDoesNotEndIsCutAtTheLimit) {
 TEST(ResponseBudget, AdmitsExactlyUpToEachLimit) {
   using detail::ResponseBudget;
   ResponseBudget::Limits limits;
+  limits.status_line_bytes = 4;
   limits.head_line_bytes = 8;
   limits.head_bytes = 20;
   limits.total_bytes = 30;
   {
+    SCOPED_TRACE("status and header lines");
     ResponseBudget b(limits);
-    EXPECT_EQ(b.admit("1234567\nabcdefgh", 16), 15u) << "a line of 7 and its newline, then 7 of the next";
+    EXPECT_EQ(b.admit("abc\n1234567\nabcdefgh", 20), 19u) << "a status line of 3, a header line of 7, 7 more";
     EXPECT_EQ(b.refusal(), ResponseBudget::Refusal::none);
     EXPECT_EQ(b.admit("h", 1), 0u);
     EXPECT_EQ(b.refusal(), ResponseBudget::Refusal::head_line);
   }
   {
+    SCOPED_TRACE("a status line too long");
+    ResponseBudget b(limits);
+    EXPECT_EQ(b.admit("abcd", 4), 3u);
+    EXPECT_EQ(b.admit("d", 1), 0u);
+    EXPECT_EQ(b.refusal(), ResponseBudget::Refusal::status_line);
+  }
+  {
+    SCOPED_TRACE("the status line after an interim head");
+    ResponseBudget b(limits);
+    EXPECT_EQ(b.admit("ab\n\r\nwxyz", 9), 8u);
+    EXPECT_EQ(b.admit("z", 1), 0u);
+    EXPECT_EQ(b.refusal(), ResponseBudget::Refusal::status_line);
+  }
+  {
+    SCOPED_TRACE("the head");
+    limits.status_line_bytes = 8;
     ResponseBudget b(limits);
     EXPECT_EQ(b.admit("1234\n1234\n1234\n1234\n1234\n", 25), 20u);
     EXPECT_EQ(b.admit("\n", 1), 0u);
     EXPECT_EQ(b.refusal(), ResponseBudget::Refusal::head);
   }
   {
+    SCOPED_TRACE("the body");
     ResponseBudget b(limits);
     EXPECT_EQ(b.admit("12\n\n", 4), 4u);
     b.end_head();
@@ -592,6 +613,32 @@ TEST(ResponseBudget, AdmitsExactlyUpToEachLimit) {
     EXPECT_EQ(b.admit(body.data(), 1), 0u);
     EXPECT_EQ(b.refusal(), ResponseBudget::Refusal::total);
   }
+}
+
+// Found by an independent review: a server that reads the request slowly held the attempt as
+// long as it liked (each blocking send() was bounded by SO_SNDTIMEO only, and it kept succeeding
+// a little at a time). The request's sending ends at the attempt's deadline like its reading.
+TEST(Client, ARequestReadSlowlyEndsAtTheDeadline) {
+  RawServer server("", [](int fd) {
+    static thread_local char drained[64 * 1024];
+    [[maybe_unused]] const ssize_t n = ::recv(fd, drained, sizeof drained, MSG_DONTWAIT);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    return true;  // ~6 MB/s: 32 MiB would take ~5 s, every send() making progress
+  });
+  ClientOptions o = fast(server.url());
+  o.read_timeout_ms = 600;
+  o.max_attempts = 1;
+  o.max_body_bytes = 0;
+  Client client(o);
+  const Clock::time_point start = Clock::now();
+  const ClientResult<RawReply> raw = client.plan_body(std::string(32u << 20, ' '), "slow-reader-1");
+  const double elapsed = ms_since(start);
+  ASSERT_FALSE(raw.has_value());
+  EXPECT_EQ(raw.error().code, kTransportError) << raw.error().message;
+  // At the deadline, or at the write timeout when a wait for room to send saw none for that long.
+  const std::string reason = raw.error().details.value("reason", "");
+  EXPECT_TRUE(reason == "read_timeout" || reason == "write") << raw.error().details.dump();
+  EXPECT_LT(elapsed, 600 + 500 + 1500) << "connect + read timeouts, and slack";
 }
 
 // The host of an IPv6 literal goes to the socket without its brackets, and the plan comes back.
@@ -609,7 +656,7 @@ TEST(Client, AnIPv6LiteralHostIsReached) {
 
 // https is read through the same bounded stream (on the TLS connection cpp-httplib set up): a plan
 // comes back from a server whose certificate ca_cert_file trusts, the certificate is verified (a
-// tls error without it), and an endless status line ends at 8 KiB as over http (it crashed the CLI
+// tls error without it), and an endless status line ends at 1 KiB as over http (it crashed the CLI
 // there too).
 TEST(Client, HttpsIsReadThroughTheBoundedStreamToo) {
   const testing::SelfSigned identity = testing::make_self_signed();
@@ -653,7 +700,7 @@ TEST(Client, HttpsIsReadThroughTheBoundedStreamToo) {
     ASSERT_FALSE(raw.has_value());
     EXPECT_EQ(raw.error().code, kInvalidResponse) << raw.error().message;
     EXPECT_EQ(raw.error().details.value("reason", ""), "response_too_large");
-    EXPECT_EQ(raw.error().details.value("limit_bytes", 0), 8192) << raw.error().details.dump();
+    EXPECT_EQ(raw.error().details.value("limit_bytes", 0), 1024) << raw.error().details.dump();
     EXPECT_EQ(raw.error().attempts, 1);
   }
 }

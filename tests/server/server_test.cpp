@@ -669,6 +669,43 @@ TEST(FairQueue, ALightPlanBehindSmallButSlowOnesIsAnsweredWithinItsOwnTimeLimit)
   EXPECT_NE(m.find("armplan_workers_alive 2\n"), std::string::npos) << "spares are not counted: " << m;
 }
 
+// The light queue holds --queue plans whatever the spares do. A spare planning counted against the
+// queue's room (it is one more planning process than workers), so while a plan was overdue one
+// place fewer was left: here 2 of 4 waiting plans were refused instead of 1.
+TEST(FairQueue, ASparePlanningLeavesTheLightQueueItsWholeRoom) {
+  ServerConfig c = test_config(2, 3);
+  c.heavy_work = 1e15;  // every plan is light
+  Running s(c);
+  const json slow = endless_mpc(slowdown() > 1 ? 30000 : 6000);
+  std::vector<std::future<httplib::Result>> slows;
+  for (int i = 0; i < 3; ++i) {
+    slows.push_back(std::async(std::launch::async, [&] { return s.post(slow); }));
+    // The third runs on the spare, once the first (on the reserved worker) is overdue.
+    ASSERT_TRUE(wait_until_busy(s, i + 1)) << "slow plan " << i << " is not running";
+  }
+  ASSERT_EQ(s.server.pool().queue_depth(), 0);
+  const json waiting = endless_mpc(slowdown() > 1 ? 6000 : 1000);
+  int refused = 0, timed_out = 0;
+  for (const httplib::Result& r : post_at_once(s, waiting, c.queue + 1)) {
+    ASSERT_TRUE(r) << "a request was lost";
+    const json body = body_of(r);
+    if (r->status == 429) {
+      ++refused;
+      EXPECT_EQ(body["error"]["details"].value("lane", ""), "light") << r->body;
+    } else {
+      EXPECT_EQ(r->status, 504) << r->body.substr(0, 200);  // waited in the queue to its time limit
+      ++timed_out;
+    }
+  }
+  EXPECT_EQ(refused, 1);
+  EXPECT_EQ(timed_out, c.queue);
+  for (auto& f : slows) {
+    const httplib::Result h = f.get();
+    ASSERT_TRUE(h);
+    EXPECT_EQ(h->status, 504) << h->body.substr(0, 200);
+  }
+}
+
 // Heavy plans beyond the ones their workers can take and their queue holds are refused at once
 // (429, lane heavy), not left to wait for a worker they cannot get in time.
 TEST(FairQueue, HeavyPlansBeyondTheirQueueAreRefusedAtOnce) {

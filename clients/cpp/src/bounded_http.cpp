@@ -32,14 +32,19 @@ std::size_t ResponseBudget::admit(const char* data, std::size_t available) {
         break;
       }
       if (data[k] == '\n') {
+        // After a blank line (a head's end: an interim 100 Continue's) comes a status line.
+        status_line_ = line_blank_;
         line_read_ = 0;
+        line_blank_ = true;
         continue;
       }
-      if (line_read_ + 1 >= limits_.head_line_bytes) {  // leaves room for the line's '\n'
-        if (k == 0) refusal_ = Refusal::head_line;
+      const std::size_t line_limit = status_line_ ? limits_.status_line_bytes : limits_.head_line_bytes;
+      if (line_read_ + 1 >= line_limit) {  // leaves room for the line's '\n'
+        if (k == 0) refusal_ = status_line_ ? Refusal::status_line : Refusal::head_line;
         break;
       }
       ++line_read_;
+      line_blank_ = line_blank_ && data[k] == '\r';
     }
     n = k;
     head_read_ += n;
@@ -81,6 +86,7 @@ class BoundedStream final : public httplib::Stream {
   }
 
   ssize_t write(const char* ptr, size_t size) override {
+    if (size == 0) return 0;
 #ifdef CPPHTTPLIB_OPENSSL_SUPPORT
     if (tls_ != nullptr) {
       SSL* ssl = static_cast<SSL*>(tls_);
@@ -96,11 +102,13 @@ class BoundedStream final : public httplib::Stream {
       }
     }
 #endif
-    ssize_t sent;
-    do {
-      sent = ::send(fd_, ptr, size, MSG_NOSIGNAL);
-    } while (sent < 0 && errno == EINTR);
-    return sent;
+    // Never blocked in send(): a server that drains the request slowly must not hold the attempt
+    // past its deadline (each blocking send would only be bounded by SO_SNDTIMEO).
+    for (;;) {
+      if (!wait_for(POLLOUT, write_timeout_)) return -1;
+      const ssize_t sent = ::send(fd_, ptr, size, MSG_NOSIGNAL | MSG_DONTWAIT);
+      if (sent >= 0 || (errno != EINTR && errno != EAGAIN && errno != EWOULDBLOCK)) return sent;
+    }
   }
 
   void get_remote_ip_and_port(std::string& ip, int& port) const override {

@@ -25,9 +25,12 @@ namespace armplan::detail {
 // per connection; the client makes one) and the response handler that ends the head.
 class ResponseBudget {
  public:
-  enum class Refusal { none, head_line, head, total };
+  enum class Refusal { none, status_line, head_line, head, total };
   struct Limits {
-    std::size_t head_line_bytes = 8 * 1024;  // one status or header line, its CRLF included
+    // A status line (the first line of each head, 100 Continues' too), its CRLF included: the
+    // line cpp-httplib matches with std::regex (~128 bytes of stack per character).
+    std::size_t status_line_bytes = 1024;
+    std::size_t head_line_bytes = 8 * 1024;  // one header line, its CRLF included
     std::size_t head_bytes = 64 * 1024;      // every head line up to the final head's end
     std::uint64_t total_bytes = 0;           // everything the server may send
     std::chrono::steady_clock::time_point deadline;
@@ -50,12 +53,17 @@ class ResponseBudget {
   bool in_head_ = true;
   std::size_t head_read_ = 0;
   std::size_t line_read_ = 0;  // bytes of the current head line so far
+  bool status_line_ = true;    // the current head line is a status line
+  bool line_blank_ = true;     // the current head line is empty so far (a CR at most)
   std::uint64_t total_read_ = 0;
   Refusal refusal_ = Refusal::none;
   bool past_deadline_ = false;
 };
 
 // httplib's ClientImpl for http://, reading through a bounded stream. The budget must outlive it.
+// Only the exchange with the server the client connected to goes through process_socket: a
+// redirect followed (follow_location), a proxy's CONNECT and digest authentication's second
+// request would bypass the stream or re-enter with a spent budget, so the client leaves them off.
 class BoundedHttpClient : public httplib::ClientImpl {
  public:
   BoundedHttpClient(const std::string& host, int port, ResponseBudget& budget)

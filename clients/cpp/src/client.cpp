@@ -45,6 +45,7 @@ struct ParsedUrl {
   bool tls = false;
   std::string host;  // without an IPv6 address's brackets
   int port = 0;
+  std::string authority;  // host[:port] as the URL gives it (the Host header; IPv6 in brackets)
 };
 
 std::optional<ParsedUrl> parse_base_url(const std::string& url) {
@@ -61,6 +62,7 @@ std::optional<ParsedUrl> parse_base_url(const std::string& url) {
   out.host = m[2].str();
   if (out.host.front() == '[') out.host = out.host.substr(1, out.host.size() - 2);
   out.port = m[3].matched ? std::stoi(m[3].str()) : (out.tls ? 443 : 80);
+  out.authority = m[2].str() + (m[3].matched ? ":" + m[3].str() : "");
   while (!out.prefix.empty() && out.prefix.back() == '/') out.prefix.pop_back();
   return out;
 }
@@ -158,6 +160,7 @@ std::string validate_options(const ClientOptions& o) {
   if (o.backoff_initial_ms < 0) return "backoff_initial_ms must not be negative";
   if (o.backoff_max_ms < o.backoff_initial_ms) return "backoff_max_ms must be at least backoff_initial_ms";
   if (o.max_response_bytes < 1) return "max_response_bytes must be at least 1";
+  if (o.max_response_bytes > (std::size_t{1} << 40)) return "max_response_bytes must be at most 2^40";
   if (!o.ca_cert_file.empty()) {
     if (std::FILE* f = std::fopen(o.ca_cert_file.c_str(), "rb")) {
       std::fclose(f);
@@ -256,7 +259,9 @@ ClientResult<RawReply> Client::call(bool post, const std::string& path, const st
   const std::string id = request_id.empty() ? make_request_id() : request_id;
   const std::string full_path = endpoint_->url.prefix + path;
   const Clock::time_point call_start = Clock::now();
-  const httplib::Headers headers = {{"X-Request-Id", id},
+  // Host as the URL gives it: cpp-httplib's own drops an IPv6 address's brackets on ports 80 and 443.
+  const httplib::Headers headers = {{"Host", endpoint_->url.authority},
+                                    {"X-Request-Id", id},
                                     {"Accept", "application/json"},
                                     {"User-Agent", std::string("armplan-client/") + ARMPLAN_VERSION}};
   for (int attempt = 1;; ++attempt) {
@@ -336,12 +341,14 @@ ClientResult<RawReply> Client::call(bool post, const std::string& path, const st
 
     if (refusal != detail::ResponseBudget::Refusal::none && !too_large) {
       using Refusal = detail::ResponseBudget::Refusal;
-      const std::uint64_t limit = refusal == Refusal::head_line ? limits.head_line_bytes
-                                  : refusal == Refusal::head    ? limits.head_bytes
-                                                                : limits.total_bytes;
-      const char* what = refusal == Refusal::head_line ? "a line of its head"
-                         : refusal == Refusal::head    ? "its head"
-                                                       : "its head and body";
+      const std::uint64_t limit = refusal == Refusal::status_line ? limits.status_line_bytes
+                                  : refusal == Refusal::head_line ? limits.head_line_bytes
+                                  : refusal == Refusal::head      ? limits.head_bytes
+                                                                  : limits.total_bytes;
+      const char* what = refusal == Refusal::status_line ? "its status line"
+                         : refusal == Refusal::head_line ? "a line of its head"
+                         : refusal == Refusal::head      ? "its head"
+                                                         : "its head and body";
       ClientError e = make_client_error(
           std::string(kInvalidResponse),
           "the response from " + endpoint_->url.origin + " passed " + std::to_string(limit) + " bytes in " + what +

@@ -27,6 +27,7 @@
 
 #include <sys/types.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -189,6 +190,9 @@ class WorkerPool {
   // Slots (light-only or not) holding no job that may take one now (a spare only while another
   // job is overdue); under mutex_.
   int idle_slots(bool reserved) const;
+  // Light jobs that may wait (under mutex_): the queue's capacity plus the workers not planning. A
+  // spare planning (a plan overdue) is one more process, not one less place in the queue.
+  int light_room() const { return config_.queue_capacity + std::max(0, config_.workers - running_); }
   bool may_plan(const Slot& slot) const;  // a spare: while overdue jobs outnumber the spares planning
   // Marks the slot's job overdue (its light-only worker has not answered within spare_after).
   void mark_overdue(Slot& slot);

@@ -79,7 +79,7 @@ struct ClientOptions {
   // "http_status"}, not retried. Bytes; at least 1. What the client holds of a response is bounded
   // by it, whatever the server sends: with its head, the connection may receive at most this plus
   // 64 KiB (endless header lines or 100 Continues end the same way, without http_status), and a
-  // head of at most 64 KiB whose lines are at most 8 KiB each, counted byte by byte as they are
+  // head of at most 64 KiB (a status line at most 1 KiB, a header line 8 KiB), counted byte by byte as they are
   // read, over http and https alike (an endless status line crashed the client: cpp-httplib
   // matches it with std::regex, whose recursion overflows the stack).
   std::size_t max_response_bytes = kMaxResponseBytes;
