@@ -600,7 +600,10 @@ paths:
             --heavy-work, details.heavy_work) and the workers that take heavy plans are busy and their
             queue is full (details.lane "heavy"). Heavy plans never run on the workers reserved for light
             ones, so a light plan is not starved by heavy ones. Refused at once, never queued; retry
-            after Retry-After seconds (or make the plan smaller).
+            after Retry-After seconds (or make the plan smaller). One client (the peer's address)
+            cannot keep the others out of a full lane: another client's plan takes the place of the
+            newest waiting plan of the client holding the most places in it (when that client holds
+            at least two more), and that plan is answered 429 with details.reason "client_share".
           headers:
             X-Request-Id:
               $ref: '#/components/headers/X-Request-Id'

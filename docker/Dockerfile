@@ -51,12 +51,13 @@ FROM debian:12-slim
 # libspdlog.so.1.10, libfmt.so.9; armplan-worker libipopt.so.1 (which brings MUMPS, BLAS, LAPACK);
 # URDF arms liburdfdom_model.so.3.0, libconsole_bridge.so.1.0, libtinyxml.so.2.6.2;
 # the planning executables libtcmalloc_minimal.so.4 (the top-level CMakeLists.txt says why);
+# the CLI libssl.so.3 and libcrypto.so.3 (its client reads https itself);
 # all libstdc++.so.6 (libc6 and libgcc-s1 are in every Debian root); libhsl.so needs only those.
 # curl: the HEALTHCHECK below. The user has a fixed numeric id so that Kubernetes' runAsNonRoot can
 # verify it (deploy/k8s uses the same 10001).
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      coinor-libipopt1v5 libcpp-httplib0.11 libspdlog1.10 libfmt9 libstdc++6 libtcmalloc-minimal4 \
+      coinor-libipopt1v5 libcpp-httplib0.11 libspdlog1.10 libfmt9 libstdc++6 libtcmalloc-minimal4 libssl3 \
       liburdfdom-model3.0 liburdfdom-world3.0 liburdfdom-sensor3.0 liburdfdom-model-state3.0 \
       libconsole-bridge1.0 libtinyxml2.6.2v5 curl \
  && rm -rf /var/lib/apt/lists/* \

@@ -12,6 +12,8 @@
 #include <httplib.h>
 #include <spdlog/spdlog.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <sys/socket.h>
 
 #include <cmath>
@@ -22,6 +24,21 @@
 
 namespace armplan::server {
 namespace {
+
+// The IP address of the socket's peer ("" when unknown): the client a plan's place in the queue is
+// counted against (WorkerPool's fair share).
+std::string peer_address(int fd) {
+  sockaddr_storage a{};
+  socklen_t length = sizeof a;
+  if (fd < 0 || ::getpeername(fd, reinterpret_cast<sockaddr*>(&a), &length) != 0) return {};
+  char text[INET6_ADDRSTRLEN] = {};
+  if (a.ss_family == AF_INET) {
+    ::inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(&a)->sin_addr, text, sizeof text);
+  } else if (a.ss_family == AF_INET6) {
+    ::inet_ntop(AF_INET6, &reinterpret_cast<const sockaddr_in6*>(&a)->sin6_addr, text, sizeof text);
+  }
+  return text;
+}
 
 constexpr const char* kJson = "application/json";
 constexpr int kRetryAfterSeconds = 1;
@@ -299,6 +316,7 @@ void PlanServer::dispatch_plan(std::string body, httplib::Response& res, PlanRec
   }
   auto job = std::make_shared<PlanJob>();
   job->client_fd = HardenedServer::current_client_fd();
+  job->client = peer_address(job->client_fd);
   job->body = std::move(body);
   job->request_id = record.request_id;
   job->method = record.method;
@@ -317,7 +335,8 @@ void PlanServer::dispatch_plan(std::string body, httplib::Response& res, PlanRec
   const JobAnswer answer = pool_->wait(job);
   if (answer.http_status == kClientClosedStatus) http_->request_close_after_response();
   res.set_header("Server-Timing", server_timing(ms_between(record.arrival, validated_at), answer, Clock::now()));
-  if (answer.http_status == 503) res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
+  if (answer.http_status == 503 || answer.http_status == 429)
+    res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
   send_json(res, answer.http_status, answer.body);
   record.queue_ms = answer.queue_ms;
   record.solve_ms = answer.solve_ms;

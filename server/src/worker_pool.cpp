@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <unordered_map>
 #include <cerrno>
 #include <cstring>
 #include <nlohmann/json.hpp>
@@ -219,13 +220,64 @@ void WorkerPool::abandon(PlanJob& job) {
   }
 }
 
+std::shared_ptr<PlanJob> WorkerPool::take_unfair_share(std::deque<std::shared_ptr<PlanJob>>& queue,
+                                                       const std::string& client) {
+  if (client.empty()) return nullptr;
+  std::unordered_map<std::string, int> held;
+  for (const auto& j : queue) ++held[j->client];
+  const auto mine = held.find(client);
+  const int own = mine == held.end() ? 0 : mine->second;
+  // The first client in the queue's order to hold the most places: the choice does not depend on
+  // the map's order.
+  const std::string* top = nullptr;
+  int most = 0;
+  for (const auto& j : queue) {
+    const int n = held[j->client];
+    if (n > most) most = n, top = &j->client;
+  }
+  if (top == nullptr || *top == client || top->empty() || most < own + 2) return nullptr;
+  const std::string holder = *top;
+  for (auto it = queue.rbegin(); it != queue.rend(); ++it) {
+    if ((*it)->client != holder) continue;
+    std::shared_ptr<PlanJob> taken = *it;
+    queue.erase(std::next(it).base());
+    return taken;
+  }
+  return nullptr;
+}
+
+void WorkerPool::refuse_unfair_share(PlanJob& job, bool heavy) {
+  std::lock_guard<std::mutex> lock(job.mutex);
+  if (job.state != PlanJob::State::queued) return;  // its own deadline came first: a 504 already
+  job.answer = server_answer(
+      api::ErrorCode::overloaded,
+      "every worker is busy and the queue is full, and this client held the most of its places: one was given to "
+      "another client's plan; retry later",
+      job.request_id,
+      {{"queue", heavy ? config_.heavy_queue_capacity : config_.queue_capacity},
+       {"workers", config_.workers},
+       {"lane", heavy ? "heavy" : "light"},
+       {"reason", "client_share"}});
+  job.answer.method = job.method;
+  job.answer.queue_ms = ms_between(job.admitted_at, Clock::now());
+  job.state = PlanJob::State::done;
+  job.changed.notify_all();
+  metrics_.count_overload();
+}
+
 WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
   std::vector<std::shared_ptr<PlanJob>> gone;
+  std::shared_ptr<PlanJob> displaced;
   struct Drop {
     WorkerPool& pool;
     std::vector<std::shared_ptr<PlanJob>>& gone;
-    ~Drop() { pool.drop_abandoned(gone); }  // after the pool's mutex is released
-  } drop{*this, gone};
+    std::shared_ptr<PlanJob>& displaced;
+    bool heavy;
+    ~Drop() {  // after the pool's mutex is released
+      pool.drop_abandoned(gone);
+      if (displaced) pool.refuse_unfair_share(*displaced, heavy);
+    }
+  } drop{*this, gone, displaced, job->heavy};
   std::lock_guard<std::mutex> lock(mutex_);
   if (stopping_) return Admission::stopped;
   // A full lane first loses the jobs whose clients have gone.
@@ -240,11 +292,16 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
     // reserved workers take light jobs before they do).
     const int light_left = std::max(0, static_cast<int>(light_queue_.size()) - idle_slots(true));
     const int idle = std::max(0, idle_slots(false) - light_left);
-    if (static_cast<int>(heavy_queue_.size()) >= config_.heavy_queue_capacity + idle) return Admission::heavy_queue_full;
+    if (static_cast<int>(heavy_queue_.size()) >= config_.heavy_queue_capacity + idle) {
+      displaced = take_unfair_share(heavy_queue_, job->client);
+      if (!displaced) return Admission::heavy_queue_full;
+    }
     heavy_queue_.push_back(job);
   } else {
-    if (static_cast<int>(light_queue_.size()) >= light_room())
-      return Admission::queue_full;
+    if (static_cast<int>(light_queue_.size()) >= light_room()) {
+      displaced = take_unfair_share(light_queue_, job->client);
+      if (!displaced) return Admission::queue_full;
+    }
     light_queue_.push_back(job);
   }
   if (light_queue_.size() + heavy_queue_.size() == 1) {

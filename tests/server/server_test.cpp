@@ -1,5 +1,6 @@
 // The server in-process on an ephemeral port, spoken to over real HTTP.
 #include <gtest/gtest.h>
+#include <arpa/inet.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <signal.h>
@@ -131,6 +132,49 @@ bool wait_until_busy(Running& s, int n) {
   while (s.server.pool().busy() != n && std::chrono::steady_clock::now() < until)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   return s.server.pool().busy() == n;
+}
+
+// A plan POSTed on a socket bound to `source` (another loopback address is another client to the
+// server): the status and the body (0 and "" when no answer came).
+struct RawAnswer {
+  int status = 0;
+  std::string head, body;
+};
+RawAnswer post_from(const std::string& source, int port, const std::string& body) {
+  RawAnswer out;
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in local{};
+  local.sin_family = AF_INET;
+  ::inet_pton(AF_INET, source.c_str(), &local.sin_addr);
+  sockaddr_in server{};
+  server.sin_family = AF_INET;
+  server.sin_port = htons(static_cast<uint16_t>(port));
+  ::inet_pton(AF_INET, "127.0.0.1", &server.sin_addr);
+  const timeval wait{300, 0};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &wait, sizeof wait);
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&local), sizeof local) != 0 ||
+      ::connect(fd, reinterpret_cast<sockaddr*>(&server), sizeof server) != 0) {
+    ::close(fd);
+    return out;
+  }
+  const std::string request = "POST /v1/plan HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+                              "Connection: close\r\nContent-Length: " +
+                              std::to_string(body.size()) + "\r\n\r\n" + body;
+  for (size_t sent = 0; sent < request.size();) {
+    const ssize_t n = ::send(fd, request.data() + sent, request.size() - sent, MSG_NOSIGNAL);
+    if (n <= 0) break;
+    sent += static_cast<size_t>(n);
+  }
+  std::string answer;
+  char buffer[65536];
+  for (ssize_t n; (n = ::recv(fd, buffer, sizeof buffer, 0)) > 0;) answer.append(buffer, static_cast<size_t>(n));
+  ::close(fd);
+  const size_t head_end = answer.find("\r\n\r\n");
+  if (answer.rfind("HTTP/1.1 ", 0) != 0 || head_end == std::string::npos) return out;
+  out.status = std::atoi(answer.c_str() + 9);
+  out.head = answer.substr(0, head_end);
+  out.body = answer.substr(head_end + 4);
+  return out;
 }
 
 json body_of(const httplib::Result& r) {
@@ -699,6 +743,59 @@ TEST(FairQueue, ASparePlanningLeavesTheLightQueueItsWholeRoom) {
   }
   EXPECT_EQ(refused, 1);
   EXPECT_EQ(timed_out, c.queue);
+  for (auto& f : slows) {
+    const httplib::Result h = f.get();
+    ASSERT_TRUE(h);
+    EXPECT_EQ(h->status, 504) << h->body.substr(0, 200);
+  }
+}
+
+// One client cannot keep the others out. With every worker busy and the light queue full of one
+// client's plans, another client's plan was refused (429) like that client's; now it takes the
+// place of the newest plan of the client holding the most places (429, reason client_share, to
+// that one) and waits its turn. The client that fills the queue is refused as before.
+TEST(FairQueue, AFullQueueMakesRoomForAnotherClient) {
+  ServerConfig c = test_config(2, 3);
+  c.heavy_work = 1e15;   // every plan is light
+  c.spare_after_ms = 0;  // no spare: the two workers are all there is
+  Running s(c);
+  const json slow = endless_mpc(slowdown() > 1 ? 20000 : 4000);
+  std::vector<std::future<httplib::Result>> slows;
+  for (int i = 0; i < 2; ++i) {
+    slows.push_back(std::async(std::launch::async, [&] { return s.post(slow); }));
+    ASSERT_TRUE(wait_until_busy(s, i + 1)) << "slow plan " << i << " is not running";
+  }
+  const json waiting = endless_mpc(slowdown() > 1 ? 10000 : 2000);
+  std::vector<std::future<httplib::Result>> queued;
+  for (int i = 0; i < c.queue; ++i) queued.push_back(std::async(std::launch::async, [&] { return s.post(waiting); }));
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (s.server.pool().queue_depth() != c.queue && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_EQ(s.server.pool().queue_depth(), c.queue);
+  const httplib::Result again = s.post(waiting);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->status, 429) << "the client filling the queue gets no more of it";
+  EXPECT_FALSE(body_of(again)["error"]["details"].contains("reason")) << again->body;
+
+  const RawAnswer other = post_from("127.0.0.2", s.server.port(), waiting.dump());
+  EXPECT_EQ(other.status, 504) << "it waited for a worker to its time limit, not refused: " << other.body;
+  int shared = 0, timed_out = 0;
+  for (auto& f : queued) {
+    const httplib::Result r = f.get();
+    ASSERT_TRUE(r) << "a request was lost";
+    if (r->status == 429) {
+      ++shared;
+      const json details = body_of(r)["error"]["details"];
+      EXPECT_EQ(details.value("reason", ""), "client_share") << r->body;
+      EXPECT_EQ(details.value("lane", ""), "light") << r->body;
+      EXPECT_EQ(r->get_header_value("Retry-After"), "1");
+    } else {
+      EXPECT_EQ(r->status, 504) << r->body.substr(0, 200);
+      ++timed_out;
+    }
+  }
+  EXPECT_EQ(shared, 1);
+  EXPECT_EQ(timed_out, c.queue - 1);
   for (auto& f : slows) {
     const httplib::Result h = f.get();
     ASSERT_TRUE(h);

@@ -109,6 +109,10 @@ struct PlanJob {
   // the same as a client's abort): a client that sends plans and leaves at once must not hold
   // the workers for them. The socket stays open while the job lives (its thread waits in wait()).
   int client_fd = -1;
+  // The client's address (the peer's IP; behind a proxy, the proxy's). A full lane gives a new
+  // plan the place of the newest waiting plan of the client holding the most places in it, when
+  // that client holds at least two more than the new plan's: one client cannot keep the others out.
+  std::string client;
 
   // Guarded by mutex.
   enum class State { queued, running, done, cancelled };
@@ -210,6 +214,11 @@ class WorkerPool {
   static void refuse(const std::deque<std::shared_ptr<PlanJob>>& jobs);
   // Takes the queued jobs whose clients have gone out of a full lane's queue (under mutex_).
   std::vector<std::shared_ptr<PlanJob>> take_abandoned(std::deque<std::shared_ptr<PlanJob>>& queue);
+  // From a full lane, for a job of `client`: the newest waiting job of the client holding the most
+  // places, if it holds at least two more than `client` (taken out of the queue); else null.
+  std::shared_ptr<PlanJob> take_unfair_share(std::deque<std::shared_ptr<PlanJob>>& queue, const std::string& client);
+  // Answers a job taken by take_unfair_share 429 (under its own mutex, not the pool's).
+  void refuse_unfair_share(PlanJob& job, bool heavy);
   // Answers jobs whose clients have gone (not under mutex_), counting them.
   void drop_abandoned(const std::vector<std::shared_ptr<PlanJob>>& jobs);
   void abandon(PlanJob& job);  // under job.mutex
