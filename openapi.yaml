@@ -599,11 +599,13 @@ paths:
             details.lane "light"), or the plan is heavy (its size, details.work, above the server's
             --heavy-work, details.heavy_work) and the workers that take heavy plans are busy and their
             queue is full (details.lane "heavy"). Heavy plans never run on the workers reserved for light
-            ones, so a light plan is not starved by heavy ones. Refused at once, never queued; retry
-            after Retry-After seconds (or make the plan smaller). One client (the peer's address)
-            cannot keep the others out of a full lane: another client's plan takes the place of the
-            newest waiting plan of the client holding the most places in it (when that client holds
-            at least two more), and that plan is answered 429 with details.reason "client_share".
+            ones, so a light plan is not starved by heavy ones. Refused at once when its lane is full;
+            retry after Retry-After seconds (or make the plan smaller). One client (the peer's
+            address; an IPv6 /64) cannot keep the others out of a full lane: a plan that finds it
+            full takes the place of the newest waiting plan of the client with the most plans in
+            the service (waiting or running; two more than its own client's at least), and that
+            plan, which has waited, is answered 429 with details.reason "client_share" and
+            details.queue_ms.
           headers:
             X-Request-Id:
               $ref: '#/components/headers/X-Request-Id'
@@ -1929,7 +1931,8 @@ components:
         before the failing step. body_too_large: limit_bytes, actual_bytes (absent when the server refused
         a chunked body while reading it). Service only: time_limit_exceeded in the queue (or of a worker
         that stopped answering): queue_ms; overloaded: queue, workers (the server's capacity for the
-        plan's lane), lane, and for a heavy plan work and heavy_work;
+        plan's lane), lane, and for a heavy plan work and heavy_work; a plan whose place went to
+        another client's (reason client_share) also queue_ms;
         internal_error of a worker that died: worker_exit.
       type: object
       properties:
@@ -2022,6 +2025,12 @@ components:
         worker_exit:
           description: How the worker process ended, e.g. "killed by signal 9 (Killed)" or "exited with code 1".
           type: string
+        reason:
+          description: |
+            overloaded after waiting: client_share, the plan's place in its full lane went to another
+            client's plan (its client had the most plans in the service).
+          type: string
+          enum: [client_share]
     ConstraintViolation:
       description: The most violated constraint of the failing iterate.
       type: object

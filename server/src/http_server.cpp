@@ -25,19 +25,27 @@
 namespace armplan::server {
 namespace {
 
-// The IP address of the socket's peer ("" when unknown): the client a plan's place in the queue is
-// counted against (WorkerPool's fair share).
-std::string peer_address(int fd) {
+// The client a plan counts against in the pool's fair share ("" when unknown): the peer's IPv4
+// address (an IPv4-mapped IPv6 one as IPv4), or its IPv6 /64, which one host may pick its
+// addresses from at will.
+std::string client_key(int fd) {
   sockaddr_storage a{};
   socklen_t length = sizeof a;
   if (fd < 0 || ::getpeername(fd, reinterpret_cast<sockaddr*>(&a), &length) != 0) return {};
   char text[INET6_ADDRSTRLEN] = {};
   if (a.ss_family == AF_INET) {
     ::inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(&a)->sin_addr, text, sizeof text);
-  } else if (a.ss_family == AF_INET6) {
-    ::inet_ntop(AF_INET6, &reinterpret_cast<const sockaddr_in6*>(&a)->sin6_addr, text, sizeof text);
+    return text;
   }
-  return text;
+  if (a.ss_family != AF_INET6) return {};
+  in6_addr v6 = reinterpret_cast<const sockaddr_in6*>(&a)->sin6_addr;
+  if (IN6_IS_ADDR_V4MAPPED(&v6)) {
+    ::inet_ntop(AF_INET, &v6.s6_addr[12], text, sizeof text);
+    return text;
+  }
+  std::fill(v6.s6_addr + 8, v6.s6_addr + 16, 0);
+  ::inet_ntop(AF_INET6, &v6, text, sizeof text);
+  return std::string(text) + "/64";
 }
 
 constexpr const char* kJson = "application/json";
@@ -316,7 +324,7 @@ void PlanServer::dispatch_plan(std::string body, httplib::Response& res, PlanRec
   }
   auto job = std::make_shared<PlanJob>();
   job->client_fd = HardenedServer::current_client_fd();
-  job->client = peer_address(job->client_fd);
+  job->client = client_key(job->client_fd);
   job->body = std::move(body);
   job->request_id = record.request_id;
   job->method = record.method;
@@ -333,10 +341,22 @@ void PlanServer::dispatch_plan(std::string body, httplib::Response& res, PlanRec
     return;
   }
   const JobAnswer answer = pool_->wait(job);
+  if (answer.displaced) {
+    // The lane's own 429 (its details, the overload counter and log), and why it came late.
+    PlanRefusal refusal = admission_refusal(
+        job->heavy ? WorkerPool::Admission::heavy_queue_full : WorkerPool::Admission::queue_full, record.request_id,
+        work);
+    refusal.error.message += " (this plan waited; its place went to another client's plan, as this client had the "
+                             "most plans in the queue)";
+    refusal.error.details["reason"] = "client_share";
+    refusal.error.details["queue_ms"] = answer.queue_ms;
+    refuse(res, refusal, record);
+    record.queue_ms = answer.queue_ms;
+    return;
+  }
   if (answer.http_status == kClientClosedStatus) http_->request_close_after_response();
   res.set_header("Server-Timing", server_timing(ms_between(record.arrival, validated_at), answer, Clock::now()));
-  if (answer.http_status == 503 || answer.http_status == 429)
-    res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
+  if (answer.http_status == 503) res.set_header("Retry-After", std::to_string(kRetryAfterSeconds));
   send_json(res, answer.http_status, answer.body);
   record.queue_ms = answer.queue_ms;
   record.solve_ms = answer.solve_ms;

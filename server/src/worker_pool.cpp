@@ -8,7 +8,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <unordered_map>
 #include <cerrno>
 #include <cstring>
 #include <nlohmann/json.hpp>
@@ -223,19 +222,20 @@ void WorkerPool::abandon(PlanJob& job) {
 std::shared_ptr<PlanJob> WorkerPool::take_unfair_share(std::deque<std::shared_ptr<PlanJob>>& queue,
                                                        const std::string& client) {
   if (client.empty()) return nullptr;
-  std::unordered_map<std::string, int> held;
-  for (const auto& j : queue) ++held[j->client];
-  const auto mine = held.find(client);
-  const int own = mine == held.end() ? 0 : mine->second;
-  // The first client in the queue's order to hold the most places: the choice does not depend on
-  // the map's order.
+  const auto in_pool = [&](const std::string& c) {
+    const auto it = in_pool_.find(c);
+    return it == in_pool_.end() ? 0 : it->second;
+  };
+  // The first client in the queue's order with the most plans in the pool: the choice does not
+  // depend on the map's order.
   const std::string* top = nullptr;
   int most = 0;
   for (const auto& j : queue) {
-    const int n = held[j->client];
+    if (j->client.empty()) continue;
+    const int n = in_pool(j->client);
     if (n > most) most = n, top = &j->client;
   }
-  if (top == nullptr || *top == client || top->empty() || most < own + 2) return nullptr;
+  if (top == nullptr || *top == client || most < in_pool(client) + 2) return nullptr;
   const std::string holder = *top;
   for (auto it = queue.rbegin(); it != queue.rend(); ++it) {
     if ((*it)->client != holder) continue;
@@ -246,23 +246,24 @@ std::shared_ptr<PlanJob> WorkerPool::take_unfair_share(std::deque<std::shared_pt
   return nullptr;
 }
 
-void WorkerPool::refuse_unfair_share(PlanJob& job, bool heavy) {
+void WorkerPool::refuse_unfair_share(PlanJob& job) {
   std::lock_guard<std::mutex> lock(job.mutex);
   if (job.state != PlanJob::State::queued) return;  // its own deadline came first: a 504 already
-  job.answer = server_answer(
-      api::ErrorCode::overloaded,
-      "every worker is busy and the queue is full, and this client held the most of its places: one was given to "
-      "another client's plan; retry later",
-      job.request_id,
-      {{"queue", heavy ? config_.heavy_queue_capacity : config_.queue_capacity},
-       {"workers", config_.workers},
-       {"lane", heavy ? "heavy" : "light"},
-       {"reason", "client_share"}});
+  job.answer = JobAnswer{};
+  job.answer.http_status = 429;
+  job.answer.code = std::string(api::to_string(api::ErrorCode::overloaded));
+  job.answer.displaced = true;
   job.answer.method = job.method;
   job.answer.queue_ms = ms_between(job.admitted_at, Clock::now());
   job.state = PlanJob::State::done;
   job.changed.notify_all();
-  metrics_.count_overload();
+}
+
+void WorkerPool::leave_pool(const std::string& client) {
+  if (client.empty()) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = in_pool_.find(client);
+  if (it != in_pool_.end() && --it->second <= 0) in_pool_.erase(it);
 }
 
 WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
@@ -272,12 +273,11 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
     WorkerPool& pool;
     std::vector<std::shared_ptr<PlanJob>>& gone;
     std::shared_ptr<PlanJob>& displaced;
-    bool heavy;
     ~Drop() {  // after the pool's mutex is released
       pool.drop_abandoned(gone);
-      if (displaced) pool.refuse_unfair_share(*displaced, heavy);
+      if (displaced) pool.refuse_unfair_share(*displaced);
     }
-  } drop{*this, gone, displaced, job->heavy};
+  } drop{*this, gone, displaced};
   std::lock_guard<std::mutex> lock(mutex_);
   if (stopping_) return Admission::stopped;
   // A full lane first loses the jobs whose clients have gone.
@@ -304,6 +304,7 @@ WorkerPool::Admission WorkerPool::submit(const std::shared_ptr<PlanJob>& job) {
     }
     light_queue_.push_back(job);
   }
+  if (!job->client.empty()) ++in_pool_[job->client];  // until its wait() ends
   if (light_queue_.size() + heavy_queue_.size() == 1) {
     // Nothing else waits: if a worker that may take it is idle, the submitter runs the job there.
     if (const int index = claimable_slot(job->heavy); index >= 0) {
@@ -396,6 +397,11 @@ JobAnswer WorkerPool::queue_timeout_answer(const PlanJob& job) const {
 }
 
 JobAnswer WorkerPool::wait(const std::shared_ptr<PlanJob>& job) {
+  struct Leave {
+    WorkerPool& pool;
+    const std::string& client;
+    ~Leave() { pool.leave_pool(client); }
+  } leave{*this, job->client};
   if (job->claimed_slot >= 0) {
     Slot& slot = *slots_[static_cast<size_t>(job->claimed_slot)];
     job->claimed_slot = -1;

@@ -752,20 +752,20 @@ TEST(FairQueue, ASparePlanningLeavesTheLightQueueItsWholeRoom) {
 
 // One client cannot keep the others out. With every worker busy and the light queue full of one
 // client's plans, another client's plan was refused (429) like that client's; now it takes the
-// place of the newest plan of the client holding the most places (429, reason client_share, to
-// that one) and waits its turn. The client that fills the queue is refused as before.
+// place of the newest plan of the client with the most plans in the service (429, reason
+// client_share, to that one) and waits its turn. The client that fills the queue is refused as before.
 TEST(FairQueue, AFullQueueMakesRoomForAnotherClient) {
   ServerConfig c = test_config(2, 3);
   c.heavy_work = 1e15;   // every plan is light
   c.spare_after_ms = 0;  // no spare: the two workers are all there is
   Running s(c);
-  const json slow = endless_mpc(slowdown() > 1 ? 20000 : 4000);
+  const json slow = endless_mpc(slowdown() > 1 ? 20000 : 8000);
   std::vector<std::future<httplib::Result>> slows;
   for (int i = 0; i < 2; ++i) {
     slows.push_back(std::async(std::launch::async, [&] { return s.post(slow); }));
     ASSERT_TRUE(wait_until_busy(s, i + 1)) << "slow plan " << i << " is not running";
   }
-  const json waiting = endless_mpc(slowdown() > 1 ? 10000 : 2000);
+  const json waiting = endless_mpc(slowdown() > 1 ? 10000 : 4000);
   std::vector<std::future<httplib::Result>> queued;
   for (int i = 0; i < c.queue; ++i) queued.push_back(std::async(std::launch::async, [&] { return s.post(waiting); }));
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
@@ -788,6 +788,8 @@ TEST(FairQueue, AFullQueueMakesRoomForAnotherClient) {
       const json details = body_of(r)["error"]["details"];
       EXPECT_EQ(details.value("reason", ""), "client_share") << r->body;
       EXPECT_EQ(details.value("lane", ""), "light") << r->body;
+      EXPECT_EQ(details.value("queue", 0), c.queue) << r->body;
+      EXPECT_GT(details.value("queue_ms", 0.0), 0.0) << r->body;
       EXPECT_EQ(r->get_header_value("Retry-After"), "1");
     } else {
       EXPECT_EQ(r->status, 504) << r->body.substr(0, 200);
@@ -796,6 +798,43 @@ TEST(FairQueue, AFullQueueMakesRoomForAnotherClient) {
   }
   EXPECT_EQ(shared, 1);
   EXPECT_EQ(timed_out, c.queue - 1);
+  for (auto& f : slows) {
+    const httplib::Result h = f.get();
+    ASSERT_TRUE(h);
+    EXPECT_EQ(h->status, 504) << h->body.substr(0, 200);
+  }
+}
+
+// A client's running plans count towards its share too: one whose plans hold every worker gains
+// no place in a full queue from a client with fewer plans in the service (found by an independent
+// review: counting only the waiting plans, its next plan took one of the other client's places).
+TEST(FairQueue, PlansRunningCountTowardsTheirClientsShare) {
+  ServerConfig c = test_config(2, 2);
+  c.heavy_work = 1e15;
+  c.spare_after_ms = 0;
+  Running s(c);
+  const json slow = endless_mpc(slowdown() > 1 ? 20000 : 8000);
+  std::vector<std::future<httplib::Result>> slows;
+  for (int i = 0; i < 2; ++i) {
+    slows.push_back(std::async(std::launch::async, [&] { return s.post(slow); }));
+    ASSERT_TRUE(wait_until_busy(s, i + 1)) << "slow plan " << i << " is not running";
+  }
+  const json waiting = endless_mpc(slowdown() > 1 ? 10000 : 4000);
+  std::vector<std::future<RawAnswer>> others;
+  for (int i = 0; i < c.queue; ++i)
+    others.push_back(std::async(std::launch::async, [&] { return post_from("127.0.0.2", s.server.port(), waiting.dump()); }));
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (s.server.pool().queue_depth() != c.queue && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_EQ(s.server.pool().queue_depth(), c.queue);
+  const httplib::Result more = s.post(waiting);  // 2 running against the other client's 2 waiting
+  ASSERT_TRUE(more);
+  EXPECT_EQ(more->status, 429) << more->body.substr(0, 200);
+  EXPECT_FALSE(body_of(more)["error"]["details"].contains("reason")) << more->body;
+  for (auto& f : others) {
+    const RawAnswer r = f.get();
+    EXPECT_EQ(r.status, 504) << "its place was kept: " << r.body.substr(0, 200);
+  }
   for (auto& f : slows) {
     const httplib::Result h = f.get();
     ASSERT_TRUE(h);

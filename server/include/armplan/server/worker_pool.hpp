@@ -36,6 +36,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <thread>
 #include <vector>
 
@@ -91,6 +92,9 @@ struct JobAnswer {
   double worker_ms = 0.0, total_ms = 0.0, exchange_ms = 0.0;
   Clock::time_point ready_at{};
   bool recycle_worker = false;  // the worker ends after this answer (its memory stayed above its limit)
+  // Never reached a worker: its place in a full lane went to another client's plan (PlanJob::client).
+  // The caller answers it as that lane's 429, with details.reason "client_share".
+  bool displaced = false;
 };
 
 // The status of a queued plan dropped because its client had gone (PlanJob::client_fd): logged
@@ -109,9 +113,10 @@ struct PlanJob {
   // the same as a client's abort): a client that sends plans and leaves at once must not hold
   // the workers for them. The socket stays open while the job lives (its thread waits in wait()).
   int client_fd = -1;
-  // The client's address (the peer's IP; behind a proxy, the proxy's). A full lane gives a new
-  // plan the place of the newest waiting plan of the client holding the most places in it, when
-  // that client holds at least two more than the new plan's: one client cannot keep the others out.
+  // The client (the peer's address, http_server.cpp's client_key; behind a proxy, the proxy's).
+  // A plan that finds its lane full takes the place of the newest waiting plan of the client with
+  // the most plans in the pool (waiting or running), when it has at least two more than the new
+  // plan's client: one client cannot keep the others out. "" (unknown) is never counted.
   std::string client;
 
   // Guarded by mutex.
@@ -214,11 +219,15 @@ class WorkerPool {
   static void refuse(const std::deque<std::shared_ptr<PlanJob>>& jobs);
   // Takes the queued jobs whose clients have gone out of a full lane's queue (under mutex_).
   std::vector<std::shared_ptr<PlanJob>> take_abandoned(std::deque<std::shared_ptr<PlanJob>>& queue);
-  // From a full lane, for a job of `client`: the newest waiting job of the client holding the most
-  // places, if it holds at least two more than `client` (taken out of the queue); else null.
+  // From a full lane, for a job of `client`: the newest waiting job of the client with the most
+  // plans in the pool (in_pool_), of those waiting in this lane, if it has at least two more than
+  // `client` (taken out of the queue); else null. Under mutex_.
   std::shared_ptr<PlanJob> take_unfair_share(std::deque<std::shared_ptr<PlanJob>>& queue, const std::string& client);
-  // Answers a job taken by take_unfair_share 429 (under its own mutex, not the pool's).
-  void refuse_unfair_share(PlanJob& job, bool heavy);
+  // Answers a job taken by take_unfair_share as displaced (under its own mutex, not the pool's).
+  void refuse_unfair_share(PlanJob& job);
+  // Plans per client from their accepted submit() to the end of their wait(); under mutex_.
+  std::unordered_map<std::string, int> in_pool_;
+  void leave_pool(const std::string& client);
   // Answers jobs whose clients have gone (not under mutex_), counting them.
   void drop_abandoned(const std::vector<std::shared_ptr<PlanJob>>& jobs);
   void abandon(PlanJob& job);  // under job.mutex
