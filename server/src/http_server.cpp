@@ -347,7 +347,7 @@ void PlanServer::dispatch_plan(std::string body, httplib::Response& res, PlanRec
         job->heavy ? WorkerPool::Admission::heavy_queue_full : WorkerPool::Admission::queue_full, record.request_id,
         work);
     refusal.error.message += " (this plan waited; its place went to another client's plan, as this client had the "
-                             "most plans in the queue)";
+                             "most plans in the service)";
     refusal.error.details["reason"] = "client_share";
     refusal.error.details["queue_ms"] = answer.queue_ms;
     refuse(res, refusal, record);
