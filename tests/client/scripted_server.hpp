@@ -168,20 +168,26 @@ class ScriptedServer {
   std::atomic<std::size_t> streamed_{0};
 };
 
+// A socket listening on an ephemeral port of 127.0.0.1 (`port` set to it), for the raw servers.
+inline int listen_on_loopback(int& port) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+  ::listen(fd, 4);
+  socklen_t length = sizeof addr;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &length);
+  port = ntohs(addr.sin_port);
+  return fd;
+}
+
 // A raw server for what cpp-httplib's own server will not send: it reads a request, then writes
 // `head` and calls `more(fd)` until the client hangs up (more returns false) or 30 s pass.
 class RawServer {
  public:
   RawServer(std::string head, std::function<bool(int)> more) : head_(std::move(head)), more_(std::move(more)) {
-    listen_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    ::bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
-    ::listen(listen_fd_, 4);
-    socklen_t length = sizeof addr;
-    ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&addr), &length);
-    port_ = ntohs(addr.sin_port);
+    listen_fd_ = listen_on_loopback(port_);
     thread_ = std::thread([this] {
       const int fd = ::accept(listen_fd_, nullptr, nullptr);
       if (fd < 0) return;

@@ -24,6 +24,8 @@
 #include <string>
 #include <thread>
 
+#include "client/scripted_server.hpp"
+
 namespace armplan::testing {
 
 struct SelfSigned {
@@ -89,15 +91,7 @@ class TlsRawServer {
     BIO_free(cert);
     BIO_free(key);
     if (!ok) throw std::runtime_error("openssl: cannot load the test identity");
-    listen_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    ::bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
-    ::listen(listen_fd_, 4);
-    socklen_t length = sizeof addr;
-    ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&addr), &length);
-    port_ = ntohs(addr.sin_port);
+    listen_fd_ = listen_on_loopback(port_);
     thread_ = std::thread([this] { serve(); });
   }
   ~TlsRawServer() {

@@ -177,6 +177,32 @@ RawAnswer post_from(const std::string& source, int port, const std::string& body
   return out;
 }
 
+// Starts n copies of `slow`, each once the ones before are planning (the k-th waits for k busy
+// workers). `s` and `slow` must outlive the answers.
+void start_slow_plans(Running& s, const json& slow, int n, std::vector<std::future<httplib::Result>>& slows) {
+  for (int i = 0; i < n; ++i) {
+    slows.push_back(std::async(std::launch::async, [&s, &slow] { return s.post(slow); }));
+    ASSERT_TRUE(wait_until_busy(s, i + 1)) << "slow plan " << i << " is not running";
+  }
+}
+
+// Each of these plans was answered 504: its time limit ended it.
+void expect_each_timed_out(std::vector<std::future<httplib::Result>>& answers) {
+  for (auto& f : answers) {
+    const httplib::Result h = f.get();
+    ASSERT_TRUE(h);
+    EXPECT_EQ(h->status, 504) << h->body.substr(0, 200);
+  }
+}
+
+// Waits until n plans are queued (at most 60 s).
+bool wait_for_queue_depth(Running& s, int n) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (s.server.pool().queue_depth() != n && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  return s.server.pool().queue_depth() == n;
+}
+
 json body_of(const httplib::Result& r) {
   EXPECT_TRUE(r) << "no response";
   if (!r) return json::object();
@@ -722,11 +748,8 @@ TEST(FairQueue, ASparePlanningLeavesTheLightQueueItsWholeRoom) {
   Running s(c);
   const json slow = endless_mpc(slowdown() > 1 ? 30000 : 6000);
   std::vector<std::future<httplib::Result>> slows;
-  for (int i = 0; i < 3; ++i) {
-    slows.push_back(std::async(std::launch::async, [&] { return s.post(slow); }));
-    // The third runs on the spare, once the first (on the reserved worker) is overdue.
-    ASSERT_TRUE(wait_until_busy(s, i + 1)) << "slow plan " << i << " is not running";
-  }
+  // The third runs on the spare, once the first (on the reserved worker) is overdue.
+  ASSERT_NO_FATAL_FAILURE(start_slow_plans(s, slow, 3, slows));
   ASSERT_EQ(s.server.pool().queue_depth(), 0);
   const json waiting = endless_mpc(slowdown() > 1 ? 6000 : 1000);
   int refused = 0, timed_out = 0;
@@ -743,11 +766,7 @@ TEST(FairQueue, ASparePlanningLeavesTheLightQueueItsWholeRoom) {
   }
   EXPECT_EQ(refused, 1);
   EXPECT_EQ(timed_out, c.queue);
-  for (auto& f : slows) {
-    const httplib::Result h = f.get();
-    ASSERT_TRUE(h);
-    EXPECT_EQ(h->status, 504) << h->body.substr(0, 200);
-  }
+  expect_each_timed_out(slows);
 }
 
 // One client cannot keep the others out. With every worker busy and the light queue full of one
@@ -761,17 +780,11 @@ TEST(FairQueue, AFullQueueMakesRoomForAnotherClient) {
   Running s(c);
   const json slow = endless_mpc(slowdown() > 1 ? 20000 : 8000);
   std::vector<std::future<httplib::Result>> slows;
-  for (int i = 0; i < 2; ++i) {
-    slows.push_back(std::async(std::launch::async, [&] { return s.post(slow); }));
-    ASSERT_TRUE(wait_until_busy(s, i + 1)) << "slow plan " << i << " is not running";
-  }
+  ASSERT_NO_FATAL_FAILURE(start_slow_plans(s, slow, 2, slows));
   const json waiting = endless_mpc(slowdown() > 1 ? 10000 : 4000);
   std::vector<std::future<httplib::Result>> queued;
   for (int i = 0; i < c.queue; ++i) queued.push_back(std::async(std::launch::async, [&] { return s.post(waiting); }));
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (s.server.pool().queue_depth() != c.queue && std::chrono::steady_clock::now() < until)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  ASSERT_EQ(s.server.pool().queue_depth(), c.queue);
+  ASSERT_TRUE(wait_for_queue_depth(s, c.queue)) << s.server.pool().queue_depth() << " queued";
   const httplib::Result again = s.post(waiting);
   ASSERT_TRUE(again);
   EXPECT_EQ(again->status, 429) << "the client filling the queue gets no more of it";
@@ -798,11 +811,7 @@ TEST(FairQueue, AFullQueueMakesRoomForAnotherClient) {
   }
   EXPECT_EQ(shared, 1);
   EXPECT_EQ(timed_out, c.queue - 1);
-  for (auto& f : slows) {
-    const httplib::Result h = f.get();
-    ASSERT_TRUE(h);
-    EXPECT_EQ(h->status, 504) << h->body.substr(0, 200);
-  }
+  expect_each_timed_out(slows);
 }
 
 // A client's running plans count towards its share too: one whose plans hold every worker gains
@@ -815,18 +824,12 @@ TEST(FairQueue, PlansRunningCountTowardsTheirClientsShare) {
   Running s(c);
   const json slow = endless_mpc(slowdown() > 1 ? 20000 : 8000);
   std::vector<std::future<httplib::Result>> slows;
-  for (int i = 0; i < 2; ++i) {
-    slows.push_back(std::async(std::launch::async, [&] { return s.post(slow); }));
-    ASSERT_TRUE(wait_until_busy(s, i + 1)) << "slow plan " << i << " is not running";
-  }
+  ASSERT_NO_FATAL_FAILURE(start_slow_plans(s, slow, 2, slows));
   const json waiting = endless_mpc(slowdown() > 1 ? 10000 : 4000);
   std::vector<std::future<RawAnswer>> others;
   for (int i = 0; i < c.queue; ++i)
     others.push_back(std::async(std::launch::async, [&] { return post_from("127.0.0.2", s.server.port(), waiting.dump()); }));
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (s.server.pool().queue_depth() != c.queue && std::chrono::steady_clock::now() < until)
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  ASSERT_EQ(s.server.pool().queue_depth(), c.queue);
+  ASSERT_TRUE(wait_for_queue_depth(s, c.queue)) << s.server.pool().queue_depth() << " queued";
   const httplib::Result more = s.post(waiting);  // 2 running against the other client's 2 waiting
   ASSERT_TRUE(more);
   EXPECT_EQ(more->status, 429) << more->body.substr(0, 200);
@@ -835,11 +838,7 @@ TEST(FairQueue, PlansRunningCountTowardsTheirClientsShare) {
     const RawAnswer r = f.get();
     EXPECT_EQ(r.status, 504) << "its place was kept: " << r.body.substr(0, 200);
   }
-  for (auto& f : slows) {
-    const httplib::Result h = f.get();
-    ASSERT_TRUE(h);
-    EXPECT_EQ(h->status, 504) << h->body.substr(0, 200);
-  }
+  expect_each_timed_out(slows);
 }
 
 // Heavy plans beyond the ones their workers can take and their queue holds are refused at once
