@@ -48,6 +48,7 @@ bool ShootingNlp::configure(const Problem& problem, int steps, const TerminalWei
   velocity_cost_.assign(static_cast<size_t>(n), problem.dt_s);
   for (size_t j = 0; j < problem.weights.R.size(); ++j) velocity_cost_[j] = problem.dt_s * problem.weights.R[j];
   row_bound_.resize(static_cast<size_t>(steps) * static_cast<size_t>(per_step));
+  row_scale_.assign(row_bound_.size(), 1.0);
   row_value_.assign(row_bound_.size(), 0.0);
   row_gradient_.assign(row_bound_.size(), JointVector::Zero(n));
   position_.resize(static_cast<size_t>(steps));
@@ -73,8 +74,29 @@ void ShootingNlp::pose_rows(const std::vector<char>& posed) {
       if (posed.empty() || posed[static_cast<size_t>(k) * pairs + static_cast<size_t>(row_pair_[static_cast<size_t>(r)])])
         rows_of_step.push_back(r);
     }
-    row_begin_[static_cast<size_t>(k) + 1] = row_begin_[static_cast<size_t>(k)] + lead_rows_ + static_cast<int>(rows_of_step.size());
   }
+  aggregate_ = rows_.continuous && !posed.empty();
+  group_members_.assign(static_cast<size_t>(steps_), {});
+  group_start_.assign(static_cast<size_t>(steps_), {0});
+  group_value_.assign(static_cast<size_t>(steps_), {});
+  member_weight_.assign(static_cast<size_t>(steps_), {});
+  if (aggregate_) {
+    for (int k = 0; k < steps_; ++k) {
+      const std::vector<int>& rows_of_step = posed_[static_cast<size_t>(k)];
+      std::vector<int>& members = group_members_[static_cast<size_t>(k)];
+      std::vector<int>& start = group_start_[static_cast<size_t>(k)];
+      for (size_t p = 0; p < pairs; ++p) {
+        const size_t before = members.size();
+        for (size_t i = 0; i < rows_of_step.size(); ++i)
+          if (row_pair_[static_cast<size_t>(rows_of_step[i])] == static_cast<int>(p)) members.push_back(static_cast<int>(i));
+        if (members.size() > before) start.push_back(static_cast<int>(members.size()));
+      }
+      group_value_[static_cast<size_t>(k)].assign(start.size() - 1, 0.0);
+      member_weight_[static_cast<size_t>(k)].assign(members.size(), 0.0);
+    }
+  }
+  for (int k = 0; k < steps_; ++k)
+    row_begin_[static_cast<size_t>(k) + 1] = row_begin_[static_cast<size_t>(k)] + lead_rows_ + clearance_rows_of(k);
   posed_mask_ = posed;
 }
 
@@ -87,6 +109,23 @@ void ShootingNlp::for_each_posed_sample(int k, Visit&& visit) const {
     while (end < posed.size() && row_grid_[static_cast<size_t>(posed[end])] == g) ++end;
     visit(g, first, end);
     first = end;
+  }
+}
+
+template <class Visit>
+void ShootingNlp::for_each_weighted_member(int k, int gi, Visit&& visit) const {
+  const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
+  const std::vector<int>& members = group_members_[static_cast<size_t>(k)];
+  const std::vector<double>& weight = member_weight_[static_cast<size_t>(k)];
+  const int per_step = rows_.rows_per_step();
+  const int from = group_start_[static_cast<size_t>(k)][static_cast<size_t>(gi)];
+  const int to = group_start_[static_cast<size_t>(k)][static_cast<size_t>(gi) + 1];
+  for (int m = from; m < to; ++m) {
+    const double w = weight[static_cast<size_t>(m)];
+    if (w == 0.0) continue;
+    const size_t i = static_cast<size_t>(members[static_cast<size_t>(m)]);
+    const int r = posed[i];
+    visit(i, static_cast<size_t>(k * per_step + r), w, rows_.fraction(row_grid_[static_cast<size_t>(r)]) * problem_->dt_s);
   }
 }
 
@@ -107,12 +146,16 @@ void ShootingNlp::set_start(const std::vector<double>& start_rad) {
         const double required = rows_.bodies[static_cast<size_t>(pair.body)].radius_m +
                                 required_clearance(*problem_, rows_, at[i], k, g, start_clearance_);
         double& bound = row_bound_[static_cast<size_t>(k * per_step + rows_.row_offset[static_cast<size_t>(g)]) + i];
+        double& scale = row_scale_[static_cast<size_t>(k * per_step + rows_.row_offset[static_cast<size_t>(g)]) + i];
         if (pair.is_self()) {
           // ||p_a - p_b||^2 >= (r_a + r_b + required)^2
           const double apart = required + rows_.bodies[static_cast<size_t>(pair.other)].radius_m;
           bound = apart * apart;
+          scale = 2.0 * std::max(apart, 1e-3);
         } else {
-          bound = constraint_lower_bound(problem_->obstacles[static_cast<size_t>(pair.obstacle)], required);
+          const Obstacle& o = problem_->obstacles[static_cast<size_t>(pair.obstacle)];
+          bound = constraint_lower_bound(o, required);
+          scale = o.kind == Obstacle::Kind::sphere ? 2.0 * std::max(std::sqrt(std::max(bound, 0.0)), 1e-3) : 1.0;
         }
       }
     }
@@ -127,6 +170,13 @@ std::vector<double> ShootingNlp::lambda_of_every_row() const {
     const int from = row_begin_[static_cast<size_t>(k)];
     for (int j = 0; j < lead_rows_; ++j) out[static_cast<size_t>(k * stage + j)] = lambda_[static_cast<size_t>(from + j)];
     const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
+    if (aggregate_) {
+      if (sample_multiplier_.size() != static_cast<size_t>(steps_ * rows_.rows_per_step())) continue;
+      for (const int r : posed)
+        out[static_cast<size_t>(k * stage + lead_rows_ + r)] =
+            sample_multiplier_[static_cast<size_t>(k * rows_.rows_per_step() + r)];
+      continue;
+    }
     for (size_t i = 0; i < posed.size(); ++i)
       out[static_cast<size_t>(k * stage + lead_rows_ + posed[i])] = lambda_[static_cast<size_t>(from + lead_rows_) + i];
   }
@@ -140,6 +190,17 @@ std::vector<double> ShootingNlp::lambda_of_posed_rows(const std::vector<double>&
     const int to = row_begin_[static_cast<size_t>(k)];
     for (int j = 0; j < lead_rows_; ++j) out[static_cast<size_t>(to + j)] = every_row[static_cast<size_t>(k * stage + j)];
     const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
+    if (aggregate_) {
+      const std::vector<int>& start = group_start_[static_cast<size_t>(k)];
+      const std::vector<int>& members = group_members_[static_cast<size_t>(k)];
+      for (size_t gi = 0; gi + 1 < start.size(); ++gi)
+        for (int m = start[gi]; m < start[gi + 1]; ++m) {
+          const int r = posed[static_cast<size_t>(members[static_cast<size_t>(m)])];
+          out[static_cast<size_t>(to + lead_rows_) + gi] +=
+              every_row[static_cast<size_t>(k * stage + lead_rows_ + r)] * row_scale_[static_cast<size_t>(k * rows_.rows_per_step() + r)];
+        }
+      continue;
+    }
     for (size_t i = 0; i < posed.size(); ++i)
       out[static_cast<size_t>(to + lead_rows_) + i] = every_row[static_cast<size_t>(k * stage + lead_rows_ + posed[i])];
   }
@@ -208,7 +269,7 @@ bool ShootingNlp::get_nlp_info(Ipopt::Index& n, Ipopt::Index& m, Ipopt::Index& n
   // At the steps a clearance row touches X_{k+1}; along the motion X_k and a_k (a_0 alone).
   int clearance_entries = 0;
   for (int k = 0; k < steps_; ++k)
-    clearance_entries += static_cast<int>(posed_[static_cast<size_t>(k)].size()) * n_ * (rows_.continuous && k > 0 ? 2 : 1);
+    clearance_entries += clearance_rows_of(k) * n_ * (rows_.continuous && k > 0 ? 2 : 1);
   nnz_jac_g = steps_ * 2 * n_ + (steps_ - 1) * n_ + clearance_entries;
   if (acceleration_) nnz_jac_g += steps_ * n_ + (steps_ - 1) * n_;
   const int triangle = n_ * (n_ + 1) / 2;
@@ -247,6 +308,13 @@ bool ShootingNlp::get_bounds_info(Ipopt::Index, Ipopt::Number* x_l, Ipopt::Numbe
       }
     }
     const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
+    if (aggregate_) {
+      for (int i = 0; i < clearance_rows_of(k); ++i) {
+        g_l[row0 + lead_rows_ + i] = 0.0;
+        g_u[row0 + lead_rows_ + i] = kInfinity;
+      }
+      continue;
+    }
     for (size_t i = 0; i < posed.size(); ++i) {
       g_l[row0 + lead_rows_ + static_cast<int>(i)] = row_bound_[static_cast<size_t>(k * per_step + posed[i])];
       g_u[row0 + lead_rows_ + static_cast<int>(i)] = kInfinity;
@@ -332,6 +400,14 @@ void ShootingNlp::update_kinematics(const Ipopt::Number* x) {
       }
     });
   }
+  if (!aggregate_) return;
+  for (int k = 0; k < steps_; ++k) {
+    const std::vector<int>& start = group_start_[static_cast<size_t>(k)];
+    std::vector<double>& value = group_value_[static_cast<size_t>(k)];
+    std::vector<double>& weight = member_weight_[static_cast<size_t>(k)];
+    for (size_t gi = 0; gi + 1 < start.size(); ++gi)
+      value[gi] = group_softmin(k, static_cast<int>(gi), weight.data() + start[gi]);
+  }
 }
 
 bool ShootingNlp::eval_f(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt::Number& obj_value) {
@@ -381,6 +457,10 @@ bool ShootingNlp::eval_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
       for (int j = 0; j < n_; ++j) row[n_ + j] = a[j] - (k > 0 ? x[2 * n_ * (k - 1) + j] : 0.0);
     }
     const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
+    if (aggregate_) {
+      for (int gi = 0; gi < clearance_rows_of(k); ++gi) row[lead_rows_ + gi] = group_value_[static_cast<size_t>(k)][static_cast<size_t>(gi)];
+      continue;
+    }
     for (size_t i = 0; i < posed.size(); ++i) row[lead_rows_ + static_cast<int>(i)] = row_value_[static_cast<size_t>(k * per_step + posed[i])];
   }
   return true;
@@ -407,7 +487,7 @@ bool ShootingNlp::eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, I
         }
       }
       const int c0 = row0 + lead_rows_;
-      const int posed_rows = static_cast<int>(posed_[static_cast<size_t>(k)].size());
+      const int posed_rows = clearance_rows_of(k);
       for (int r = 0; r < posed_rows; ++r) {
         if (!rows_.continuous) {
           for (int j = 0; j < n_; ++j) iRow[e] = c0 + r, jCol[e++] = x0 + j;
@@ -433,6 +513,19 @@ bool ShootingNlp::eval_jac_g(Ipopt::Index, const Ipopt::Number* x, bool new_x, I
         values[e++] = 1.0;
         if (k > 0) values[e++] = -1.0;
       }
+    }
+    if (aggregate_) {
+      for (int gi = 0; gi < clearance_rows_of(k); ++gi) {
+        JointVector gx = JointVector::Zero(n_), ga = JointVector::Zero(n_);
+        for_each_weighted_member(k, gi, [&](size_t, size_t row, double w, double sigma) {
+          gx += (w / row_scale_[row]) * row_gradient_[row];
+          ga += (w * sigma / row_scale_[row]) * row_gradient_[row];
+        });
+        if (k > 0)
+          for (int j = 0; j < n_; ++j) values[e++] = gx[j];
+        for (int j = 0; j < n_; ++j) values[e++] = ga[j];
+      }
+      continue;
     }
     for (const int r : posed_[static_cast<size_t>(k)]) {
       const JointVector& grad = row_gradient_[static_cast<size_t>(k * per_step + r)];
@@ -489,10 +582,42 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
   for (int k = 0; k < steps_ && pairs > 0; ++k) {
     const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
     const Ipopt::Number* lam = lambda + row_begin_[static_cast<size_t>(k)] + lead_rows_;
+    if (aggregate_) {
+      // Per sample: the group's multiplier times the sample's weight (over its scale); and the
+      // soft minimum's own curvature, -beta lambda sum_i w_i d_i d_i' with d_i = grad c_i - grad S
+      // in (X_k, a_k).
+      sample_lambda_.assign(posed.size(), 0.0);
+      for (int gi = 0; gi < clearance_rows_of(k); ++gi) {
+        const double l = lam[gi];
+        JointVector ux = JointVector::Zero(n_), ua = JointVector::Zero(n_);
+        int weighed = 0;
+        for_each_weighted_member(k, gi, [&](size_t i, size_t row, double w, double sigma) {
+          sample_lambda_[i] = l * w / row_scale_[row];
+          ux += (w / row_scale_[row]) * row_gradient_[row];
+          ua += (w * sigma / row_scale_[row]) * row_gradient_[row];
+          ++weighed;
+        });
+        if (weighed < 2 || l == 0.0) continue;
+        for_each_weighted_member(k, gi, [&](size_t, size_t row, double w, double sigma) {
+          const JointVector u = row_gradient_[row] / row_scale_[row];
+          const JointVector dx = u - ux, da = sigma * u - ua;
+          const double c = -0.5 * kSoftMinSharpnessPerM * l * w;
+          if (k > 0) hessian_x_[static_cast<size_t>(k - 1)] += c * (dx * dx.transpose());
+          hessian_a_[static_cast<size_t>(k)] += c * (da * da.transpose());
+          hessian_c_[static_cast<size_t>(k)] += c * (da * dx.transpose());
+        });
+      }
+      lam = sample_lambda_.data();
+    }
     for_each_posed_sample(k, [&](int j, size_t first, size_t end) {
       double sigma = 0.0;
       const JointVector q = sample_configuration(x, k, j, sigma);
       const int sample = ordinal++;
+      // A sample whose rows all have zero multipliers adds nothing (soft-minimum rows weigh most
+      // samples 0).
+      bool weighed = false;
+      for (size_t r = first; r < end && !weighed; ++r) weighed = lam[r] != 0.0;
+      if (!weighed) return;
       const ChainPoses* poses = nullptr;
       JointMatrix h = JointMatrix::Zero(n_, n_);
       auto pair_of = [&](size_t i) -> const ClearancePair& {
@@ -591,6 +716,35 @@ bool ShootingNlp::eval_h(Ipopt::Index, const Ipopt::Number* x, bool new_x, Ipopt
   return true;
 }
 
+double ShootingNlp::group_softmin(int k, int gi, double* weights) const {
+  const std::vector<int>& posed = posed_[static_cast<size_t>(k)];
+  const std::vector<int>& start = group_start_[static_cast<size_t>(k)];
+  const std::vector<int>& members = group_members_[static_cast<size_t>(k)];
+  const int per_step = rows_.rows_per_step();
+  const int from = start[static_cast<size_t>(gi)], to = start[static_cast<size_t>(gi) + 1];
+  auto slack = [&](int m) {
+    const size_t row = static_cast<size_t>(k * per_step + posed[static_cast<size_t>(members[static_cast<size_t>(m)])]);
+    return (row_value_[row] - row_bound_[row]) / row_scale_[row];
+  };
+  double low = slack(from);
+  for (int m = from + 1; m < to; ++m) low = std::min(low, slack(m));
+  double sum = 0.0;
+  for (int m = from; m < to; ++m) {
+    const double w = std::exp(-kSoftMinSharpnessPerM * (slack(m) - low));
+    sum += w;
+    if (weights) weights[m - from] = w;
+  }
+  // A weight below 1e-12 is taken as 0: the derivatives change by less than that relatively, and
+  // eval_h skips what it multiplies (most samples of a step are far from its nearest one).
+  if (weights)
+    for (int m = from; m < to; ++m) {
+      double& w = weights[m - from];
+      w /= sum;
+      if (w < 1e-12) w = 0.0;
+    }
+  return low - std::log(sum) / kSoftMinSharpnessPerM;
+}
+
 void ShootingNlp::finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const Ipopt::Number* x,
                                     const Ipopt::Number* z_L, const Ipopt::Number* z_U, Ipopt::Index m,
                                     const Ipopt::Number*, const Ipopt::Number* lambda, Ipopt::Number,
@@ -599,6 +753,20 @@ void ShootingNlp::finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const I
   z_lower_.assign(z_L, z_L + n);
   z_upper_.assign(z_U, z_U + n);
   lambda_.assign(lambda, lambda + m);
+  sample_multiplier_.clear();
+  if (!aggregate_) return;
+  // A soft-minimum row's multiplier as its samples' own (what each would carry posed alone, in
+  // their units): lambda w_i / scale_i, with the weights at this solution (the last evaluation
+  // may have been a trial point).
+  update_kinematics(x);
+  sample_multiplier_.assign(static_cast<size_t>(steps_ * rows_.rows_per_step()), 0.0);
+  for (int k = 0; k < steps_; ++k) {
+    const Ipopt::Number* lam = lambda + row_begin_[static_cast<size_t>(k)] + lead_rows_;
+    for (int gi = 0; gi < clearance_rows_of(k); ++gi)
+      for_each_weighted_member(k, gi, [&](size_t, size_t row, double w, double) {
+        sample_multiplier_[row] = lam[gi] * w / row_scale_[row];
+      });
+  }
 }
 
 bool ShootingNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Ipopt::Index, Ipopt::Number, Ipopt::Number,

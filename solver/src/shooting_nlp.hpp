@@ -10,6 +10,23 @@
 // bounded below. At the steps only, a sample is X_{k+1} itself (the seed's rows, unchanged); along
 // the motion, sample j is q = X_k + s_j dt a_k, s_j = (j + 1) / M, so its rows touch X_k and a_k.
 // The sparsity pattern depends on the shape alone (n, N, rows); values are filled in place.
+//
+// Soft-minimum rows. A screened solve (configure's or pose_rows' `posed` not empty) along the motion
+// poses each posed pair's samples in a step as one row: with s_i = (g_i - b_i) / scale_i the
+// normalised slack of sample i (g_i its function, b_i its bound; scale_i = 2 sqrt(b_i) for spheres
+// and self pairs, so that s_i is about the distance beyond the required one, in m; 1 for planes and
+// boxes), the row is
+//   S = -(1/beta) log sum_i exp(-beta s_i) >= 0,  beta = kSoftMinSharpnessPerM.
+// S <= min_i s_i, so S >= 0 implies every sample's own row: the guarantee of collision.hpp holds
+// as with a row per sample. It is conservative by at most log(n)/beta (n samples tied at the
+// minimum: a body at rest or sliding along an obstacle; 2.1 mm for n = 8), by about nothing where
+// one sample is nearest. It keeps the rows' sparsity (every sample of step k touches X_k and a_k),
+// and has exact derivatives: grad S = sum_i w_i grad s_i, w_i = exp(-beta s_i) / sum, and
+// Hess S = sum_i w_i Hess s_i - beta sum_i w_i (grad s_i - grad S)(grad s_i - grad S)'.
+// On the seed it takes the direct plan from 29 to 21 Ipopt iterations and 292 rows to 76
+// (docs/performance.md). With every row posed (an empty selection) each sample is its own row, as
+// the planner's last resorts (every row, and from rest with every row) need: there the arm may stay
+// next to an obstacle, within log(n)/beta of it, where a soft minimum would not let it.
 
 #include <IpTNLP.hpp>
 #include <chrono>
@@ -21,6 +38,10 @@
 #include "trajectory.hpp"
 
 namespace armplan::detail {
+
+// beta of the soft-minimum rows (1/m). Measured on the seed (docs/performance.md): 300 / 1000 /
+// 3000 / 10000 gave 24 / 21 / 26 / 27 Ipopt iterations (a sharper minimum curves more).
+inline constexpr double kSoftMinSharpnessPerM = 1000.0;
 
 class ShootingNlp : public Ipopt::TNLP {
  public:
@@ -193,6 +214,28 @@ class ShootingNlp : public Ipopt::TNLP {
   }
 
   std::vector<double> x_, z_lower_, z_upper_, lambda_;
+
+  // Soft-minimum rows (along the motion, screened: a `posed` selection): per step, groups of the
+  // posed rows, one group and one Ipopt row per posed pair.
+  bool aggregate_ = false;
+  std::vector<std::vector<int>> group_members_;  // per step: positions in posed_[k], group by group
+  std::vector<std::vector<int>> group_start_;    // per step: offsets of its groups in group_members_[k], and the end
+  std::vector<double> row_scale_;                // per step and clearance row: s_i's divisor (m for spheres)
+  std::vector<double> sample_lambda_;            // eval_h: per posed row of a step, its share of the multiplier
+  // Per step at the current x: each group's soft minimum, and its members' weights (in
+  // group_members_'s order).
+  std::vector<std::vector<double>> group_value_, member_weight_;
+  std::vector<double> sample_multiplier_;  // per step and clearance row: the last solution's, per sample
+  int clearance_rows_of(int k) const {
+    return aggregate_ ? static_cast<int>(group_start_[static_cast<size_t>(k)].size()) - 1
+                      : static_cast<int>(posed_[static_cast<size_t>(k)].size());
+  }
+  // Soft minimum of group gi of step k from the current row values, and its members' weights.
+  double group_softmin(int k, int gi, double* weights) const;
+  // Calls visit(position in posed_[k], row in the full layout, weight, sigma) for each member of
+  // group gi of step k whose weight at the current x is not 0.
+  template <class Visit>
+  void for_each_weighted_member(int k, int gi, Visit&& visit) const;
 };
 
 }  // namespace armplan::detail

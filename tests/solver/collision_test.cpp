@@ -191,6 +191,31 @@ TEST(ShootingNlp, DerivativesAgreeWithFiniteDifferences) {
   }
 }
 
+// A screened solve along the motion poses a pair's samples in a step as one soft-minimum row
+// (shooting_nlp.hpp). Where the samples nearly tie (slow joints: the arm at rest, or sliding along
+// an obstacle) their weights spread and the soft minimum's own curvature term counts; with random
+// controls one sample dominates and it vanishes. Both, against central differences.
+TEST(ShootingNlp, SoftMinimumRowsDerivativesAgreeWhereSamplesTie) {
+  for (const double control_scale : {1e-3, 0.05, 1.0}) {
+    PlanRequest r = testing::seed_request(Method::direct);
+    r.problem.obstacles = obstacle_kinds();
+    r.problem.obstacles[0].center_m = {0.55, -0.29, 0.86};
+    r.problem.collision = {CollisionModel::arm, true, 4};
+    r.problem.start_rad = {0.2, -0.3, -0.4};
+    detail::ShootingNlp nlp;
+    const int steps = 3;
+    nlp.configure(r.problem, steps, {Eigen::Vector3d(10, 10, 10), 0.0}, 1e-6);
+    const int every_row = nlp.row_count();
+    const std::vector<char> posed(static_cast<size_t>(steps) * nlp.clearance_rows().pairs.size(), 1);
+    nlp.configure(r.problem, steps, {Eigen::Vector3d(10, 10, 10), 0.0}, 1e-6, posed);
+    // Every pair posed, one row per (step, pair) instead of one per sample.
+    ASSERT_EQ(nlp.posed_clearance_rows(), steps * static_cast<int>(nlp.clearance_rows().pairs.size()));
+    ASSERT_LT(nlp.row_count(), every_row);
+    const testing::NlpProbe probe(nlp, 5, 0.7, control_scale);
+    probe.expect_derivatives_match_finite_differences("control scale " + std::to_string(control_scale));
+  }
+}
+
 // A pose target adds the orientation cost to every stage and the terminal state: the objective's
 // gradient against central differences of its value, the constraints' Jacobian (with acceleration
 // rows in one pass) and the Lagrangian's Hessian against those of the gradient, on the 7-joint

@@ -17,7 +17,9 @@ namespace armplan::testing {
 // The NLP's Jacobian and Lagrangian Hessian (obj_factor f + lambda'g) at a seeded random point,
 // assembled dense, and the Lagrangian's gradient anywhere: what the finite-difference tests compare.
 struct NlpProbe {
-  NlpProbe(detail::ShootingNlp& probed, unsigned seed, double factor) : nlp(probed), obj_factor(factor) {
+  // `control_scale` multiplies the random joint velocities a_k (small: a step's samples nearly tie).
+  NlpProbe(detail::ShootingNlp& probed, unsigned seed, double factor, double control_scale = 1.0)
+      : nlp(probed), obj_factor(factor) {
     Ipopt::TNLP::IndexStyleEnum style;
     nlp.get_nlp_info(nv, m, nnz_j, nnz_h, style);
     std::mt19937_64 rng(seed);
@@ -25,6 +27,9 @@ struct NlpProbe {
     x.resize(static_cast<size_t>(nv));
     lambda.resize(static_cast<size_t>(m));
     for (double& v : x) v = u(rng);
+    const int n = nlp.joints();
+    for (int i = 0; i < nv; ++i)
+      if (i % (2 * n) < n) x[static_cast<size_t>(i)] *= control_scale;
     for (double& v : lambda) v = u(rng);
     jr.resize(static_cast<size_t>(nnz_j)), jc.resize(static_cast<size_t>(nnz_j));
     std::vector<Ipopt::Index> hr(static_cast<size_t>(nnz_h)), hc(static_cast<size_t>(nnz_h));

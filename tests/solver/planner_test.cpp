@@ -120,6 +120,9 @@ TEST(Planner, TheTimeLimitHoldsInsideALongFactorisation) {
   r.direct.terminal_time_s = 4.08;
   r.problem.collision.substeps = 64;
   r.problem.collision.self_collision = false;
+  // Every sample its own row, as when this was found: screened, a step's samples of a pair are one
+  // row, and the fronts stay small.
+  r.solver.screen_clearance_rows = false;
   r.solver.time_limit_ms = 1000;
   const auto t0 = std::chrono::steady_clock::now();
   const PlanResult result = Planner().plan(r);
@@ -202,15 +205,16 @@ TEST(Planner, TheTimeLimitHoldsOnAProblemOfHundredsOfThousandsOfRows) {
 // the guess came near, the first solve cut through a box it never saw, and the solve resumed with
 // its rows, started inside it, ended "locally infeasible", although the arm could have stayed
 // where it was. Where standing still breaks no row, a failed set of starts gets one more, from
-// rest with every row posed.
+// rest with every row posed. (The problem is another from a sweep of the same kind, 4 of 72, since
+// screened solves pose soft-minimum rows: the sweep's no longer fails its first start.)
 TEST(Planner, WhereTheArmMayStayAtRestFailedStartsAreFollowedByOneFromRestWithEveryRow) {
-  PlanRequest r = direct_request(puma560_arm(), {1.215869, 0.403688, 0.117545}, {-0.196728, -0.244059, 0.831626});
-  r.problem.obstacles.push_back(Obstacle{{-0.177614, -0.415954, 1.073657}, 0.0766});
-  r.problem.obstacles.push_back(box_obstacle({-0.250619, -0.344759, 0.86886}, {0.17321, 0.085999, 0.133205}));
-  r.problem.obstacles.push_back(Obstacle{{-0.15872, -0.325011, 0.981867}, 0.0894});
+  PlanRequest r = direct_request(puma560_arm(), {0.843887, 1.749861, -1.950736}, {0.181317, 0.617308, 0.765875});
+  r.problem.obstacles.push_back(Obstacle{{0.240388, 0.159521, 1.200632}, 0.0553});
+  r.problem.obstacles.push_back(box_obstacle({0.212988, 0.043628, 1.174777}, {0.175652, 0.082917, 0.190684}));
+  r.problem.obstacles.push_back(Obstacle{{0.064382, -0.116908, 1.159453}, 0.0966});
   r.problem.collision.self_collision = false;
-  r.problem.dt_s = 0.244;
-  r.direct.terminal_time_s = 7.99;
+  r.problem.dt_s = 0.14;
+  r.direct.terminal_time_s = 7.45;
   r.solver.max_starts = 1;
   r = testing::with_test_time_limit(r);
   const PlanResult result = Planner().plan(r);

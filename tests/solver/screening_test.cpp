@@ -52,8 +52,11 @@ TEST(Screening, PosesRowsNearBreakingOnlyWhenARowLeftOutIsBroken) {
 }
 
 // The seed: the guess's near rows miss some that the solution breaks, so the planner solves again;
-// the plan holds every row and is the plan of posing them all, with far fewer rows.
-TEST(Screening, TheSeedPlanIsThePlanOfEveryRowWithFewerRows) {
+// the plan holds every row, with far fewer rows. A screened solve poses a pair's samples in a step
+// as one soft-minimum row, which is at most their least slack (shooting_nlp.hpp): its plan keeps
+// at least the clearance every row asks, a little more where samples tie, so it costs no less than
+// the plan of posing every sample as its own row, and (here) less than 0.5% more.
+TEST(Screening, TheSeedPlanHoldsEveryRowWithFewerRows) {
   for (const Method method : {Method::direct, Method::mpc}) {
     PlanRequest r = testing::with_test_time_limit(testing::seed_request(method));
     r.solver.max_starts = 1;
@@ -69,7 +72,8 @@ TEST(Screening, TheSeedPlanIsThePlanOfEveryRowWithFewerRows) {
     ASSERT_TRUE(is_plan(screened.status)) << screened.message;
     ASSERT_TRUE(is_plan(all.status)) << all.message;
     for (const std::string& why : testing::plan_violations(r, screened)) ADD_FAILURE() << why;
-    EXPECT_NEAR(screened.cost, all.cost, 1e-6) << to_string(method);
+    EXPECT_GE(screened.cost, all.cost - 1e-9) << to_string(method);
+    EXPECT_LT(screened.cost, all.cost * 1.005) << to_string(method);
     // Direct poses a pair's rows where it is near; mpc in the whole horizon or not at all.
     EXPECT_LT(screened.clearance_rows, method == Method::direct ? all.clearance_rows / 2 : all.clearance_rows)
         << to_string(method);
