@@ -605,7 +605,8 @@ paths:
             full takes the place of the newest waiting plan of the client with the most plans in
             the service (waiting or running; two more than its own client's at least), and that
             plan, which has waited, is answered 429 with details.reason "client_share" and
-            details.queue_ms.
+            details.queue_ms. Nor behind it: a worker that comes free takes the oldest waiting plan
+            of the client with the fewest plans in the service.
           headers:
             X-Request-Id:
               $ref: '#/components/headers/X-Request-Id'

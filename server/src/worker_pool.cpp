@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <limits>
 #include <cerrno>
 #include <cstring>
 #include <nlohmann/json.hpp>
@@ -222,10 +223,7 @@ void WorkerPool::abandon(PlanJob& job) {
 std::shared_ptr<PlanJob> WorkerPool::take_unfair_share(std::deque<std::shared_ptr<PlanJob>>& queue,
                                                        const std::string& client) {
   if (client.empty()) return nullptr;
-  const auto in_pool = [&](const std::string& c) {
-    const auto it = in_pool_.find(c);
-    return it == in_pool_.end() ? 0 : it->second;
-  };
+  const auto in_pool = [&](const std::string& c) { return plans_in_pool(c); };
   // The first client in the queue's order with the most plans in the pool: the choice does not
   // depend on the map's order.
   const std::string* top = nullptr;
@@ -244,6 +242,25 @@ std::shared_ptr<PlanJob> WorkerPool::take_unfair_share(std::deque<std::shared_pt
     return taken;
   }
   return nullptr;
+}
+
+int WorkerPool::plans_in_pool(const std::string& client) const {
+  const auto it = in_pool_.find(client);
+  return it == in_pool_.end() ? 0 : it->second;
+}
+
+std::shared_ptr<PlanJob> WorkerPool::take_next(std::deque<std::shared_ptr<PlanJob>>& queue) {
+  // A client with a plan waiting has at least that one in the pool: 1 is the fewest there is, and
+  // the first such job is taken at once (the common case: every client one plan at a time).
+  size_t next = 0;
+  int fewest = std::numeric_limits<int>::max();
+  for (size_t i = 0; i < queue.size() && fewest > 1; ++i) {
+    const int n = queue[i]->client.empty() ? 1 : plans_in_pool(queue[i]->client);
+    if (n < fewest) fewest = n, next = i;
+  }
+  std::shared_ptr<PlanJob> job = queue[next];
+  queue.erase(queue.begin() + static_cast<std::ptrdiff_t>(next));
+  return job;
 }
 
 void WorkerPool::refuse_unfair_share(PlanJob& job) {
@@ -482,8 +499,7 @@ void WorkerPool::dispatch_loop(size_t index) {
       }
       std::deque<std::shared_ptr<PlanJob>>* queue = slot.planning ? nullptr : next_queue_for(slot);
       if (!queue) return;  // stopping, and nothing left for this slot
-      job = queue->front();
-      queue->pop_front();
+      job = take_next(*queue);
       ++running_;
       slot.planning = true;
     }

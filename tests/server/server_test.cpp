@@ -814,6 +814,36 @@ TEST(FairQueue, AFullQueueMakesRoomForAnotherClient) {
   expect_each_timed_out(slows);
 }
 
+// A worker that comes free takes the oldest plan of the client with the fewest plans in the
+// service, not the oldest plan: another client's plan is not left behind the queue one client
+// keeps full. In arrival order the other client's plan waited behind three plans that each hold the
+// worker to their time limits and was answered 504 at its own.
+TEST(FairQueue, AFreeWorkerTakesAnotherClientsPlanBeforeTheQueueOfOneThatHasMany) {
+  ServerConfig c = test_config(1, 4);
+  c.heavy_work = 1e15;   // every plan is light
+  c.spare_after_ms = 0;  // one worker is all there is
+  Running s(c);
+  const double unit_ms = slowdown() > 1 ? 5000 : 1000;
+  const json slow = endless_mpc(1.5 * unit_ms);
+  std::vector<std::future<httplib::Result>> slows;
+  ASSERT_NO_FATAL_FAILURE(start_slow_plans(s, slow, 1, slows));
+  const json waiting = endless_mpc(4 * unit_ms);  // each would hold the worker to its time limit
+  std::vector<std::future<httplib::Result>> queued;
+  for (int i = 0; i < 3; ++i) queued.push_back(std::async(std::launch::async, [&] { return s.post(waiting); }));
+  ASSERT_TRUE(wait_for_queue_depth(s, 3)) << s.server.pool().queue_depth() << " queued";
+  json quick = example("seed-direct.json");
+  quick["solver"]["time_limit_ms"] = 3 * unit_ms;
+  const RawAnswer other = post_from("127.0.0.2", s.server.port(), quick.dump());
+  EXPECT_EQ(other.status, 200) << "planned when the worker came free, not after the three plans waiting before it: "
+                               << other.body.substr(0, 300);
+  for (auto& f : queued) {
+    const httplib::Result r = f.get();
+    ASSERT_TRUE(r) << "a request was lost";
+    EXPECT_EQ(r->status, 504) << r->body.substr(0, 200);  // the first planned to its limit, the others waited to it
+  }
+  expect_each_timed_out(slows);
+}
+
 // A client's running plans count towards its share too: one whose plans hold every worker gains
 // no place in a full queue from a client with fewer plans in the service (found by an independent
 // review: counting only the waiting plans, its next plan took one of the other client's places).

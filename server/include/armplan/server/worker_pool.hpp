@@ -14,6 +14,12 @@
 // whatever the light plans do, at the price of one more planning process than cores while a plan
 // is overdue; a spare's own overdue plan lets the next spare plan, up to `spare_workers`.
 //
+// Between clients (PlanJob::client), a lane is fair in two ways: a full lane makes room for a client
+// with fewer plans in the service (take_unfair_share), and a worker that comes free takes the
+// oldest waiting plan of the client with the fewest plans in the service, not the oldest plan: a
+// client with one plan waits for the next free worker, not behind the queue another client keeps
+// full (first come, first served among clients with as many).
+//
 // Each worker slot has a dispatcher thread that takes jobs from the queue, hands them to its
 // process over a socket and waits for the answer until the job's deadline plus a grace period.
 // A job that arrives while nothing waits and a worker that may take it is idle skips the queue and
@@ -225,6 +231,10 @@ class WorkerPool {
   std::shared_ptr<PlanJob> take_unfair_share(std::deque<std::shared_ptr<PlanJob>>& queue, const std::string& client);
   // Answers a job taken by take_unfair_share as displaced (under its own mutex, not the pool's).
   void refuse_unfair_share(PlanJob& job);
+  // Takes the job a dispatcher plans next out of a lane's non-empty queue: the oldest of those
+  // whose client has the fewest plans in the pool (in_pool_; unknown clients count 1). Under mutex_.
+  std::shared_ptr<PlanJob> take_next(std::deque<std::shared_ptr<PlanJob>>& queue);
+  int plans_in_pool(const std::string& client) const;  // under mutex_
   // Plans per client from their accepted submit() to the end of their wait(); under mutex_.
   std::unordered_map<std::string, int> in_pool_;
   void leave_pool(const std::string& client);
