@@ -75,9 +75,11 @@ double required_clearance(const Problem& problem, const ClearanceRows& rows, int
 // every row left out at the solution, and while one is broken, poses those within kKeepSlackM and
 // solves again from there. (A first solve is also checked at its barrier updates once mu is low,
 // and stopped as soon as its iterate breaks a row left out: planner.cpp, kWatchRowsBelowMu.) A plan is thus feasible for every row, posed or not, which is the
-// guarantee of collision.hpp; screening changes the work, not the answer's safety (nor, when no
-// row left out binds, the optimum: a point feasible for all rows that is optimal for fewer is
-// optimal for all). Masks are steps x pairs, index k * pairs + p.
+// guarantee of collision.hpp; screening changes the work, not the answer's safety. A screened
+// solve along the motion poses each posed pair's samples in a step as one soft-minimum row
+// (shooting_nlp.hpp), which asks a little more than the rows it stands for where samples tie, so
+// its optimum can be a little dearer than that of posing every row. Masks are steps x pairs,
+// index k * pairs + p.
 //
 // Chosen on the seed (docs/performance.md, "Screened rows"): rows broken by the first solve are
 // few when the guess's near rows are posed; wider thresholds pose more rows than the second

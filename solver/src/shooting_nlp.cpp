@@ -29,6 +29,7 @@ bool ShootingNlp::configure(const Problem& problem, int steps, const TerminalWei
   const bool same_kind = n == n_ && steps == steps_ && rows.continuous == rows_.continuous &&
                          !problem.arm.acceleration_max_rad_s2.empty() == acceleration_;
   const std::vector<std::vector<int>> previous = std::move(posed_);
+  const bool previous_aggregate = aggregate_;
   problem_ = &problem;
   n_ = n;
   steps_ = steps;
@@ -37,7 +38,7 @@ bool ShootingNlp::configure(const Problem& problem, int steps, const TerminalWei
   previous_control_.assign(static_cast<size_t>(n), 0.0);
   rows_ = std::move(rows);
   pose_rows(posed);
-  const bool same_shape = same_kind && previous == posed_;
+  const bool same_shape = same_kind && previous == posed_ && previous_aggregate == aggregate_;
   for (int m = 0; m < 3; ++m) running_weight_[m] = problem.dt_s * problem.weights.Q[static_cast<size_t>(m)];
   terminal_weight_ = terminal.position;
   target_rotation_.reset();
@@ -81,15 +82,19 @@ void ShootingNlp::pose_rows(const std::vector<char>& posed) {
   group_value_.assign(static_cast<size_t>(steps_), {});
   member_weight_.assign(static_cast<size_t>(steps_), {});
   if (aggregate_) {
+    // Posed rows bucketed by pair in one pass (a step's rows come grid point by grid point).
+    std::vector<std::vector<int>> by_pair(pairs);
     for (int k = 0; k < steps_; ++k) {
       const std::vector<int>& rows_of_step = posed_[static_cast<size_t>(k)];
       std::vector<int>& members = group_members_[static_cast<size_t>(k)];
       std::vector<int>& start = group_start_[static_cast<size_t>(k)];
-      for (size_t p = 0; p < pairs; ++p) {
-        const size_t before = members.size();
-        for (size_t i = 0; i < rows_of_step.size(); ++i)
-          if (row_pair_[static_cast<size_t>(rows_of_step[i])] == static_cast<int>(p)) members.push_back(static_cast<int>(i));
-        if (members.size() > before) start.push_back(static_cast<int>(members.size()));
+      for (std::vector<int>& bucket : by_pair) bucket.clear();
+      for (size_t i = 0; i < rows_of_step.size(); ++i)
+        by_pair[static_cast<size_t>(row_pair_[static_cast<size_t>(rows_of_step[i])])].push_back(static_cast<int>(i));
+      for (const std::vector<int>& bucket : by_pair) {
+        if (bucket.empty()) continue;
+        members.insert(members.end(), bucket.begin(), bucket.end());
+        start.push_back(static_cast<int>(members.size()));
       }
       group_value_[static_cast<size_t>(k)].assign(start.size() - 1, 0.0);
       member_weight_[static_cast<size_t>(k)].assign(members.size(), 0.0);
@@ -754,7 +759,8 @@ void ShootingNlp::finalize_solution(Ipopt::SolverReturn, Ipopt::Index n, const I
   z_upper_.assign(z_U, z_U + n);
   lambda_.assign(lambda, lambda + m);
   sample_multiplier_.clear();
-  if (!aggregate_) return;
+  // Past the deadline nothing resumes from this solution: no more work on it.
+  if (!aggregate_ || deadline_hit_) return;
   // A soft-minimum row's multiplier as its samples' own (what each would carry posed alone, in
   // their units): lambda w_i / scale_i, with the weights at this solution (the last evaluation
   // may have been a trial point).

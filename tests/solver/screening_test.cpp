@@ -1,6 +1,6 @@
 // Clearance-row screening (solver/src/clearance_rows.hpp, "Screening"): which rows are posed, that
-// a screened plan holds every row (posed or not) under the independent dense check, and that it is
-// the plan of posing every row where both find the same optimum.
+// a screened plan holds every row (posed or not) under the independent dense check, and that its
+// soft-minimum rows cost it little against the plan of posing every row.
 #include <IpIpoptApplication.hpp>
 #include <gtest/gtest.h>
 

@@ -99,7 +99,9 @@ struct PlanResult {
   std::optional<double> min_self_clearance_m;
   std::optional<SelfClearanceLocation> min_self_clearance_at;
   int substeps = 0;  // samples per step of the continuous constraints (0: at the steps only)
-  int clearance_rows = 0;  // clearance constraint rows of the (last) NLP solved, after pruning
+  // Clearance constraint rows of the (last) NLP solved, after pruning: screened along the motion,
+  // one soft-minimum row per posed (step, pair); with every row posed, one per sample.
+  int clearance_rows = 0;
   // Sizes of the last NLP solved: variables, constraint rows, and the nonzeros of the lower
   // triangle of Ipopt's KKT matrix (Hessian + Jacobian + the n + m diagonal entries).
   int nlp_variables = 0, nlp_rows = 0, kkt_nonzeros = 0;
