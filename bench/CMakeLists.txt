@@ -21,6 +21,12 @@ target_link_libraries(armplan_load PRIVATE PkgConfig::CPPHTTPLIB nlohmann_json::
 target_include_directories(armplan_load PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # common/percentile.hpp
 armplan_warnings(armplan_load)
 
+# The same exchange with a bare cpp-httplib service (no armplan code): the floor under armplan_load's edge.
+add_executable(armplan_http_floor http_floor.cpp)
+target_link_libraries(armplan_http_floor PRIVATE PkgConfig::CPPHTTPLIB Threads::Threads)
+target_include_directories(armplan_http_floor PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # common/percentile.hpp
+armplan_warnings(armplan_http_floor)
+
 add_executable(armplan_workers_study workers_study.cpp)
 target_link_libraries(armplan_workers_study PRIVATE armplan_solver armplan_test_support Threads::Threads)
 armplan_warnings(armplan_workers_study)
