@@ -8,9 +8,9 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <limits>
 #include <cerrno>
 #include <cstring>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "armplan/api/error.hpp"
@@ -54,21 +54,33 @@ WorkerPool::~WorkerPool() { stop(); }
 bool WorkerPool::spawn(Slot& slot, std::string& error, Clock::time_point hello_by) {
   int fd = -1;
   const pid_t pid = start_worker(error, fd, hello_by);
-  std::lock_guard<std::mutex> lock(mutex_);
-  // What /readyz and the metrics count: the configured workers that said they are ready, and the
-  // place of one recycled, kept for its replacement unless that cannot start.
-  if (pid > 0) {
-    slot.pid = pid;
-    slot.fd = fd;
-    if (!slot.spare && !slot.recycled) ++alive_;
-  } else if (slot.recycled) {
-    --alive_;
+  bool stopped;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopped = stopping_;
+    // What /readyz and the metrics count: the configured workers that said they are ready, and the
+    // place of one recycled, kept for its replacement unless that cannot start.
+    if (pid > 0) {
+      slot.pid = pid;
+      slot.fd = fd;
+      if (!slot.spare && !slot.recycled) ++alive_;
+    } else if (slot.recycled) {
+      --alive_;
+    }
+    slot.recycled = false;
   }
-  slot.recycled = false;
+  // Every start that fails counts, here where it fails (counted by some callers only, the first
+  // failed replacement of a worker that died idle or was recycled went unseen in /metrics); not
+  // one that stop() or abort_running() ended.
+  if (pid <= 0 && !stopped) metrics_.count_worker_restart("spawn_failed");
   return pid > 0;
 }
 
 pid_t WorkerPool::start_worker(std::string& error, int& channel, Clock::time_point hello_by) {
+  if (stopping()) {
+    error = "the server is stopping";
+    return -1;
+  }
   int fds[2];
   if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, fds) != 0) {
     error = std::string("socketpair: ") + std::strerror(errno);
@@ -94,12 +106,22 @@ pid_t WorkerPool::start_worker(std::string& error, int& channel, Clock::time_poi
     error = "cannot start worker " + config_.worker_executable + ": " + std::strerror(rc);
     return -1;
   }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (stopping_) ::kill(pid, SIGKILL);  // begun after stop() killed the others: it ends as well
+    starting_.push_back(pid);
+  }
   // Alive once it says so: a process that exits as it starts (a wrong --worker-executable, a
   // missing library) would otherwise be counted by /readyz until the next idle check reaped it,
   // and started again, so that a service that can plan nothing looked ready.
   const Clock::time_point started = Clock::now();
   const Clock::time_point hello_deadline = std::min(started + config_.start_timeout, hello_by);
-  if (const FrameStatus hello = read_hello(fds[0], hello_deadline); hello != FrameStatus::ok) {
+  const FrameStatus hello = read_hello(fds[0], hello_deadline);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);  // before any waitpid: the pid is still this child's
+    starting_.erase(std::find(starting_.begin(), starting_.end(), pid));
+  }
+  if (hello != FrameStatus::ok) {
     ::kill(pid, SIGKILL);
     ::close(fds[0]);
     int status = 0;
@@ -154,7 +176,6 @@ bool WorkerPool::start(std::string& error) {
       // (killed as it built its planner, say) must not keep the others from serving.
       if (error.empty()) error = why;
       slot->next_spawn_attempt = Clock::now() + std::chrono::seconds(1);
-      metrics_.count_worker_restart("spawn_failed");
     }
     slots_.push_back(std::move(slot));
   }
@@ -223,17 +244,16 @@ void WorkerPool::abandon(PlanJob& job) {
 std::shared_ptr<PlanJob> WorkerPool::take_unfair_share(std::deque<std::shared_ptr<PlanJob>>& queue,
                                                        const std::string& client) {
   if (client.empty()) return nullptr;
-  const auto in_pool = [&](const std::string& c) { return plans_in_pool(c); };
   // The first client in the queue's order with the most plans in the pool: the choice does not
   // depend on the map's order.
   const std::string* top = nullptr;
   int most = 0;
   for (const auto& j : queue) {
     if (j->client.empty()) continue;
-    const int n = in_pool(j->client);
+    const int n = plans_in_pool(j->client);
     if (n > most) most = n, top = &j->client;
   }
-  if (top == nullptr || *top == client || most < in_pool(client) + 2) return nullptr;
+  if (top == nullptr || *top == client || most < plans_in_pool(client) + 2) return nullptr;
   const std::string holder = *top;
   for (auto it = queue.rbegin(); it != queue.rend(); ++it) {
     if ((*it)->client != holder) continue;
@@ -539,12 +559,7 @@ void WorkerPool::dispatch_loop(size_t index) {
 }
 
 JobAnswer WorkerPool::execute(Slot& slot, PlanJob& job) {
-  bool stopping;
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    stopping = stopping_;
-  }
-  JobAnswer answer = stopping && Clock::now() >= job.deadline
+  JobAnswer answer = stopping() && Clock::now() >= job.deadline
                          ? server_answer(api::ErrorCode::shutting_down, "the server is shutting down", job.request_id)
                          : run_on_worker(slot, job);
   answer.ready_at = Clock::now();
@@ -580,8 +595,7 @@ void WorkerPool::check_idle_worker(Slot& slot) {
     if (Clock::now() < slot.next_spawn_attempt) return;
     std::string error;
     if (!spawn(slot, error)) {
-      metrics_.count_worker_restart("spawn_failed");
-      log_worker_fault("no worker process could be started: " + error, "");
+      if (!stopping()) log_worker_fault("no worker process could be started: " + error, "");
       slot.next_spawn_attempt = Clock::now() + std::chrono::seconds(1);
     }
     return;
@@ -599,8 +613,11 @@ void WorkerPool::check_idle_worker(Slot& slot) {
 
 void WorkerPool::respawn(Slot& slot) {
   std::string error;
-  // If this fails, the next job or idle check retries, and counts spawn_failed.
-  if (!spawn(slot, error)) slot.next_spawn_attempt = Clock::now();
+  // If this fails, the next job or idle check retries.
+  if (!spawn(slot, error)) {
+    if (!stopping()) log_worker_fault("no worker process could be started to replace it: " + error, "");
+    slot.next_spawn_attempt = Clock::now();
+  }
 }
 
 JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
@@ -618,7 +635,9 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
     // A start this job waits for ends by its backstop (a worker slow to say hello must not hold
     // the answer past the time limit).
     if (slot.pid < 0 && !spawn(slot, error, backstop)) {
-      metrics_.count_worker_restart("spawn_failed");
+      if (stopping())  // its start was killed, or not made
+        return aborting() ? drain_stopped_answer(job, queue_ms)
+                          : server_answer(api::ErrorCode::shutting_down, "the server is shutting down", job.request_id);
       if (Clock::now() >= job.deadline) return queue_timeout_answer(job);
       return server_answer(api::ErrorCode::internal_error, "no worker process could be started: " + error, job.request_id);
     }
@@ -766,6 +785,11 @@ void WorkerPool::refuse(const std::deque<std::shared_ptr<PlanJob>>& jobs) {
   }
 }
 
+bool WorkerPool::stopping() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stopping_;
+}
+
 bool WorkerPool::aborting() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return aborting_;
@@ -789,6 +813,7 @@ int WorkerPool::abort_running() {
     stopping_ = true;
     left = take_queued();
     queue_changed_.notify_all();
+    for (const pid_t pid : starting_) ::kill(pid, SIGKILL);
     // Under mutex_ the pid is the holder's worker and not yet waited for: reap clears it under
     // mutex_ before its waitpid, so while it is set the process, even if it has ended, is a
     // zombie whose pid no other process can have.
@@ -807,6 +832,7 @@ void WorkerPool::stop() {
     stopping_ = true;
     left = take_queued();
     queue_changed_.notify_all();
+    for (const pid_t pid : starting_) ::kill(pid, SIGKILL);  // a start that hangs must not hold the joins below
   }
   refuse(left);
   for (auto& slot : slots_)

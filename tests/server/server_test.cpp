@@ -253,6 +253,12 @@ std::string metrics_with(Running& s, const std::vector<std::string>& wanted) {
   return text;
 }
 
+// The value of one series in /metrics' text (-1 if it is not there).
+long metric_value(const std::string& text, const std::string& series) {
+  const size_t at = text.find("\n" + series + " ");
+  return at == std::string::npos ? -1 : std::atol(text.c_str() + at + series.size() + 2);
+}
+
 // Whether a process with this id is there at all: a zombie (ended, not yet reaped) is.
 bool process_exists(pid_t pid) {
   return static_cast<bool>(std::ifstream("/proc/" + std::to_string(pid) + "/stat"));
@@ -1016,7 +1022,7 @@ TEST(Server, WhileNoWorkerCanStartTheServiceIsNotReady) {
   EXPECT_EQ(refused->status, 500);
   EXPECT_NE(body_of(refused)["error"].value("message", "").find("exited with code 3"), std::string::npos)
       << refused->body;
-  EXPECT_NE(metrics_with(s, {}).find("armplan_worker_restarts_total{reason=\"spawn_failed\"} "), std::string::npos);
+  EXPECT_GE(metric_value(metrics_with(s, {}), "armplan_worker_restarts_total{reason=\"spawn_failed\"}"), 1);
 
   // Once a worker can start again, the next idle check starts it.
   std::ofstream(gate).put('1');
@@ -1025,6 +1031,116 @@ TEST(Server, WhileNoWorkerCanStartTheServiceIsNotReady) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   EXPECT_EQ(readiness(), 200);
   expect_plan_holds(request, s.post(request));
+}
+
+// Found in a review of the pool: the first failed start of the replacement of a worker that died
+// idle was not counted (only the dispatcher's retry was), so /metrics showed one failed start
+// fewer than the service had made. Every start the workers' script fails is counted.
+TEST(Server, EveryFailedWorkerStartIsCounted) {
+  // Each start leaves a line; it fails without the gate.
+  const ScriptedWorker script("echo start >> \"$here/starts\"; [ -e \"$here/gate\" ] || exit 3");
+  const std::string gate = script.dir + "/gate", starts = script.dir + "/starts";
+  std::ofstream(gate).put('1');
+  ServerConfig c = test_config(1, 4);
+  c.worker_executable = script.path;
+  Running s(c);
+  ASSERT_TRUE(s.started);
+  const auto lines = [&] {
+    std::ifstream in(starts);
+    long n = 0;
+    for (std::string line; std::getline(in, line);) ++n;
+    return n;
+  };
+  ASSERT_EQ(lines(), 1);
+  ASSERT_EQ(std::remove(gate.c_str()), 0);
+  ::kill(s.server.pool().worker_pids().at(0), SIGKILL);
+  // The idle check sees the death, and its replacement fails; later retries come once a second.
+  const std::string series = "armplan_worker_restarts_total{reason=\"spawn_failed\"}";
+  const auto until = seconds_from_now(10 * slowdown());
+  while (lines() < 3 && std::chrono::steady_clock::now() < until) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_GE(lines(), 3) << "a replacement and its retry were started";
+  // Counted as each start ends: the same figure on both sides of reading the starts, or try again.
+  long failed = -1, counted = -2;
+  for (int attempt = 0; attempt < 50 && counted != failed; ++attempt) {
+    const long before = metric_value(metrics_with(s, {}), series);
+    failed = lines() - 1;  // the first start succeeded
+    const long after = metric_value(metrics_with(s, {}), series);
+    counted = before == after ? after : -2;
+    if (counted != failed) std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  }
+  EXPECT_EQ(counted, failed) << "every failed start is counted once";
+  EXPECT_NE(metrics_with(s, {}).find("armplan_worker_restarts_total{reason=\"crashed\"} 1\n"), std::string::npos);
+}
+
+// The config of a one-worker server whose workers are `script`, with a 500 ms drain timeout.
+ServerConfig scripted_config(const ScriptedWorker& script) {
+  ServerConfig c = test_config(1, 4);
+  c.worker_executable = script.path;
+  c.drain_timeout_ms = 500;
+  return c;
+}
+
+// Whether the file appears within 10 s (more under the sanitizers).
+bool file_appears(const std::string& path) {
+  const auto until = seconds_from_now(10 * slowdown());
+  while (!std::ifstream(path) && std::chrono::steady_clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  return static_cast<bool>(std::ifstream(path));
+}
+
+// Shuts the server down; how long it took, s, and whether it drained.
+std::pair<double, bool> timed_shutdown(Running& s) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool drained = s.server.shutdown();
+  return {std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), drained};
+}
+
+// Nothing is solved while a start hangs: the sanitizers' slowdown does not apply, and a bound past
+// the start's timeout (10 s) could not tell.
+double hung_start_shutdown_bound_s() { return std::min(0.5 + 2.0 * slowdown(), 5.0); }
+
+// Noted in an earlier stop: a worker start that hung (a replacement that never says hello) held
+// the server's shutdown for the whole start timeout (10 s). stop() ends such a start at once.
+TEST(Server, AShutdownDoesNotWaitForAWorkerThatHangsAsItStarts) {
+  const ScriptedWorker script("[ -e \"$here/gate\" ] || { : > \"$here/hanging\"; exec sleep 60; }");
+  const std::string gate = script.dir + "/gate", hanging = script.dir + "/hanging";
+  std::ofstream(gate).put('1');
+  Running s(scripted_config(script));
+  ASSERT_TRUE(s.started);
+  ASSERT_EQ(std::remove(gate.c_str()), 0);
+  ::kill(s.server.pool().worker_pids().at(0), SIGKILL);
+  ASSERT_TRUE(file_appears(hanging)) << "the replacement is starting, and hangs";
+  const auto [took_s, drained] = timed_shutdown(s);
+  EXPECT_TRUE(drained) << "no plan was running";
+  EXPECT_LT(took_s, hung_start_shutdown_bound_s()) << "the drain timeout is 500 ms; the start's timeout 10 s";
+}
+
+// The same with a plan waiting for that start: at the drain's end (abort_running) the start is
+// killed and the plan answered 503 shutting_down, instead of both waiting for the start's timeout.
+TEST(Server, APlanWaitingForAWorkerThatHangsAsItStartsIsAnsweredAtTheDrainsEnd) {
+  // With the gate a worker starts; with "fail" it exits at once; otherwise it hangs.
+  const ScriptedWorker script(
+      "[ -e \"$here/gate\" ] || { [ -e \"$here/fail\" ] && exit 3; : > \"$here/hanging\"; exec sleep 60; }");
+  const std::string gate = script.dir + "/gate", fail = script.dir + "/fail", hanging = script.dir + "/hanging";
+  std::ofstream(gate).put('1');
+  std::ofstream(fail).put('1');
+  Running s(scripted_config(script));
+  ASSERT_TRUE(s.started);
+  ASSERT_EQ(std::remove(gate.c_str()), 0);
+  ::kill(s.server.pool().worker_pids().at(0), SIGKILL);
+  // Its replacement fails, and so does the immediate retry; the next one is a second away.
+  const std::string failed_twice = "armplan_worker_restarts_total{reason=\"spawn_failed\"} 2\n";
+  ASSERT_NE(metrics_with(s, {failed_twice}).find(failed_twice), std::string::npos);
+  ASSERT_EQ(std::remove(fail.c_str()), 0);
+  // The plan takes the empty slot, and its own start hangs.
+  auto answer = std::async(std::launch::async, [&] { return s.post(example("seed-direct.json")); });
+  ASSERT_TRUE(file_appears(hanging)) << "a start hangs";
+  EXPECT_EQ(s.server.pool().queue_depth(), 0) << "the plan is not queued: it waits for its own start";
+  const auto [took_s, drained] = timed_shutdown(s);
+  EXPECT_FALSE(drained) << "not drained: the plan was stopped";
+  EXPECT_LT(took_s, hung_start_shutdown_bound_s()) << "the drain timeout is 500 ms; the start's timeout 10 s";
+  ASSERT_EQ(answer.wait_for(std::chrono::seconds(5)), std::future_status::ready);
+  expect_error(answer.get(), 503, "shutting_down");
 }
 
 // A worker that died while idle used to stay a zombie that /readyz counted alive, and the next

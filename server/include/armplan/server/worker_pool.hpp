@@ -241,6 +241,7 @@ class WorkerPool {
   // Answers jobs whose clients have gone (not under mutex_), counting them.
   void drop_abandoned(const std::vector<std::shared_ptr<PlanJob>>& jobs);
   void abandon(PlanJob& job);  // under job.mutex
+  bool stopping() const;  // stop() or abort_running() was called
   bool aborting() const;
   JobAnswer drain_stopped_answer(const PlanJob& job, double queue_ms) const;
   // hello_by: the latest its hello may come (a job's backstop, when a job waits for the start).
@@ -262,13 +263,18 @@ class WorkerPool {
   PoolConfig config_;
   Metrics& metrics_;
   std::vector<std::unique_ptr<Slot>> slots_;
-  // Guards the queues, stopping_, running_, the slots' pid/fd (worker_pids), planning and checking.
+  // Guards the queues, stopping_, running_, starting_, the slots' pid/fd (worker_pids), planning and
+  // checking.
   mutable std::mutex mutex_;
   std::condition_variable queue_changed_;  // the dispatchers: jobs to take, or stopping
   std::condition_variable idle_changed_;   // wait_idle() and stop(): a job ended or left the queue
   std::deque<std::shared_ptr<PlanJob>> light_queue_, heavy_queue_;
   bool stopping_ = false;
   bool aborting_ = false;  // abort_running() was called: a lost worker's job is shutting_down
+  // Workers started and not yet ready (start_worker, waiting up to start_timeout for their hello):
+  // stop() and abort_running() kill them, so that a start that hangs cannot hold a shutdown. A pid
+  // leaves before it is waited for, so it is never another process's.
+  std::vector<pid_t> starting_;
   int running_ = 0;  // jobs taken from the queue and not yet answered
   int overdue_ = 0;  // slots whose overdue flag is set
   std::atomic<int> busy_{0}, alive_{0};
