@@ -56,7 +56,8 @@ info:
     than 1.1 and 1.0, 505 http_version_not_supported; a transfer coding other than chunked (compared
     without case), 501 not_implemented; a malformed request line, header, Content-Length or chunked
     framing, and Transfer-Encoding together with Content-Length, 400 invalid_request (rule
-    http_framing); more than 1024 open connections, 429 overloaded with Retry-After.
+    http_framing); more than 1024 open connections, or more than 512 from one
+    client (its IPv4 address or IPv6 /64), 429 overloaded with Retry-After.
 paths:
   /v1/plan:
     post:

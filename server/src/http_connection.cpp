@@ -453,17 +453,51 @@ void HardenedServer::stop_connections() {
 
 void HardenedServer::request_close_after_response() { close_requested = true; }
 
+std::string client_of_socket(int fd) {
+  sockaddr_storage a{};
+  socklen_t length = sizeof a;
+  if (fd < 0 || ::getpeername(fd, reinterpret_cast<sockaddr*>(&a), &length) != 0) return {};
+  char text[INET6_ADDRSTRLEN] = {};
+  if (a.ss_family == AF_INET) {
+    ::inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(&a)->sin_addr, text, sizeof text);
+    return text;
+  }
+  if (a.ss_family != AF_INET6) return {};
+  in6_addr v6 = reinterpret_cast<const sockaddr_in6*>(&a)->sin6_addr;
+  if (IN6_IS_ADDR_V4MAPPED(&v6)) {
+    ::inet_ntop(AF_INET, &v6.s6_addr[12], text, sizeof text);
+    return text;
+  }
+  std::fill(v6.s6_addr + 8, v6.s6_addr + 16, 0);
+  ::inet_ntop(AF_INET6, &v6, text, sizeof text);
+  return std::string(text) + "/64";
+}
+
 bool HardenedServer::process_and_close_socket(socket_t sock) {
   const int open = ++open_connections_;
-  if (open > limits_.max_connections) {
-    const std::string text = serialize(refusal_(Refusal::overloaded, "too many open connections; retry later", nullptr),
-                                       true, false);
+  const std::string client = client_of_socket(sock);
+  int from_client = 0;
+  if (!client.empty()) {
+    std::lock_guard<std::mutex> lock(clients_mutex_);
+    from_client = ++connections_by_client_[client];
+  }
+  const char* refused = open > limits_.max_connections ? "too many open connections; retry later"
+                        : from_client > limits_.max_connections_per_client
+                            ? "too many open connections from this client; close some, or retry later"
+                            : nullptr;
+  if (refused) {
+    const std::string text = serialize(refusal_(Refusal::overloaded, refused, nullptr), true, false);
     send_all(sock, text.data(), text.size(), Clock::now() + std::chrono::seconds(1), stop_fd_);
   } else {
     serve_connection(sock);
   }
   ::shutdown(sock, SHUT_RDWR);
   ::close(sock);
+  if (!client.empty()) {
+    std::lock_guard<std::mutex> lock(clients_mutex_);
+    if (const auto it = connections_by_client_.find(client); it != connections_by_client_.end() && --it->second <= 0)
+      connections_by_client_.erase(it);
+  }
   --open_connections_;
   return true;
 }

@@ -26,6 +26,7 @@
 #include <string>
 #include <string_view>
 #include <thread>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -41,8 +42,16 @@ struct ConnectionLimits {
   std::chrono::milliseconds idle_timeout{5000};        // keep-alive: for the next request's first byte
   std::chrono::milliseconds write_timeout{30000};      // a whole response
   int max_requests_per_connection = 1000;
-  int max_connections = 1024;  // beyond: a 503, and the connection closed
+  int max_connections = 1024;  // beyond: a 429 (overloaded), and the connection closed
+  // From one client (client_of_socket): half the total, so that one client holding connections
+  // open cannot take them all (the liveness and readiness probes' among them). Beyond: the same 429.
+  int max_connections_per_client = 512;
 };
+
+// The client a connection belongs to ("" when unknown), for the per-client connection limit and
+// the pool's fair share: the peer's IPv4 address (an IPv4-mapped IPv6 one as IPv4), or its IPv6
+// /64, which one host may pick its addresses from at will.
+std::string client_of_socket(int fd);
 
 using HeaderList = std::vector<std::pair<std::string, std::string>>;
 
@@ -71,7 +80,7 @@ enum class Refusal {
   version_unsupported,  // 505
   coding_unsupported,   // 501: a transfer coding other than chunked
   timeout,              // 408: the head or the body did not arrive in time
-  overloaded,           // 503: more connections than the limit
+  overloaded,           // 429: more connections than the limit (in all, or from one client)
 };
 
 // A response the connection layer writes itself.
@@ -144,6 +153,8 @@ class HardenedServer : public httplib::Server {
   int stop_fd_ = -1;  // eventfd: readable once stop_connections() ran
   std::atomic<bool> closing_{false};
   std::atomic<int> open_connections_{0};
+  std::mutex clients_mutex_;
+  std::unordered_map<std::string, int> connections_by_client_;  // open connections by client_of_socket
 };
 
 // Connection threads: one per connection being served, started on demand and kept a while for

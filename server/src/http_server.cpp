@@ -25,28 +25,6 @@
 namespace armplan::server {
 namespace {
 
-// The client a plan counts against in the pool's fair share ("" when unknown): the peer's IPv4
-// address (an IPv4-mapped IPv6 one as IPv4), or its IPv6 /64, which one host may pick its
-// addresses from at will.
-std::string client_key(int fd) {
-  sockaddr_storage a{};
-  socklen_t length = sizeof a;
-  if (fd < 0 || ::getpeername(fd, reinterpret_cast<sockaddr*>(&a), &length) != 0) return {};
-  char text[INET6_ADDRSTRLEN] = {};
-  if (a.ss_family == AF_INET) {
-    ::inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(&a)->sin_addr, text, sizeof text);
-    return text;
-  }
-  if (a.ss_family != AF_INET6) return {};
-  in6_addr v6 = reinterpret_cast<const sockaddr_in6*>(&a)->sin6_addr;
-  if (IN6_IS_ADDR_V4MAPPED(&v6)) {
-    ::inet_ntop(AF_INET, &v6.s6_addr[12], text, sizeof text);
-    return text;
-  }
-  std::fill(v6.s6_addr + 8, v6.s6_addr + 16, 0);
-  ::inet_ntop(AF_INET6, &v6, text, sizeof text);
-  return std::string(text) + "/64";
-}
 
 constexpr const char* kJson = "application/json";
 constexpr int kRetryAfterSeconds = 1;
@@ -324,7 +302,7 @@ void PlanServer::dispatch_plan(std::string body, httplib::Response& res, PlanRec
   }
   auto job = std::make_shared<PlanJob>();
   job->client_fd = HardenedServer::current_client_fd();
-  job->client = client_key(job->client_fd);
+  job->client = client_of_socket(job->client_fd);
   job->body = std::move(body);
   job->request_id = record.request_id;
   job->method = record.method;

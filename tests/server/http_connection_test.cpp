@@ -2,6 +2,7 @@
 // functions, then the server in-process on an ephemeral port against clients that misbehave
 // (issue #13: slow clients, header floods, pipelining, truncated and refused bodies, drains).
 #include <gtest/gtest.h>
+#include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -197,6 +198,24 @@ int connect_to(int port) {
   return fd;
 }
 
+// A connection from a given loopback address (127.0.0.0/8 is all this host's): another client.
+int connect_from(const char* source, int port) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in from{};
+  from.sin_family = AF_INET;
+  ::inet_pton(AF_INET, source, &from.sin_addr);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&from), sizeof from) != 0 ||
+      ::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    ::close(fd);
+    return -1;
+  }
+  return fd;
+}
+
 void send_text(int fd, const std::string& text) {
   size_t sent = 0;
   while (sent < text.size()) {
@@ -345,6 +364,84 @@ TEST(HttpConnections, AnHttp10KeepAliveInAnyCaseKeepsTheConnection) {
     for (size_t at = answer.find("HTTP/1."); at != std::string::npos; at = answer.find("HTTP/1.", at + 1)) ++answered;
     EXPECT_EQ(answered, 3) << option << ": " << answer;
   }
+}
+
+// One whole response from fd (its head and Content-Length bytes of body), "" if none came within
+// timeout_s.
+std::string read_one_response(int fd, double timeout_s) {
+  std::string out;
+  const Clock::time_point end = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
+  for (;;) {
+    const size_t head_end = out.find("\r\n\r\n");
+    if (head_end != std::string::npos) {
+      const size_t at = out.find("Content-Length: ");
+      const size_t length = at == std::string::npos || at > head_end ? 0 : std::stoul(out.substr(at + 16));
+      if (out.size() >= head_end + 4 + length) return out;
+    }
+    const int left = static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(end - Clock::now()).count());
+    pollfd p{fd, POLLIN, 0};
+    if (left <= 0 || ::poll(&p, 1, left) <= 0) return "";
+    char buf[65536];
+    const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+    if (n <= 0) return "";
+    out.append(buf, static_cast<size_t>(n));
+  }
+}
+
+// cpp-httplib 0.11 (as Debian builds it) closes a keep-alive connection after 5 requests; a client
+// that keeps one connection (the load generator, nginx's upstream keepalive) would reconnect every
+// fifth request. armplan's connection layer keeps it open for as many as the client sends.
+TEST(HttpConnections, AKeepAliveConnectionServesMoreThanCppHttplibsFiveRequests) {
+  Live live;
+  const int fd = connect_to(live.server.port());
+  ASSERT_GE(fd, 0);
+  for (int i = 0; i < 12; ++i) {
+    send_text(fd, "GET /healthz HTTP/1.1\r\nHost: t\r\n\r\n");
+    const std::string answer = read_one_response(fd, 5);
+    ASSERT_EQ(statuses(answer), std::vector<int>{200}) << "request " << i + 1 << ": " << answer;
+    EXPECT_EQ(answer.find("Connection: close"), std::string::npos) << "request " << i + 1 << ": " << answer;
+  }
+  ::close(fd);
+}
+
+// The status of GET /healthz on a new connection from `source` (0: no answer).
+int health_from(const char* source, int port) {
+  const int fd = connect_from(source, port);
+  if (fd < 0) return 0;
+  send_text(fd, get("/healthz"));
+  const std::vector<int> got = statuses(read_all(fd, 5));
+  ::close(fd);
+  return got.empty() ? 0 : got.front();
+}
+
+// Issue #13 (1) at a larger scale, from an independent audit: 1025 connections held open by one
+// client made every other client's (the liveness probe's) get 429. One client may hold at most
+// half the connections; the others still get theirs.
+TEST(HttpConnections, OneClientHoldingConnectionsOpenCannotTakeEveryConnection) {
+  ServerConfig c = config_for_tests();
+  c.head_timeout_ms = 60000;  // the held connections send nothing while the test runs
+  Live live(c);
+  const int port = live.server.port();
+  const int per_client = ConnectionLimits{}.max_connections_per_client;
+  ASSERT_LT(per_client, ConnectionLimits{}.max_connections);
+  std::vector<int> held;
+  for (int i = 0; i < per_client; ++i) {
+    held.push_back(connect_from("127.0.0.1", port));
+    ASSERT_GE(held.back(), 0) << "connection " << i;
+  }
+  // Once the server has taken them all, the client's next one is refused.
+  int more = 0;
+  const Clock::time_point until = Clock::now() + std::chrono::seconds(30);
+  while ((more = health_from("127.0.0.1", port)) == 200 && Clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(more, 429) << "the client's connection beyond its share";
+  EXPECT_EQ(health_from("127.0.0.2", port), 200) << "another client is served";
+  for (const int fd : held) ::close(fd);
+  int again = 0;
+  const Clock::time_point later = Clock::now() + std::chrono::seconds(30);
+  while ((again = health_from("127.0.0.1", port)) != 200 && Clock::now() < later)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_EQ(again, 200) << "its connections closed, the client is served again";
 }
 
 TEST(HttpConnections, PipelinedRequestsAreAllAnsweredInOrder) {
