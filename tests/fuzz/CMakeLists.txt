@@ -20,3 +20,5 @@ foreach(target ${ARMPLAN_FUZZ_TARGETS})
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
   endif()
 endforeach()
+# The committed seeds are what make_seeds.py writes from today's examples and bad-input corpus.
+add_test(NAME fuzz_seeds_current COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/make_seeds.py --check)

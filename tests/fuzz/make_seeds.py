@@ -1,18 +1,27 @@
 #!/usr/bin/env python3
 """Writes the fuzz seeds (tests/fuzz/seeds/): every example request and every body of the
 bad-request corpus for plan_request; for http_request, raw requests framed every way the
-connection layer reads (Content-Length, chunked, pipelined, and some of the refusals)."""
-import glob, json, os, sys
+connection layer reads (Content-Length, chunked, pipelined, and some of the refusals).
+
+  make_seeds.py            rewrites tests/fuzz/seeds/ (commit what changes)
+  make_seeds.py --check    writes them elsewhere and fails if tests/fuzz/seeds/ differs (ctest
+                           fuzz_seeds_current: a corpus case or example added without new seeds)
+"""
+import filecmp, glob, json, os, shutil, sys, tempfile
 
 here = os.path.dirname(os.path.abspath(__file__))
 source = os.path.dirname(os.path.dirname(here))
 sys.path.insert(0, os.path.join(source, "tests", "api"))
 from contract_test import corpus_bodies  # noqa: E402
 
-plan = os.path.join(here, "seeds", "plan_request")
-http = os.path.join(here, "seeds", "http_request")
+committed = os.path.join(here, "seeds")
+checking = sys.argv[1:] == ["--check"]
+out = tempfile.mkdtemp(prefix="armplan-seeds-") if checking else committed
+plan = os.path.join(out, "plan_request")
+http = os.path.join(out, "http_request")
 for d in (plan, http):
-    os.makedirs(d, exist_ok=True)
+    shutil.rmtree(d, ignore_errors=True)  # no seed of an earlier numbering stays behind
+    os.makedirs(d)
 bodies = [open(p, "rb").read() for p in sorted(glob.glob(os.path.join(source, "examples", "*.json")))]
 bodies += [b.encode("utf-8", "surrogateescape") for _, b, _ in corpus_bodies(source)]
 for i, b in enumerate(bodies):
@@ -40,3 +49,19 @@ raw = [
 for i, r in enumerate(raw):
     open(os.path.join(http, "%03d.http" % i), "wb").write(r)
 print(f"{len(bodies)} plan_request seeds, {len(raw)} http_request seeds")
+if checking:
+    stale = []
+    for target in ("plan_request", "http_request"):
+        c = filecmp.dircmp(os.path.join(out, target), os.path.join(committed, target))
+        stale += [f"{target}/{n}: {why}" for names, why in ((c.left_only, "missing"), (c.right_only, "not written any more"),
+                                                             (c.diff_files, "differs")) for n in names]
+        _, mismatch, errors = filecmp.cmpfiles(os.path.join(out, target), os.path.join(committed, target),
+                                               c.common_files, shallow=False)
+        stale += [f"{target}/{n}: differs" for n in mismatch + errors if f"{target}/{n}: differs" not in stale]
+    shutil.rmtree(out)
+    for line in stale[:20]:
+        print("stale seed:", line)
+    if stale:
+        print(f"{len(stale)} seed file(s) out of date: run tests/fuzz/make_seeds.py and commit tests/fuzz/seeds/")
+        sys.exit(1)
+    print("the seeds are current")

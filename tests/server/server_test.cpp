@@ -678,6 +678,69 @@ TEST(WorkerMemory, AWorkerStillAboveItsLimitIsReplaced) {
   EXPECT_NE(m.find("armplan_workers_alive 1"), std::string::npos);
 }
 
+// Issue #13 (12): `time_limit_ms: 1` was answered that the plan "waited for a worker", which it
+// never did. A 1 ms limit on an idle server reaches a worker, whose solver stops at the limit; the
+// answer says so. (Under the sanitizers validation alone may take the millisecond: then the answer
+// says the limit passed before a worker could start, queued for as long as details.queue_ms.)
+TEST(Server, AOneMillisecondLimitSaysWhereTheTimeWent) {
+  Running s(test_config(2, 4));
+  json request = example("seed-direct.json");
+  request["solver"]["time_limit_ms"] = 1;
+  for (int i = 0; i < 5; ++i) {
+    const httplib::Result r = s.post(request);
+    expect_error(r, 504, "time_limit_exceeded");
+    const json error = body_of(r)["error"];
+    const std::string message = error.value("message", "");
+    EXPECT_EQ(message.find("waited for a worker"), std::string::npos) << message;
+    if (message.find("before a worker could start") != std::string::npos) {
+      EXPECT_GT(slowdown(), 1.0) << "on an idle server a release build reaches a worker: " << message;
+      ASSERT_TRUE(error["details"].contains("queue_ms")) << r->body;
+      EXPECT_NE(message.find("queued for " + std::to_string(static_cast<long>(error["details"]["queue_ms"].get<double>())) + " ms"),
+                std::string::npos) << message;
+    } else {
+      EXPECT_EQ(message, "the time limit passed before a plan was found") << r->body;
+    }
+  }
+}
+
+// The lanes' size measure (plan_work: what an Ipopt iteration's time is linear in, summed over every
+// NLP a plan may solve), on issue #13's own starving request (K = 1000, 100 obstacles, 16 starts,
+// tolerance 1e-12; here in the seed's formulation, as with the whole arm along the motion the same
+// request needs 1.4e6 clearance rows and is refused before it is queued). It grows as the work
+// does: by the starts, the steps and the obstacles for a direct plan, and by the steps for MPC.
+TEST(FairQueue, APlansSizeGrowsWithItsStartsStepsAndObstacles) {
+  const auto starving = [](int starts, double terminal_time_s, int obstacles) {
+    json r = example("seed-direct.json");
+    r["dt"] = 0.02;
+    r["direct"]["terminal_time"] = terminal_time_s;  // K = floor(T / dt) + 1
+    r["obstacles"] = json::array();
+    for (int i = 0; i < obstacles; ++i)  // far from the arm: only their number matters here
+      r["obstacles"].push_back({{"center", {3.0 + 0.05 * (i % 10), 3.0 + 0.05 * (i / 10), 0.5}}, {"radius", 0.02}});
+    r["solver"]["max_starts"] = starts;
+    r["solver"]["tolerance"] = 1e-12;
+    r["collision"] = {{"model", "end_effector"}, {"continuous", false}};
+    return r;
+  };
+  const auto work = [](const json& request) {
+    const api::Expected<PlanRequest> parsed = api::parse_plan_request(request.dump());
+    EXPECT_TRUE(parsed) << parsed.error().message;
+    return parsed ? plan_work(*parsed) : 0.0;
+  };
+  const json issue = starving(16, 19.98, 100);
+  EXPECT_LT(issue.dump().size(), 12000u) << "a request of a few KB";
+  const double w = work(issue);
+  EXPECT_NEAR(work(starving(1, 19.98, 100)) * 16, w, 1e-9 * w) << "each start is an NLP of the same size";
+  EXPECT_NEAR(work(starving(16, 9.98, 100)) * 2, w, 0.01 * w) << "K = 500 against 1000";
+  // Per start: 6 variables a step (3 angles, 3 velocities) and a clearance row per step and obstacle.
+  EXPECT_NEAR(work(starving(16, 19.98, 10)) * (6.0 * 1000 + 1000 * 100) / (6.0 * 1000 + 1000 * 10), w, 0.01 * w)
+      << "variables plus a row per step and obstacle";
+  json mpc = example("seed-mpc.json");
+  const double m100 = (mpc["mpc"]["max_steps"] = 100, work(mpc));
+  const double m1000 = (mpc["mpc"]["max_steps"] = 1000, work(mpc));
+  EXPECT_NEAR(m1000, 10 * m100, 0.1 * m1000) << "an MPC plan may solve an NLP per step";
+  EXPECT_GT(work(example("seed-mpc.json")), 10 * work(example("seed-direct.json")));
+}
+
 // Issue #13's starvation: two heavy plans held both workers for their whole time limit and a light
 // plan behind them got 504. Heavy plans never take the reserved worker, so the light one is planned
 // within its own limit; the second heavy plan waits in its lane.
