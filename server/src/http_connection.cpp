@@ -474,13 +474,15 @@ std::string client_of_socket(int fd) {
 }
 
 bool HardenedServer::process_and_close_socket(socket_t sock) {
-  const int open = ++open_connections_;
   const std::string client = client_of_socket(sock);
   int from_client = 0;
   if (!client.empty()) {
     std::lock_guard<std::mutex> lock(clients_mutex_);
     from_client = ++connections_by_client_[client];
   }
+  // After the client's count: open_connections() then never counts a connection its client's
+  // count does not have yet.
+  const int open = ++open_connections_;
   const char* refused = open > limits_.max_connections ? "too many open connections; retry later"
                         : from_client > limits_.max_connections_per_client
                             ? "too many open connections from this client; close some, or retry later"

@@ -533,4 +533,6 @@ bool PlanServer::shutdown() {
   return drained;
 }
 
+int PlanServer::open_connections() const { return http_ ? http_->open_connections() : 0; }
+
 }  // namespace armplan::server

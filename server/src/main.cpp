@@ -1,7 +1,9 @@
 // armplan-server: the HTTP/JSON planning service.
 #include <signal.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -40,6 +42,19 @@ int main(int argc, char** argv) {
   }
   if (config.worker_executable.empty()) config.worker_executable = beside_this_executable("armplan-worker");
   setup_logging(config.log_level, config.log_format);
+  // Up to 1024 connections are served, a descriptor each beside the workers' channels and the
+  // files of a plan; the soft limit is often 1024 (systemd, a login shell, some container
+  // runtimes), under which accept() would fail before the connection limit answers 429. Raised
+  // to the hard limit (at most 65536); below what is needed, said at start.
+  if (rlimit files{}; ::getrlimit(RLIMIT_NOFILE, &files) == 0) {
+    const rlim_t wanted = std::min<rlim_t>(files.rlim_max, 65536);
+    if (files.rlim_cur < wanted) {
+      files.rlim_cur = wanted;
+      (void)::setrlimit(RLIMIT_NOFILE, &files);
+    }
+    if (::getrlimit(RLIMIT_NOFILE, &files) == 0 && files.rlim_cur < 1024 + 64)
+      spdlog::warn("the open-files limit is {}: fewer connections than 1024 can be served", static_cast<long long>(files.rlim_cur));
+  }
 
   // Signals are taken synchronously by this thread; every other thread inherits the mask.
   sigset_t signals;

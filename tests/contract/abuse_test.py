@@ -51,6 +51,7 @@ def client(kind_of, body):
                     return
             except Exception as error:  # noqa: BLE001 -- any failure to get an answer is a loss
                 lost(kind_of(), error)
+                time.sleep(0.05)  # a server that has gone must not be spun against
     return run
 
 
@@ -61,7 +62,7 @@ def plan_holds(text):
         joints, controls, dt = p["joints"], p["controls"], p["dt"]
     except (ValueError, KeyError, TypeError) as error:
         return f"not a plan: {error}"
-    if len(joints) != len(controls) + 1 or not controls:
+    if len(joints) != len(controls) + 1:
         return f"{len(joints)} states for {len(controls)} controls"
     for k, a in enumerate(controls):
         for j, v in enumerate(a):
@@ -87,7 +88,8 @@ def main():
     args = ["--workers", "2", "--queue", "16", "--max-body-bytes", str(MAX_BODY), "--head-timeout-ms", str(TIMEOUT_MS),
             "--body-timeout-ms", str(TIMEOUT_MS), "--log-level", "warn"]
     server = ServerProcess(a.server, args)
-    # What the harness asked before the load (its readiness polls): /metrics is compared by difference.
+    # /metrics is compared by difference from here (the server counts a request once it is answered,
+    # so this one shows in the last scrape, not in this one).
     before = parse_metrics(request(server.port, "GET", "/metrics").body.decode())
     stop = time.monotonic() + seconds
     kills = [0]

@@ -22,3 +22,4 @@ foreach(target ${ARMPLAN_FUZZ_TARGETS})
 endforeach()
 # The committed seeds are what make_seeds.py writes from today's examples and bad-input corpus.
 add_test(NAME fuzz_seeds_current COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/make_seeds.py --check)
+set_tests_properties(fuzz_seeds_current PROPERTIES SKIP_RETURN_CODE 77)  # the corpus's Python packages absent

@@ -7,21 +7,28 @@ connection layer reads (Content-Length, chunked, pipelined, and some of the refu
   make_seeds.py --check    writes them elsewhere and fails if tests/fuzz/seeds/ differs (ctest
                            fuzz_seeds_current: a corpus case or example added without new seeds)
 """
-import filecmp, glob, json, os, shutil, sys, tempfile
+import filecmp, glob, json, os, re, shutil, sys, tempfile
 
+sys.dont_write_bytecode = True  # --check leaves nothing in the source tree
 here = os.path.dirname(os.path.abspath(__file__))
 source = os.path.dirname(os.path.dirname(here))
 sys.path.insert(0, os.path.join(source, "tests", "api"))
 from contract_test import corpus_bodies  # noqa: E402
 
+if sys.argv[1:] not in ([], ["--check"]):
+    sys.exit("usage: make_seeds.py [--check]")
 committed = os.path.join(here, "seeds")
 checking = sys.argv[1:] == ["--check"]
 out = tempfile.mkdtemp(prefix="armplan-seeds-") if checking else committed
 plan = os.path.join(out, "plan_request")
 http = os.path.join(out, "http_request")
+# What this script writes is NNN.json / NNN.http; other files in seeds/ are written by hand and kept.
+WRITTEN = re.compile(r"[0-9]{3}\.(json|http)$")
 for d in (plan, http):
-    shutil.rmtree(d, ignore_errors=True)  # no seed of an earlier numbering stays behind
-    os.makedirs(d)
+    os.makedirs(d, exist_ok=True)
+    for name in os.listdir(d):
+        if WRITTEN.match(name):
+            os.remove(os.path.join(d, name))  # no seed of an earlier numbering stays behind
 bodies = [open(p, "rb").read() for p in sorted(glob.glob(os.path.join(source, "examples", "*.json")))]
 bodies += [b.encode("utf-8", "surrogateescape") for _, b, _ in corpus_bodies(source)]
 for i, b in enumerate(bodies):
@@ -53,7 +60,8 @@ if checking:
     stale = []
     for target in ("plan_request", "http_request"):
         c = filecmp.dircmp(os.path.join(out, target), os.path.join(committed, target))
-        stale += [f"{target}/{n}: {why}" for names, why in ((c.left_only, "missing"), (c.right_only, "not written any more"),
+        extra = [n for n in c.right_only if WRITTEN.match(n)]  # hand-written seeds are not this script's
+        stale += [f"{target}/{n}: {why}" for names, why in ((c.left_only, "missing"), (extra, "not written any more"),
                                                              (c.diff_files, "differs")) for n in names]
         _, mismatch, errors = filecmp.cmpfiles(os.path.join(out, target), os.path.join(committed, target),
                                                c.common_files, shallow=False)

@@ -5,6 +5,7 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -418,25 +419,40 @@ int health_from(const char* source, int port) {
 // client made every other client's (the liveness probe's) get 429. One client may hold at most
 // half the connections; the others still get theirs.
 TEST(HttpConnections, OneClientHoldingConnectionsOpenCannotTakeEveryConnection) {
+  const int per_client = ConnectionLimits{}.max_connections_per_client;
+  ASSERT_LT(per_client, ConnectionLimits{}.max_connections);
+  // This process holds both ends of every connection: raise its descriptor limit where it can.
+  rlimit files{};
+  ASSERT_EQ(::getrlimit(RLIMIT_NOFILE, &files), 0);
+  const rlim_t wanted = 2 * static_cast<rlim_t>(per_client) + 256;
+  if (files.rlim_cur < wanted && files.rlim_max >= wanted) {
+    files.rlim_cur = wanted;
+    ASSERT_EQ(::setrlimit(RLIMIT_NOFILE, &files), 0);
+  }
+  if (files.rlim_cur < wanted) GTEST_SKIP() << "needs " << wanted << " file descriptors; the hard limit is " << files.rlim_max;
   ServerConfig c = config_for_tests();
   c.head_timeout_ms = 60000;  // the held connections send nothing while the test runs
   Live live(c);
   const int port = live.server.port();
-  const int per_client = ConnectionLimits{}.max_connections_per_client;
-  ASSERT_LT(per_client, ConnectionLimits{}.max_connections);
-  std::vector<int> held;
+  struct Held {
+    std::vector<int> fds;
+    ~Held() {
+      for (const int fd : fds) ::close(fd);
+    }
+  } held;
   for (int i = 0; i < per_client; ++i) {
-    held.push_back(connect_from("127.0.0.1", port));
-    ASSERT_GE(held.back(), 0) << "connection " << i;
+    held.fds.push_back(connect_from("127.0.0.1", port));
+    ASSERT_GE(held.fds.back(), 0) << "connection " << i;
   }
-  // Once the server has taken them all, the client's next one is refused.
-  int more = 0;
-  const Clock::time_point until = Clock::now() + std::chrono::seconds(30);
-  while ((more = health_from("127.0.0.1", port)) == 200 && Clock::now() < until)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  EXPECT_EQ(more, 429) << "the client's connection beyond its share";
+  // Once the server counts them all (each against its client first), the client's next is refused.
+  const Clock::time_point until = Clock::now() + std::chrono::seconds(60);
+  while (live.server.open_connections() < per_client && Clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_EQ(live.server.open_connections(), per_client);
+  EXPECT_EQ(health_from("127.0.0.1", port), 429) << "the client's connection beyond its share";
   EXPECT_EQ(health_from("127.0.0.2", port), 200) << "another client is served";
-  for (const int fd : held) ::close(fd);
+  for (const int fd : held.fds) ::close(fd);
+  held.fds.clear();
   int again = 0;
   const Clock::time_point later = Clock::now() + std::chrono::seconds(30);
   while ((again = health_from("127.0.0.1", port)) != 200 && Clock::now() < later)

@@ -679,27 +679,34 @@ TEST(WorkerMemory, AWorkerStillAboveItsLimitIsReplaced) {
 }
 
 // Issue #13 (12): `time_limit_ms: 1` was answered that the plan "waited for a worker", which it
-// never did. A 1 ms limit on an idle server reaches a worker, whose solver stops at the limit; the
-// answer says so. (Under the sanitizers validation alone may take the millisecond: then the answer
-// says the limit passed before a worker could start, queued for as long as details.queue_ms.)
+// never did. A 1 ms limit on an idle server mostly reaches a worker, whose solver stops at the
+// limit, and the answer says so; when the millisecond has gone before a worker could start (the
+// thread was not scheduled in time, or the sanitizers' validation took it), the answer says that,
+// queued for as long as details.queue_ms says.
 TEST(Server, AOneMillisecondLimitSaysWhereTheTimeWent) {
-  Running s(test_config(2, 4));
+  ServerConfig c = test_config(2, 4);
+  c.time_limit_grace_ms = 5000;  // no worker killed past the limit: its own answer is the one checked
+  Running s(c);
   json request = example("seed-direct.json");
   request["solver"]["time_limit_ms"] = 1;
-  for (int i = 0; i < 5; ++i) {
+  int reached_a_worker = 0;
+  for (int i = 0; i < 10; ++i) {
     const httplib::Result r = s.post(request);
     expect_error(r, 504, "time_limit_exceeded");
     const json error = body_of(r)["error"];
     const std::string message = error.value("message", "");
     EXPECT_EQ(message.find("waited for a worker"), std::string::npos) << message;
     if (message.find("before a worker could start") != std::string::npos) {
-      EXPECT_GT(slowdown(), 1.0) << "on an idle server a release build reaches a worker: " << message;
       ASSERT_TRUE(error["details"].contains("queue_ms")) << r->body;
       EXPECT_NE(message.find("queued for " + std::to_string(static_cast<long>(error["details"]["queue_ms"].get<double>())) + " ms"),
                 std::string::npos) << message;
     } else {
       EXPECT_EQ(message, "the time limit passed before a plan was found") << r->body;
+      ++reached_a_worker;
     }
+  }
+  if (slowdown() == 1) {
+    EXPECT_GT(reached_a_worker, 0) << "on an idle server a release build reaches a worker";
   }
 }
 

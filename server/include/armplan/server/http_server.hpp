@@ -44,6 +44,8 @@ class PlanServer {
   bool draining() const { return draining_.load(); }
 
   WorkerPool& pool() { return *pool_; }
+  // Connections being served or refused now (each counted against its client first).
+  int open_connections() const;
   const ServerConfig& config() const { return config_; }
 
  private:
