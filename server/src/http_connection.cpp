@@ -439,9 +439,15 @@ void HardenedServer::set_connection_handling(ConnectionLimits limits, HeadScreen
 
 namespace {
 thread_local int serving_fd = -1;  // the connection this thread serves, while in process_request
+thread_local const std::string* serving_client = nullptr;  // its client_of_socket, while it is served
 }  // namespace
 
 int HardenedServer::current_client_fd() { return serving_fd; }
+
+const std::string& HardenedServer::current_client() {
+  static const std::string unknown;
+  return serving_client ? *serving_client : unknown;
+}
 
 void HardenedServer::begin_closing() { closing_ = true; }
 
@@ -491,7 +497,9 @@ bool HardenedServer::process_and_close_socket(socket_t sock) {
     const std::string text = serialize(refusal_(Refusal::overloaded, refused, nullptr), true, false);
     send_all(sock, text.data(), text.size(), Clock::now() + std::chrono::seconds(1), stop_fd_);
   } else {
+    serving_client = &client;
     serve_connection(sock);
+    serving_client = nullptr;
   }
   ::shutdown(sock, SHUT_RDWR);
   ::close(sock);

@@ -135,6 +135,8 @@ class HardenedServer : public httplib::Server {
   void set_connection_handling(ConnectionLimits limits, HeadScreen screen, RefusalAnswer refusal);
   // For a handler: the socket of the connection whose request it handles (-1 outside one).
   static int current_client_fd();
+  // For a handler: that connection's client (client_of_socket, read once per connection).
+  static const std::string& current_client();
   // From now on every response closes its connection (a draining server's clients reconnect).
   void begin_closing();
   // Ends every connection that is not inside a handler at once (before Server::stop()).

@@ -25,7 +25,6 @@
 namespace armplan::server {
 namespace {
 
-
 constexpr const char* kJson = "application/json";
 constexpr int kRetryAfterSeconds = 1;
 // cpp-httplib listens with a backlog of 5 (compiled into Debian's libcpp-httplib) and closes a
@@ -302,7 +301,7 @@ void PlanServer::dispatch_plan(std::string body, httplib::Response& res, PlanRec
   }
   auto job = std::make_shared<PlanJob>();
   job->client_fd = HardenedServer::current_client_fd();
-  job->client = client_of_socket(job->client_fd);
+  job->client = HardenedServer::current_client();
   job->body = std::move(body);
   job->request_id = record.request_id;
   job->method = record.method;

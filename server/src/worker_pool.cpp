@@ -37,6 +37,11 @@ JobAnswer server_answer(api::ErrorCode code, const std::string& message, const s
   return a;
 }
 
+// A job the server stops because it is going (stop(), or a drain that ended).
+JobAnswer shutting_down_answer(const std::string& request_id) {
+  return server_answer(api::ErrorCode::shutting_down, "the server is shutting down", request_id);
+}
+
 // How a child ended, from its waitpid status.
 std::string exit_text(int status) {
   if (WIFSIGNALED(status))
@@ -560,7 +565,7 @@ void WorkerPool::dispatch_loop(size_t index) {
 
 JobAnswer WorkerPool::execute(Slot& slot, PlanJob& job) {
   JobAnswer answer = stopping() && Clock::now() >= job.deadline
-                         ? server_answer(api::ErrorCode::shutting_down, "the server is shutting down", job.request_id)
+                         ? shutting_down_answer(job.request_id)
                          : run_on_worker(slot, job);
   answer.ready_at = Clock::now();
   return answer;
@@ -636,8 +641,7 @@ JobAnswer WorkerPool::run_on_worker(Slot& slot, PlanJob& job) {
     // the answer past the time limit).
     if (slot.pid < 0 && !spawn(slot, error, backstop)) {
       if (stopping())  // its start was killed, or not made
-        return aborting() ? drain_stopped_answer(job, queue_ms)
-                          : server_answer(api::ErrorCode::shutting_down, "the server is shutting down", job.request_id);
+        return aborting() ? drain_stopped_answer(job, queue_ms) : shutting_down_answer(job.request_id);
       if (Clock::now() >= job.deadline) return queue_timeout_answer(job);
       return server_answer(api::ErrorCode::internal_error, "no worker process could be started: " + error, job.request_id);
     }
@@ -779,7 +783,7 @@ void WorkerPool::refuse(const std::deque<std::shared_ptr<PlanJob>>& jobs) {
   for (const auto& job : jobs) {
     std::lock_guard<std::mutex> lock(job->mutex);
     if (job->state != PlanJob::State::queued) continue;
-    job->answer = server_answer(api::ErrorCode::shutting_down, "the server is shutting down", job->request_id);
+    job->answer = shutting_down_answer(job->request_id);
     job->state = PlanJob::State::done;
     job->changed.notify_all();
   }
